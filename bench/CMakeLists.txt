@@ -1,0 +1,5 @@
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+add_executable(dancegraph-bench dancegraph_bench.cpp)
+target_compile_options(dancegraph-bench PRIVATE ${DG_WARNINGS})
+target_link_libraries(dancegraph-bench PRIVATE dancegraph_lib PkgConfig::FFTW3F PkgConfig::OPENBLAS)

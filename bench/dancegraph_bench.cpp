@@ -1,0 +1,146 @@
+// Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
+// ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
+// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|all] [--n N] [--vulkan-n N]
+#include <cblas.h>
+#include <fftw3.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "compute/backend.h"
+#include "compute/error.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Best of `reps` runs after one warm-up, in seconds.
+double best_time(int reps, const std::function<void()>& f) {
+  f();
+  double best = 1e30;
+  for (int i = 0; i < reps; ++i) {
+    auto t0 = Clock::now();
+    f();
+    best = std::min(best, std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  return best;
+}
+
+std::vector<float> random_vec(size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> d(0, 1);
+  std::vector<float> v(n);
+  for (auto& x : v) x = d(rng);
+  return v;
+}
+
+void bench_similarity(int64_t n, int64_t vulkan_n, int dim) {
+  std::printf("== similarity S = X * Y^T, D = %d\n", dim);
+  auto x = random_vec(n * dim, 1), y = random_vec(n * dim, 2);
+  std::vector<float> s(n * n);
+  const double flops = 2.0 * n * n * dim;
+  const int reps = n >= 8192 ? 3 : 5;
+  const double t_blas = best_time(reps, [&] {
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n, n, dim, 1.0f, x.data(), dim, y.data(), dim, 0.0f, s.data(), n);
+  });
+  auto cpu = dg::compute::make_cpu_backend();
+  dg::compute::SimilarityInput in{x, n, y, n, dim};
+  dg::compute::SimilarityOutput out{s};
+  const double t_cpu = best_time(reps, [&] { cpu->similarity(in, out); });
+  std::printf("N = %lld: OpenBLAS sgemm %.1f GFLOP/s, CPU backend %.1f GFLOP/s, ratio CPU/OpenBLAS = %.2f\n",
+              (long long)n, flops / t_blas * 1e-9, flops / t_cpu * 1e-9, t_blas / t_cpu);
+  if (vulkan_n <= 0) return;
+  try {
+    dg::compute::BackendOptions o;
+    o.choice = dg::compute::BackendChoice::Vulkan;
+    auto vkb = dg::compute::make_vulkan_backend(o);
+    const int64_t m = std::min(n, vulkan_n);
+    const double f2 = 2.0 * m * m * dim;
+    dg::compute::SimilarityInput vin{x, m, y, m, dim};
+    std::vector<float> s2(m * m);
+    dg::compute::SimilarityOutput vout{s2};
+    const double t_vk = best_time(2, [&] { vkb->similarity(vin, vout); });
+    const double t_cpu_m = best_time(3, [&] { cpu->similarity(vin, vout); });
+    double device_s = 0;
+    for (auto& t : vkb->timings())
+      if (t.kernel == "similarity") device_s = t.seconds;
+    std::printf("N = %lld on %s: Vulkan %.2f GFLOP/s wall (%.2f by timestamps), CPU %.1f GFLOP/s, ratio Vulkan/CPU = %.3f\n",
+                (long long)m, vkb->device_name().c_str(), f2 / t_vk * 1e-9, device_s > 0 ? f2 / device_s * 1e-9 : 0.0,
+                f2 / t_cpu_m * 1e-9, t_cpu_m / t_vk);
+  } catch (const dg::Error& e) {
+    std::printf("Vulkan: skipped (%s)\n", e.what());
+  }
+}
+
+void bench_spectrogram(double seconds) {
+  const int sr = 22050, nfft = 2048, hop = 128;
+  std::printf("== spectrogram of %.0f s at %d Hz, nfft %d, hop %d\n", seconds, sr, nfft, hop);
+  auto sig = random_vec(static_cast<size_t>(seconds * sr), 3);
+  const int64_t frames = dg::compute::spectrogram_frames(sig.size(), nfft, hop);
+  const int bins = nfft / 2 + 1;
+  std::vector<float> power(frames * bins);
+
+  // FFTW: many-r2c over the windowed frames, measured plan, one thread.
+  std::vector<float> frames_buf(frames * nfft);
+  fftwf_complex* spec = fftwf_alloc_complex(frames * bins);
+  int nn[] = {nfft};
+  fftwf_plan plan = fftwf_plan_many_dft_r2c(1, nn, frames, frames_buf.data(), nullptr, 1, nfft, spec, nullptr, 1, bins,
+                                            FFTW_MEASURE);
+  std::vector<float> window(nfft);
+  for (int i = 0; i < nfft; ++i) window[i] = 0.5f - 0.5f * std::cos(2.0f * float(M_PI) * i / nfft);
+  const double t_fftw = best_time(5, [&] {
+    for (int64_t t = 0; t < frames; ++t)
+      for (int i = 0; i < nfft; ++i) frames_buf[t * nfft + i] = sig[t * hop + i] * window[i];
+    fftwf_execute(plan);
+    for (int64_t k = 0; k < frames * bins; ++k) power[k] = spec[k][0] * spec[k][0] + spec[k][1] * spec[k][1];
+  });
+  fftwf_destroy_plan(plan);
+  fftwf_free(spec);
+
+  auto cpu = dg::compute::make_cpu_backend();
+  dg::compute::SpectrogramInput in{sig, nfft, hop, frames};
+  dg::compute::SpectrogramOutput out{power};
+  const double t_cpu = best_time(5, [&] { cpu->spectrogram(in, out); });
+  std::printf("FFTW (1 thread) %.1f ms, CPU backend (Eigen FFT, all cores) %.1f ms, ratio FFTW/CPU = %.2f\n", t_fftw * 1e3,
+              t_cpu * 1e3, t_fftw / t_cpu);
+  try {
+    dg::compute::BackendOptions o;
+    o.choice = dg::compute::BackendChoice::Vulkan;
+    auto t0 = Clock::now();
+    auto vkb = dg::compute::make_vulkan_backend(o);
+    vkb->spectrogram(in, out);
+    const double first = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double t_vk = best_time(3, [&] { vkb->spectrogram(in, out); });
+    std::printf("VkFFT on %s %.1f ms (first call incl. init %.0f ms), ratio FFTW/VkFFT = %.2f\n", vkb->device_name().c_str(),
+                t_vk * 1e3, first * 1e3, t_fftw / t_vk);
+  } catch (const dg::Error& e) {
+    std::printf("Vulkan: skipped (%s)\n", e.what());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string what = "all";
+  int64_t n = 16384, vulkan_n = 4096;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--n" && i + 1 < argc) n = std::atoll(argv[++i]);
+    else if (a == "--vulkan-n" && i + 1 < argc) vulkan_n = std::atoll(argv[++i]);
+    else if (a == "similarity" || a == "spectrogram" || a == "all") what = a;
+    else {
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|all] [--n N] [--vulkan-n N]\n");
+      return 2;
+    }
+  }
+  if (what == "all" || what == "similarity") bench_similarity(n, vulkan_n, 96);
+  if (what == "all" || what == "spectrogram") bench_spectrogram(60);
+  return 0;
+}

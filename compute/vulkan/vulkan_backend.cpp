@@ -1,0 +1,218 @@
+// Vulkan backend: every kernel of kernels.h as a compute shader (SPIR-V embedded at build time),
+// the FFT through VkFFT. Inputs and outputs larger than the storage-buffer limit are split into
+// blocks; each block is one recorded command buffer, timed with timestamps.
+#include <algorithm>
+#include <cstring>
+#include <map>
+#include <memory>
+
+#include "compute/backend.h"
+#include "compute/error.h"
+#include "compute/vulkan/context.h"
+#include "compute/vulkan/vkfft_plan.h"
+#include "onset.spv.h"
+#include "path_score.spv.h"
+#include "power_spectrum.spv.h"
+#include "similarity.spv.h"
+#include "stft_frames.spv.h"
+
+namespace dg::compute {
+namespace {
+
+template <class In, class Out>
+void check_valid(const In& in, const Out& out) {
+  if (auto e = validate(in, out); !e.empty()) throw usage_error(e);
+}
+
+uint32_t groups(uint64_t n, uint32_t per) { return static_cast<uint32_t>((n + per - 1) / per); }
+
+template <size_t N>
+std::span<const uint32_t> spirv(const uint32_t (&code)[N]) {
+  return {code, N};
+}
+
+class VulkanBackend final : public Backend {
+ public:
+  explicit VulkanBackend(const BackendOptions& o) {
+    instance_ = std::make_shared<vk::Instance>(o.validation);
+    int index = o.device;
+    if (index < 0) {
+      index = vk::Instance::auto_pick(instance_->devices());
+      if (index < 0) index = 0;  // no hardware GPU: the first device (lavapipe here)
+    }
+    ctx_ = std::make_unique<vk::Context>(instance_, index);
+    limit_ = ctx_->info().max_storage_buffer_range;
+    if (o.max_buffer_bytes) limit_ = std::min<uint64_t>(limit_, o.max_buffer_bytes);
+  }
+  ~VulkanBackend() override {
+    fft_plans_.clear();
+    pipelines_.clear();
+  }
+
+  std::string name() const override { return "vulkan"; }
+  std::string device_name() const override { return ctx_->info().name; }
+  bool is_vulkan() const override { return true; }
+
+  void similarity(const SimilarityInput& in, SimilarityOutput& out) override {
+    check_valid(in, out);
+    if (in.rows_x == 0 || in.rows_y == 0) return;
+    auto& pipe = pipeline("similarity", spirv(spv_similarity), 3, 12, {16, 16, 16});
+    const uint64_t row_bytes = static_cast<uint64_t>(in.dim) * 4;
+    if (row_bytes > limit_) throw device_error("Vulkan: one descriptor row exceeds the storage-buffer limit");
+    int64_t bx = std::min<int64_t>(in.rows_x, static_cast<int64_t>(limit_ / row_bytes));
+    int64_t by = std::min<int64_t>(in.rows_y, static_cast<int64_t>(limit_ / row_bytes));
+    by = std::min<int64_t>(by, static_cast<int64_t>(limit_ / 4 / bx));
+    if (by < 1) {
+      by = 1;
+      bx = std::min<int64_t>(bx, static_cast<int64_t>(limit_ / 4));
+    }
+    vk::Buffer xb(*ctx_, bx * row_bytes), yb(*ctx_, by * row_bytes), sb(*ctx_, static_cast<uint64_t>(bx) * by * 4);
+    vk::Recorder rec(*ctx_);
+    double seconds = 0;
+    for (int64_t x0 = 0; x0 < in.rows_x; x0 += bx) {
+      const int64_t nx = std::min(bx, in.rows_x - x0);
+      std::memcpy(xb.data(), in.x.data() + x0 * in.dim, nx * row_bytes);
+      for (int64_t y0 = 0; y0 < in.rows_y; y0 += by) {
+        const int64_t ny = std::min(by, in.rows_y - y0);
+        std::memcpy(yb.data(), in.y.data() + y0 * in.dim, ny * row_bytes);
+        const uint32_t push[3] = {static_cast<uint32_t>(nx), static_cast<uint32_t>(ny), static_cast<uint32_t>(in.dim)};
+        const vk::Buffer* bufs[] = {&xb, &yb, &sb};
+        pipe.reset_sets();
+        rec.begin();
+        rec.dispatch(pipe, bufs, push, groups(ny, 64), groups(nx, 64));
+        seconds += rec.run();
+        const float* s = sb.as<float>();
+        for (int64_t r = 0; r < nx; ++r)
+          std::memcpy(out.s.data() + (x0 + r) * in.rows_y + y0, s + r * ny, ny * 4);
+      }
+    }
+    record_timing("similarity", seconds);
+  }
+
+  void spectrogram(const SpectrogramInput& in, SpectrogramOutput& out) override {
+    check_valid(in, out);
+    if (in.frames == 0) return;
+    const uint32_t nfft = in.nfft, bins = nfft / 2 + 1;
+    const uint64_t frame_bytes = (nfft + 2) * 4ull;
+    int64_t chunk = std::min<int64_t>(in.frames, static_cast<int64_t>(limit_ / frame_bytes));
+    chunk = std::min<int64_t>(chunk, static_cast<int64_t>((limit_ / 4 - nfft) / in.hop));
+    if (chunk < 1) throw device_error("Vulkan: an FFT frame exceeds the storage-buffer limit");
+    auto& frames_pipe = pipeline("stft_frames", spirv(spv_stft_frames), 2, 24, {256});
+    auto& power_pipe = pipeline("power_spectrum", spirv(spv_power_spectrum), 2, 8, {256});
+    const uint64_t samples = in.signal.size();
+    const uint64_t sig_span = std::min<uint64_t>(samples, static_cast<uint64_t>(chunk - 1) * in.hop + nfft);
+    vk::Buffer sig(*ctx_, sig_span * 4), work(*ctx_, chunk * frame_bytes), power(*ctx_, chunk * bins * 4ull);
+    vk::FftPlan& plan = fft_plan(nfft, static_cast<uint32_t>(chunk), work);
+    vk::Recorder rec(*ctx_);
+    double seconds = 0;
+    for (int64_t f0 = 0; f0 < in.frames; f0 += chunk) {
+      const int64_t nf = std::min(chunk, in.frames - f0);
+      const uint64_t s0 = static_cast<uint64_t>(f0) * in.hop;
+      const uint64_t ns = std::min<uint64_t>(samples - s0, sig_span);
+      std::memcpy(sig.data(), in.signal.data() + s0, ns * 4);
+      const uint32_t fpush[6] = {nfft, static_cast<uint32_t>(in.hop), static_cast<uint32_t>(nf), static_cast<uint32_t>(f0),
+                                 static_cast<uint32_t>(std::min<uint64_t>(samples, s0 + ns)), static_cast<uint32_t>(s0)};
+      const uint32_t ppush[2] = {nfft, static_cast<uint32_t>(nf)};
+      const vk::Buffer* fb[] = {&sig, &work};
+      const vk::Buffer* pb[] = {&work, &power};
+      frames_pipe.reset_sets();
+      power_pipe.reset_sets();
+      VkCommandBuffer cmd = rec.begin();
+      rec.dispatch(frames_pipe, fb, fpush, groups(nfft + 2, 256), static_cast<uint32_t>(nf));
+      rec.barrier();
+      plan.record_forward(cmd);
+      rec.barrier();
+      rec.dispatch(power_pipe, pb, ppush, groups(bins, 256), static_cast<uint32_t>(nf));
+      seconds += rec.run();
+      std::memcpy(out.power.data() + f0 * bins, power.data(), nf * bins * 4ull);
+    }
+    record_timing("spectrogram", seconds);
+  }
+
+  void onset(const OnsetInput& in, OnsetOutput& out) override {
+    check_valid(in, out);
+    if (in.frames == 0) return;
+    auto& pipe = pipeline("onset", spirv(spv_onset), 3, 24, {64});
+    const uint64_t row_bytes = static_cast<uint64_t>(in.bins) * 4;
+    int64_t rows = std::min<int64_t>(in.frames + 2, static_cast<int64_t>(limit_ / row_bytes));
+    if (rows < 3) throw device_error("Vulkan: three spectrogram rows exceed the storage-buffer limit");
+    const int64_t step = rows - 2;  // output rows per block; one halo row each side
+    const bool write_d = !out.d.empty();
+    vk::Buffer pbuf(*ctx_, rows * row_bytes), dbuf(*ctx_, write_d ? step * row_bytes : 4), tbuf(*ctx_, step * 4);
+    vk::Recorder rec(*ctx_);
+    double seconds = 0;
+    for (int64_t t0 = 0; t0 < in.frames; t0 += step) {
+      const int64_t nt = std::min(step, in.frames - t0);
+      const int64_t first_row = std::max<int64_t>(0, t0 - 1);
+      const int64_t last_row = std::min<int64_t>(in.frames, t0 + nt + 1);  // exclusive
+      std::memcpy(pbuf.data(), in.power.data() + first_row * in.bins, (last_row - first_row) * row_bytes);
+      const uint32_t push[6] = {static_cast<uint32_t>(in.bins), write_d ? 1u : 0u, static_cast<uint32_t>(first_row),
+                                static_cast<uint32_t>(in.frames), static_cast<uint32_t>(t0 - first_row),
+                                static_cast<uint32_t>(nt)};
+      const vk::Buffer* bufs[] = {&pbuf, &dbuf, &tbuf};
+      pipe.reset_sets();
+      rec.begin();
+      rec.dispatch(pipe, bufs, push, groups(nt, 64));
+      seconds += rec.run();
+      std::memcpy(out.total.data() + t0, tbuf.data(), nt * 4);
+      if (write_d) std::memcpy(out.d.data() + t0 * in.bins, dbuf.data(), nt * row_bytes);
+    }
+    record_timing("onset", seconds);
+  }
+
+  void path_score(const PathScoreInput& in, PathScoreOutput& out) override {
+    check_valid(in, out);
+    if (in.paths == 0) return;
+    auto& pipe = pipeline("path_score", spirv(spv_path_score), 6, 12, {64});
+    const size_t nseg = static_cast<size_t>(in.paths) * in.max_segments;
+    if (in.stop.size() * 4 > limit_ || nseg * 4 > limit_)
+      throw device_error("Vulkan: the path-scoring inputs exceed the storage-buffer limit; use --backend cpu");
+    vk::Buffer stop(*ctx_, in.stop.size() * 4), inten(*ctx_, in.intensity.size() * 4), off(*ctx_, nseg * 4),
+        len(*ctx_, nseg * 4), music(*ctx_, in.window * 8ull), scores(*ctx_, in.paths * 8ull);
+    std::memcpy(stop.data(), in.stop.data(), in.stop.size() * 4);
+    std::memcpy(inten.data(), in.intensity.data(), in.intensity.size() * 4);
+    std::memcpy(off.data(), in.seg_offset.data(), nseg * 4);
+    std::memcpy(len.data(), in.seg_length.data(), nseg * 4);
+    std::memcpy(music.data(), in.music_beat.data(), in.window * 4ull);
+    std::memcpy(music.as<float>() + in.window, in.music_intensity.data(), in.window * 4ull);
+    const uint32_t push[3] = {static_cast<uint32_t>(in.paths), static_cast<uint32_t>(in.max_segments),
+                              static_cast<uint32_t>(in.window)};
+    const vk::Buffer* bufs[] = {&stop, &inten, &off, &len, &music, &scores};
+    vk::Recorder rec(*ctx_);
+    pipe.reset_sets();
+    rec.begin();
+    rec.dispatch(pipe, bufs, push, groups(in.paths, 64));
+    record_timing("path_score", rec.run());
+    std::memcpy(out.beat_score.data(), scores.data(), in.paths * 4ull);
+    std::memcpy(out.intensity_score.data(), scores.as<float>() + in.paths, in.paths * 4ull);
+  }
+
+ private:
+  vk::Pipeline& pipeline(const char* name, std::span<const uint32_t> code, uint32_t bindings, uint32_t push,
+                         std::vector<uint32_t> spec) {
+    auto it = pipelines_.find(name);
+    if (it != pipelines_.end()) return *it->second;
+    auto p = std::make_unique<vk::Pipeline>(*ctx_, code, bindings, push, std::move(spec), name);
+    return *pipelines_.emplace(name, std::move(p)).first->second;
+  }
+  vk::FftPlan& fft_plan(uint32_t nfft, uint32_t batch, const vk::Buffer& buffer) {
+    // A plan is bound to its buffer; a new spectrogram call makes a new buffer, so a new plan.
+    fft_plans_.clear();
+    fft_plans_.push_back(std::make_unique<vk::FftPlan>(*ctx_, nfft, batch, buffer));
+    return *fft_plans_.back();
+  }
+
+  std::shared_ptr<vk::Instance> instance_;
+  std::unique_ptr<vk::Context> ctx_;
+  std::map<std::string, std::unique_ptr<vk::Pipeline>> pipelines_;
+  std::vector<std::unique_ptr<vk::FftPlan>> fft_plans_;
+  uint64_t limit_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> make_vulkan_backend(const BackendOptions& options) {
+  return std::make_unique<VulkanBackend>(options);
+}
+
+}  // namespace dg::compute

@@ -1,0 +1,21 @@
+// Helpers shared by the subcommands.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "compute/backend.h"
+#include "host/cli/args.h"
+
+namespace dg::cli {
+
+void add_backend_options(ArgParser& p);
+compute::BackendOptions backend_options(const ArgParser& p);
+std::string default_data_dir();  // $DANCEGRAPH_DATA, else ../shared/data if present, else ""
+
+int cmd_beats(const std::vector<std::string>& args);
+int cmd_motion(const std::vector<std::string>& args);
+int cmd_graph(const std::vector<std::string>& args);
+int cmd_dance(const std::vector<std::string>& args);
+int cmd_demo(const std::vector<std::string>& args);
+
+}  // namespace dg::cli

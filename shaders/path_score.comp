@@ -1,0 +1,29 @@
+#version 450
+// Batched path scoring, Eq. 11 (beat) and the Eq. 12 sum (intensity); kernels.h: PathScoreInput.
+// One invocation per path walks its segments; the accumulation order matches the CPU reference.
+layout(local_size_x_id = 0) in;
+layout(constant_id = 0) const uint WG = 64;
+layout(std430, binding = 0) readonly buffer StopBuf { float stop_f[]; };
+layout(std430, binding = 1) readonly buffer IntBuf { float inten_f[]; };
+layout(std430, binding = 2) readonly buffer OffBuf { int seg_offset[]; };
+layout(std430, binding = 3) readonly buffer LenBuf { int seg_length[]; };
+layout(std430, binding = 4) readonly buffer MusicBuf { float music[]; };  // beat[window], intensity[window]
+layout(std430, binding = 5) writeonly buffer OutBuf { float scores[]; };  // beat[paths], intensity[paths]
+layout(push_constant) uniform Push { uint paths; uint max_segments; uint window; } pc;
+
+void main() {
+  const uint p = gl_GlobalInvocationID.x;
+  if (p >= pc.paths) return;
+  float beat = 0.0, inten = 0.0;
+  uint tau = 0;
+  for (uint j = 0; j < pc.max_segments && tau < pc.window; ++j) {
+    const int off = seg_offset[p * pc.max_segments + j];
+    const int len = seg_length[p * pc.max_segments + j];
+    for (int k = 0; k < len && tau < pc.window; ++k, ++tau) {
+      beat += stop_f[off + k] * music[tau];
+      inten += inten_f[off + k] * music[pc.window + tau];
+    }
+  }
+  scores[p] = beat;
+  scores[pc.paths + p] = inten;
+}

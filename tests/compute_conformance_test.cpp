@@ -1,0 +1,78 @@
+// CPU vs Vulkan (lavapipe here) on every kernel: `ctest -R conformance` selects these.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "compute/backend.h"
+#include "compute/error.h"
+#include "host/cli/conformance.h"
+#include "tests/test_support.h"
+
+namespace dg {
+namespace {
+
+TEST(conformance, AllKernelsRandomAndReal) {
+  auto vkb = test::vulkan_backend_or_skip();
+  if (!vkb) GTEST_SKIP() << "no Vulkan device";
+  auto cpu = compute::make_cpu_backend();
+  ConformanceOptions o;
+  o.quick = true;
+  o.data_dir = test::data_dir();
+  auto rows = run_conformance(*cpu, *vkb, o);
+  ASSERT_FALSE(rows.empty());
+  for (auto& r : rows) EXPECT_TRUE(r.pass()) << r.kernel << " on " << r.inputs << ": " << r.max_error << " > " << r.tolerance;
+  std::cout << format_conformance(rows);
+}
+
+// Forcing a tiny storage-buffer limit makes every kernel split its inputs and outputs; the
+// results must not change.
+TEST(conformance, SplitBuffersGiveTheSameResults) {
+  auto vkb = test::vulkan_backend_or_skip(64 * 1024);
+  if (!vkb) GTEST_SKIP() << "no Vulkan device";
+  auto cpu = compute::make_cpu_backend();
+  std::mt19937 rng(7);
+  std::normal_distribution<float> n(0, 1);
+  const int64_t nx = 300, ny = 211;
+  const int d = 40;
+  std::vector<float> x(nx * d), y(ny * d), a(nx * ny), b(nx * ny);
+  for (auto& v : x) v = n(rng);
+  for (auto& v : y) v = n(rng);
+  compute::SimilarityInput in{x, nx, y, ny, d};
+  compute::SimilarityOutput oa{a}, ob{b};
+  cpu->similarity(in, oa);
+  vkb->similarity(in, ob);
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-4) << i;
+
+  std::vector<float> sig(40000);
+  for (auto& v : sig) v = n(rng);
+  const int nfft = 512, hop = 100;
+  const int64_t frames = compute::spectrogram_frames(sig.size(), nfft, hop);
+  std::vector<float> pa(frames * (nfft / 2 + 1)), pb(pa.size());
+  compute::SpectrogramInput si{sig, nfft, hop, frames};
+  compute::SpectrogramOutput sa{pa}, sb{pb};
+  cpu->spectrogram(si, sa);
+  vkb->spectrogram(si, sb);
+  for (size_t i = 0; i < pa.size(); ++i) ASSERT_NEAR(pa[i], pb[i], 1e-4 * (1 + std::abs(pa[i]))) << i;
+
+  std::vector<float> ta(frames), tb(frames);
+  compute::OnsetInput oi{pa, frames, nfft / 2 + 1};
+  compute::OnsetOutput ooa{{}, ta}, oob{{}, tb};
+  cpu->onset(oi, ooa);
+  vkb->onset(oi, oob);
+  for (int64_t t = 0; t < frames; ++t) ASSERT_NEAR(ta[t], tb[t], 1e-5 * (1 + std::abs(ta[t]))) << t;
+}
+
+TEST(conformance, InvalidInputIsAUsageErrorNotACrash) {
+  auto cpu = compute::make_cpu_backend();
+  std::vector<float> x(10), s(4);
+  compute::SimilarityInput in{x, 2, x, 2, 8};  // needs 16 floats
+  compute::SimilarityOutput out{s};
+  EXPECT_THROW(cpu->similarity(in, out), Error);
+  auto vkb = test::vulkan_backend_or_skip();
+  if (vkb) {
+    EXPECT_THROW(vkb->similarity(in, out), Error);
+  }
+}
+
+}  // namespace
+}  // namespace dg

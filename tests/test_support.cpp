@@ -1,0 +1,61 @@
+#include "tests/test_support.h"
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sys/wait.h>
+
+#include "compute/error.h"
+
+namespace dg::test {
+
+bool in_ci() {
+  const char* ci = std::getenv("CI");
+  return ci && std::string(ci) == "true";
+}
+
+std::string data_dir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("DANCEGRAPH_DATA")) return fs::exists(env) ? env : "";
+  const fs::path candidates[] = {fs::path(DG_SOURCE_DIR) / "../shared/data", fs::path(DG_SOURCE_DIR) / "../../shared/data"};
+  for (auto& c : candidates)
+    if (fs::exists(c / "README.md")) return fs::canonical(c).string();
+  return "";
+}
+
+std::unique_ptr<compute::Backend> vulkan_backend_or_skip(uint64_t max_buffer_bytes) {
+  compute::BackendOptions o;
+  o.choice = compute::BackendChoice::Vulkan;
+  o.validation = std::getenv("DANCEGRAPH_VALIDATION") != nullptr;
+  o.max_buffer_bytes = max_buffer_bytes;
+  try {
+    return compute::make_vulkan_backend(o);
+  } catch (const Error& e) {
+    if (in_ci()) ADD_FAILURE() << "CI=true but no Vulkan device: " << e.what();
+    return nullptr;
+  }
+}
+
+std::string temp_dir(const std::string& name) {
+  namespace fs = std::filesystem;
+  fs::path p = fs::temp_directory_path() / ("dancegraph-test-" + std::to_string(::getpid()) + "-" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+int run_cli(const std::string& args, std::string* output) {
+  std::string cmd = std::string(DG_BINARY) + " " + args + " 2>&1";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  if (!f) return -1;
+  std::array<char, 4096> buf;
+  std::string out;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) out.append(buf.data(), n);
+  int status = ::pclose(f);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace dg::test
