@@ -19,3 +19,11 @@ int cmd_dance(const std::vector<std::string>& args);
 int cmd_demo(const std::vector<std::string>& args);
 
 }  // namespace dg::cli
+
+namespace dg {
+struct MotionParams;
+}
+namespace dg::cli {
+void add_motion_options(ArgParser& p, MotionParams& mp, ParamTable& table);
+void apply_motion_options(const ArgParser& p, MotionParams& mp);
+}  // namespace dg::cli

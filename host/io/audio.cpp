@@ -1,0 +1,171 @@
+#include "host/io/audio.h"
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/channel_layout.h>
+#include <libavutil/opt.h>
+#include <libswresample/swresample.h>
+}
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "compute/error.h"
+#include "host/util/atomic_file.h"
+
+namespace dg {
+namespace {
+
+std::string av_error(int err) {
+  char buf[AV_ERROR_MAX_STRING_SIZE] = {0};
+  av_strerror(err, buf, sizeof buf);
+  return buf;
+}
+
+struct FormatCloser {
+  void operator()(AVFormatContext* f) const { avformat_close_input(&f); }
+};
+struct CodecCloser {
+  void operator()(AVCodecContext* c) const { avcodec_free_context(&c); }
+};
+struct SwrCloser {
+  void operator()(SwrContext* s) const { swr_free(&s); }
+};
+struct FrameCloser {
+  void operator()(AVFrame* f) const { av_frame_free(&f); }
+};
+struct PacketCloser {
+  void operator()(AVPacket* p) const { av_packet_free(&p); }
+};
+
+}  // namespace
+
+Audio decode_audio(const std::string& path, int sample_rate, int channels) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw input_error(path + ": no such file");
+  if (fs::is_directory(path, ec)) throw input_error(path + ": is a directory, not an audio file");
+  av_log_set_level(AV_LOG_FATAL);
+
+  AVFormatContext* raw = nullptr;
+  int err = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
+  if (err < 0) throw input_error(path + ": not a readable audio file (" + av_error(err) + ")");
+  std::unique_ptr<AVFormatContext, FormatCloser> fmt(raw);
+  if ((err = avformat_find_stream_info(fmt.get(), nullptr)) < 0)
+    throw input_error(path + ": cannot read stream information (" + av_error(err) + ")");
+  const AVCodec* codec = nullptr;
+  const int stream = av_find_best_stream(fmt.get(), AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
+  if (stream < 0 || !codec) throw input_error(path + ": contains no decodable audio stream");
+  AVStream* st = fmt->streams[stream];
+  std::unique_ptr<AVCodecContext, CodecCloser> dec(avcodec_alloc_context3(codec));
+  if (!dec) throw std::bad_alloc();
+  avcodec_parameters_to_context(dec.get(), st->codecpar);
+  if ((err = avcodec_open2(dec.get(), codec, nullptr)) < 0)
+    throw input_error(path + ": cannot open the " + codec->name + " decoder (" + av_error(err) + ")");
+  if (dec->sample_rate <= 0 || dec->ch_layout.nb_channels <= 0)
+    throw input_error(path + ": audio stream has no sample rate or channels");
+
+  Audio out;
+  out.sample_rate = sample_rate > 0 ? sample_rate : dec->sample_rate;
+  out.channels = channels > 0 ? channels : std::min(2, dec->ch_layout.nb_channels);
+  AVChannelLayout out_layout;
+  av_channel_layout_default(&out_layout, out.channels);
+  AVChannelLayout in_layout;
+  if (dec->ch_layout.order == AV_CHANNEL_ORDER_UNSPEC)
+    av_channel_layout_default(&in_layout, dec->ch_layout.nb_channels);
+  else
+    av_channel_layout_copy(&in_layout, &dec->ch_layout);
+  SwrContext* swr_raw = nullptr;
+  err = swr_alloc_set_opts2(&swr_raw, &out_layout, AV_SAMPLE_FMT_FLT, out.sample_rate, &in_layout, dec->sample_fmt,
+                            dec->sample_rate, 0, nullptr);
+  av_channel_layout_uninit(&in_layout);
+  std::unique_ptr<SwrContext, SwrCloser> swr(swr_raw);
+  if (err < 0 || swr_init(swr.get()) < 0) throw input_error(path + ": cannot convert this audio format");
+
+  std::unique_ptr<AVFrame, FrameCloser> frame(av_frame_alloc());
+  std::unique_ptr<AVPacket, PacketCloser> pkt(av_packet_alloc());
+  double decoded_seconds = 0;
+  bool broken = false;
+  auto convert = [&](const AVFrame* f) {
+    const int in_n = f ? f->nb_samples : 0;
+    const int max_out = swr_get_out_samples(swr.get(), in_n);
+    if (max_out <= 0) return;
+    const size_t old = out.samples.size();
+    out.samples.resize(old + static_cast<size_t>(max_out) * out.channels);
+    uint8_t* dst = reinterpret_cast<uint8_t*>(out.samples.data() + old);
+    const int got = swr_convert(swr.get(), &dst, max_out, f ? const_cast<const uint8_t**>(f->extended_data) : nullptr, in_n);
+    out.samples.resize(old + static_cast<size_t>(std::max(got, 0)) * out.channels);
+  };
+  auto drain = [&]() {
+    while (true) {
+      int r = avcodec_receive_frame(dec.get(), frame.get());
+      if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return true;
+      if (r < 0) return false;
+      convert(frame.get());
+      decoded_seconds += double(frame->nb_samples) / dec->sample_rate;
+      av_frame_unref(frame.get());
+    }
+  };
+  while (true) {
+    err = av_read_frame(fmt.get(), pkt.get());
+    if (err == AVERROR_EOF) break;
+    if (err < 0) {
+      out.warnings.push_back(path + ": reading stopped at " + std::to_string(decoded_seconds) + " s (" + av_error(err) +
+                             "); using the audio decoded so far");
+      broken = true;
+      break;
+    }
+    if (pkt->stream_index == stream) {
+      int s = avcodec_send_packet(dec.get(), pkt.get());
+      if (s < 0 && s != AVERROR(EAGAIN)) {
+        if (!broken)
+          out.warnings.push_back(path + ": corrupt data at " + std::to_string(decoded_seconds) + " s (" + av_error(s) +
+                                 "); skipped");
+        broken = true;
+      }
+      if (!drain()) {
+        out.warnings.push_back(path + ": decoding failed at " + std::to_string(decoded_seconds) + " s");
+        broken = true;
+      }
+    }
+    av_packet_unref(pkt.get());
+  }
+  avcodec_send_packet(dec.get(), nullptr);
+  drain();
+  convert(nullptr);  // flush the resampler
+  for (float& v : out.samples)
+    if (!std::isfinite(v)) v = 0.0f;
+  if (out.samples.empty())
+    throw input_error(path + ": no audio could be decoded" + (broken ? " (the stream is corrupt from the start)" : ""));
+  return out;
+}
+
+void write_wav(const std::string& path, const std::vector<float>& x, int sample_rate, int channels) {
+  AtomicFile file(path);
+  FILE* f = file.stream();
+  auto u32 = [&](uint32_t v) { std::fwrite(&v, 4, 1, f); };
+  auto u16 = [&](uint16_t v) { std::fwrite(&v, 2, 1, f); };
+  const uint32_t data_bytes = static_cast<uint32_t>(x.size() * 2);
+  std::fwrite("RIFF", 1, 4, f);
+  u32(36 + data_bytes);
+  std::fwrite("WAVEfmt ", 1, 8, f);
+  u32(16);
+  u16(1);
+  u16(static_cast<uint16_t>(channels));
+  u32(static_cast<uint32_t>(sample_rate));
+  u32(static_cast<uint32_t>(sample_rate * channels * 2));
+  u16(static_cast<uint16_t>(channels * 2));
+  u16(16);
+  std::fwrite("data", 1, 4, f);
+  u32(data_bytes);
+  std::vector<int16_t> pcm(x.size());
+  for (size_t i = 0; i < x.size(); ++i) pcm[i] = static_cast<int16_t>(std::lround(std::clamp(x[i], -1.0f, 1.0f) * 32767.0f));
+  std::fwrite(pcm.data(), 2, pcm.size(), f);
+  file.commit();
+}
+
+}  // namespace dg

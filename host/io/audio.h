@@ -1,0 +1,25 @@
+// Audio decoding through FFmpeg's libraries: any container and codec they read, any rate and
+// channel count, resampled (libswresample) to float PCM at the requested rate.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace dg {
+
+struct Audio {
+  std::vector<float> samples;  // interleaved, `channels` per frame
+  int sample_rate = 0;
+  int channels = 0;
+  std::vector<std::string> warnings;  // e.g. where a corrupt stream stopped decoding
+  double duration() const { return sample_rate ? double(samples.size()) / channels / sample_rate : 0.0; }
+};
+
+// channels = 1 downmixes to mono; channels = 0 keeps the source layout (at most 2: stereo).
+// sample_rate = 0 keeps the source rate. Throws dg::Error(Input) naming the file and, for a
+// stream that breaks before anything decodes, the time.
+Audio decode_audio(const std::string& path, int sample_rate, int channels);
+
+// Writes 16-bit PCM WAV (used for the demo song and tests). Throws dg::Error(Output).
+void write_wav(const std::string& path, const std::vector<float>& interleaved, int sample_rate, int channels);
+
+}  // namespace dg

@@ -1,0 +1,176 @@
+#include "host/motion/motion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "compute/error.h"
+#include "host/util/signal.h"
+
+namespace dg {
+
+void MotionParams::describe(ParamTable& t) {
+  t.add("fps", "Hz", 5.0, 240.0, &fps, "frame rate every clip is resampled to");
+  t.add("hand-smooth", "s", 0.0, 1.0, &hand_smooth, "Gaussian smoothing of the hand speeds");
+  t.add("keyframe-radius", "s", 0.02, 2.0, &keyframe_radius, "a keyframe is the slowest frame within this radius");
+  t.add("sigma1", "s", 0.01, 2.0, &sigma1, "Eq. 1 time tolerance around keyframes");
+  t.add("sigma2", "s", 0.01, 5.0, &sigma2, "Eq. 2 spread of the inter-keyframe maximum speed");
+}
+
+uint64_t fnv1a(const void* data, size_t n, uint64_t h) {
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+uint64_t hash_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw input_error(path + ": cannot open");
+  std::vector<char> buf(1 << 16);
+  uint64_t h = 1469598103934665603ull;
+  while (in) {
+    in.read(buf.data(), buf.size());
+    h = fnv1a(buf.data(), static_cast<size_t>(in.gcount()), h);
+  }
+  return h;
+}
+
+std::vector<std::string> find_bvh_files(const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> out;
+  for (auto& in : inputs) {
+    std::error_code ec;
+    if (!fs::exists(in, ec)) throw input_error(in + ": no such file or folder");
+    if (fs::is_directory(in, ec)) {
+      std::vector<std::string> found;
+      for (auto it = fs::recursive_directory_iterator(in, fs::directory_options::skip_permission_denied, ec);
+           it != fs::recursive_directory_iterator(); it.increment(ec)) {
+        if (ec) break;
+        std::string ext = it->path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+        if (it->is_regular_file(ec) && ext == ".bvh") found.push_back(it->path().string());
+      }
+      if (found.empty()) throw input_error(in + ": the folder holds no .bvh files");
+      std::sort(found.begin(), found.end());
+      out.insert(out.end(), found.begin(), found.end());
+    } else {
+      out.push_back(in);
+    }
+  }
+  if (out.empty()) throw input_error("no BVH input given");
+  return out;
+}
+
+void compute_motion_features(MotionClip& c, const MotionParams& p) {
+  const size_t n = c.poses.size();
+  const int radius = std::max(1, static_cast<int>(std::lround(p.keyframe_radius * c.fps)));
+  const double s1 = p.sigma1 * c.fps, s2 = p.sigma2 * c.fps;
+  c.mc_stop.assign(n, 0.0);
+  c.mc_intensity.assign(n, 0.0);
+  for (int h = 0; h < 2; ++h) {
+    const int wrist = h == 0 ? kLWrist : kRWrist;
+    // Hand position in the body-centre frame and its speed (Sec. II-A).
+    std::vector<double> speed(n, 0.0);
+    for (size_t f = 0; f < n; ++f) {
+      const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+      if (a == b) continue;
+      const glm::dvec3 pa = glm::transpose(c.frames[a].R) * (c.poses[a][wrist] - c.frames[a].t);
+      const glm::dvec3 pb = glm::transpose(c.frames[b].R) * (c.poses[b][wrist] - c.frames[b].t);
+      speed[f] = glm::length(pb - pa) * c.fps / double(b - a);
+    }
+    gaussian_smooth(speed, p.hand_smooth * c.fps);
+    c.hand_speed[h] = speed;
+    // Keyframes: the slowest frame within +-radius, and not on a plateau.
+    auto& kf = c.keyframes[h];
+    kf.clear();
+    for (int f = 0; f < static_cast<int>(n); ++f) {
+      bool is_min = true, strict = false;
+      for (int u = std::max(0, f - radius); u <= std::min<int>(n - 1, f + radius) && is_min; ++u) {
+        if (u == f) continue;
+        if (speed[u] < speed[f] || (speed[u] == speed[f] && u < f)) is_min = false;
+        if (speed[u] > speed[f]) strict = true;
+      }
+      if (is_min && strict) kf.push_back(f);
+    }
+    // Eq. 1 and Eq. 2.
+    for (size_t f = 0; f < n; ++f) {
+      double stop = 0, inten = 0;
+      for (size_t j = 0; j < kf.size(); ++j) {
+        const double d = double(f) - kf[j];
+        if (std::abs(d) < 5 * s1) stop += std::exp(-d * d / (s1 * s1));
+        if (j + 1 < kf.size()) {
+          const double fc = 0.5 * (kf[j] + kf[j + 1]);
+          const double e = double(f) - fc;
+          if (std::abs(e) < 5 * s2) {
+            const double vmax = *std::max_element(speed.begin() + kf[j], speed.begin() + kf[j + 1] + 1);
+            inten += vmax * std::exp(-e * e / (s2 * s2));
+          }
+        }
+      }
+      c.mc_stop[f] += stop;
+      c.mc_intensity[f] += inten;
+    }
+  }
+}
+
+MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& p) {
+  MotionClip c;
+  c.name = name;
+  c.path = bvh.path;
+  c.content_hash = hash;
+  c.mapping = map_skeleton(bvh, p.mapping, p.units);
+  c.source_fps = bvh.fps();
+  c.fps = p.fps;
+  c.warnings = bvh.warnings;
+  // Model joint positions at the source rate.
+  std::vector<Pose> src(bvh.frames);
+  std::vector<glm::dmat4> world;
+  for (int64_t f = 0; f < bvh.frames; ++f) {
+    forward_kinematics(bvh, f, world);
+    for (int k = 0; k < kModelJoints; ++k) src[f][k] = to_world(c.mapping, glm::dvec3(world[c.mapping.joint[k]][3]));
+  }
+  // Resample to p.fps by linear interpolation of positions.
+  const double duration = (bvh.frames - 1) * bvh.frame_time;
+  const size_t n = static_cast<size_t>(std::floor(duration * p.fps + 0.05)) + 1;  // 0.05: "0.03333 s" frame times are 30 fps
+  c.poses.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double s = std::min<double>(i / p.fps / bvh.frame_time, bvh.frames - 1);
+    const size_t a = static_cast<size_t>(s);
+    const size_t b = std::min<size_t>(a + 1, bvh.frames - 1);
+    const double w = s - a;
+    for (int k = 0; k < kModelJoints; ++k) c.poses[i][k] = src[a][k] * (1 - w) + src[b][k] * w;
+  }
+  // Body frames, link directions and lengths.
+  c.frames.resize(n);
+  c.links.resize(n);
+  std::array<std::vector<double>, kLinks> len;
+  for (size_t i = 0; i < n; ++i) {
+    c.frames[i] = body_frame(c.poses[i].data());
+    const glm::dmat3 Rt = glm::transpose(c.frames[i].R);
+    for (int l = 0; l < kLinks; ++l) {
+      const glm::dvec3 d = c.poses[i][kModelLinks[l].to] - c.poses[i][kModelLinks[l].from];
+      const double L = glm::length(d);
+      len[l].push_back(L);
+      c.links[i][l] = L > 1e-9 ? Rt * (d / L) : glm::dvec3(0, 0, 1);
+    }
+  }
+  for (int l = 0; l < kLinks; ++l) {
+    auto v = len[l];
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    c.lengths[l] = v[v.size() / 2];
+  }
+  bvh.motion.clear();
+  bvh.motion.shrink_to_fit();
+  c.skeleton = std::move(bvh);
+  compute_motion_features(c, p);
+  return c;
+}
+
+MotionClip load_motion_clip(const std::string& path, const MotionParams& p) {
+  BvhClip bvh = read_bvh(path);
+  if (bvh.frames < 2) throw input_error(path + ": a clip needs at least two frames");
+  return make_motion_clip(std::move(bvh), std::filesystem::path(path).filename().string(), hash_file(path), p);
+}
+
+}  // namespace dg

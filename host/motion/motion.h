@@ -1,0 +1,61 @@
+// Motion analysis (paper Sec. II): clips resampled to one frame rate, the body model per frame,
+// hand speeds in the body-centre frame, keyframes at their local minima, MC_stop (Eq. 1) and
+// MC_intensity (Eq. 2).
+#pragma once
+#include <array>
+#include <glm/glm.hpp>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "host/io/bvh.h"
+#include "host/motion/body_model.h"
+#include "host/util/params.h"
+
+namespace dg {
+
+struct MotionParams {
+  double fps = 30;               // frame rate every clip is resampled to
+  double hand_smooth = 0.05;     // s: Gaussian smoothing of the hand speeds
+  double keyframe_radius = 0.1;  // s: a keyframe is the slowest frame within this radius
+  double sigma1 = 0.1;           // s: Eq. 1 time tolerance around keyframes
+  double sigma2 = 0.5;           // s: Eq. 2 spread of the inter-keyframe maximum speed
+  std::string units;             // "" = detect
+  std::map<std::string, std::string> mapping;  // user overrides
+  void describe(ParamTable& t);
+};
+
+using Pose = std::array<glm::dvec3, kModelJoints>;  // world positions, metres, Y up
+
+struct MotionClip {
+  std::string name;   // file name without folder
+  std::string path;
+  uint64_t content_hash = 0;  // FNV-1a of the file bytes
+  BvhClip skeleton;   // hierarchy of the source file (motion cleared)
+  SkeletonMapping mapping;
+  double source_fps = 0;
+  double fps = 30;
+  std::vector<Pose> poses;                  // resampled
+  std::vector<BodyFrame> frames;            // body-centre frame per pose
+  std::vector<std::array<glm::dvec3, kLinks>> links;  // link directions in the body frame
+  std::array<double, kLinks> lengths{};     // median link lengths, metres
+  std::array<std::vector<double>, 2> hand_speed;      // m/s, smoothed; 0 = left, 1 = right
+  std::array<std::vector<int>, 2> keyframes;          // frame indices
+  std::vector<double> mc_stop, mc_intensity;          // Eq. 1 and 2 per frame
+  std::vector<std::string> warnings;
+  size_t size() const { return poses.size(); }
+  double duration() const { return poses.empty() ? 0 : (poses.size() - 1) / fps; }
+};
+
+MotionClip load_motion_clip(const std::string& path, const MotionParams& params);
+// From an already parsed BVH (demo library, tests).
+MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& params);
+// Recomputes hand speeds, keyframes and the two features from clip.poses.
+void compute_motion_features(MotionClip& clip, const MotionParams& params);
+
+// Every .bvh file under the given files and folders (folders recursively, sorted by path).
+std::vector<std::string> find_bvh_files(const std::vector<std::string>& inputs);
+uint64_t hash_file(const std::string& path);  // throws dg::Error(Input)
+uint64_t fnv1a(const void* data, size_t n, uint64_t h = 1469598103934665603ull);
+
+}  // namespace dg

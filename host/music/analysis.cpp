@@ -1,0 +1,367 @@
+#include "host/music/analysis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "compute/error.h"
+#include "host/io/audio.h"
+#include "host/util/signal.h"
+
+namespace dg {
+
+void MusicParams::describe(ParamTable& t) {
+  t.add("sample-rate", "Hz", 8000, 48000, &sample_rate, "analysis sample rate");
+  t.add("nfft", "samples", 256, 8192, &nfft, "STFT window length (power of two)");
+  t.add("hop", "samples", 32, 2048, &hop, "STFT hop");
+  t.add("tempo-min", "BPM", 30.0, 300.0, &tempo_min, "slowest tempo considered");
+  t.add("tempo-max", "BPM", 30.0, 400.0, &tempo_max, "fastest tempo considered");
+  t.add("tempo-prior", "BPM", 30.0, 300.0, &tempo_prior, "centre of the tempo prior that resolves octave errors");
+  t.add("tempo-prior-width", "octaves", 0.1, 5.0, &tempo_prior_width, "width of the tempo prior");
+  t.add("tempo-window", "s", 2.0, 60.0, &tempo_window, "window of the local tempo estimate");
+  t.add("tightness", "", 1.0, 10000.0, &tightness, "how strongly beat intervals keep to the local period");
+  t.add("chord-max-hz", "Hz", 100.0, 2000.0, &chord_max_hz, "upper edge of the chord-change band (Eq. 5-6)");
+  t.add("melody-min-hz", "Hz", 50.0, 4000.0, &melody_min_hz, "lower edge of the melody band (Eq. 7)");
+  t.add("melody-max-hz", "Hz", 100.0, 8000.0, &melody_max_hz, "upper edge of the melody band (Eq. 7)");
+  t.add("intensity-smooth", "s", 0.0, 10.0, &intensity_smooth, "Gaussian smoothing of ASC_intensity");
+  t.add("beat-floor", "", 0.0, 1.0, &beat_floor, "ASC_beat of a beat without chord change");
+  t.add("min-duration", "s", 0.5, 60.0, &min_duration, "shortest song analysed");
+}
+
+namespace {
+
+// Time of onset frame t. A sound starting at time c raises the log power of the frames whose
+// window has just taken it in: Eq. 3's increase peaks about a quarter window after the window
+// start reaches c. kOnsetLag is that lag, measured on click tracks (tests/music_test.cpp).
+double onset_frame_time(double t, const MusicParams& p) {
+  const double lag = 0.73 * p.nfft;  // samples from window start to the detected onset
+  return (t * p.hop + lag) / p.sample_rate;
+}
+
+std::vector<double> autocorrelation(const std::vector<float>& x, size_t begin, size_t end, int max_lag) {
+  std::vector<double> r(max_lag + 1, 0.0);
+  for (int L = 0; L <= max_lag; ++L) {
+    double s = 0;
+    for (size_t t = begin + L; t < end; ++t) s += double(x[t]) * x[t - L];
+    r[L] = s / std::max<double>(1, end - begin - L);
+  }
+  return r;
+}
+
+double parabolic_peak(const std::vector<double>& v, int i) {
+  if (i <= 0 || i + 1 >= static_cast<int>(v.size())) return i;
+  const double a = v[i - 1], b = v[i], c = v[i + 1];
+  const double den = a - 2 * b + c;
+  if (den >= 0) return i;
+  return i + std::clamp(0.5 * (a - c) / den, -0.5, 0.5);
+}
+
+// Best beat period (in frames) over [lo, hi] by the autocorrelation with its harmonics, weighted
+// by a log-normal prior around `prior` frames.
+double pick_period(const std::vector<double>& r, double lo, double hi, double prior, double width_octaves) {
+  std::vector<double> score(r.size(), -1e300);
+  int best = -1;
+  for (int L = std::max(2, int(std::floor(lo))); L <= int(std::ceil(hi)) && L < int(r.size()); ++L) {
+    double s = r[L];
+    if (2 * L < int(r.size())) s += 0.5 * r[2 * L];
+    if (3 * L < int(r.size())) s += 0.25 * r[3 * L];
+    if (L % 2 == 0) s += 0.25 * r[L / 2];
+    const double oct = std::log2(L / prior) / width_octaves;
+    score[L] = s * std::exp(-0.5 * oct * oct);
+    if (best < 0 || score[L] > score[best]) best = L;
+  }
+  if (best < 0) return prior;
+  return parabolic_peak(score, best);
+}
+
+}  // namespace
+
+MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
+                            const std::string& name) {
+  MusicFeatures mf;
+  mf.duration = double(input.size()) / p.sample_rate;
+  if (p.tempo_min >= p.tempo_max) throw usage_error("--tempo-min must be below --tempo-max");
+  if (p.melody_min_hz >= p.melody_max_hz) throw usage_error("--melody-min-hz must be below --melody-max-hz");
+  if ((p.nfft & (p.nfft - 1)) != 0) throw usage_error("--nfft must be a power of two");
+  if (mf.duration < p.min_duration)
+    throw input_error(name + ": too short to analyse (" + std::to_string(mf.duration) + " s; at least " +
+                      std::to_string(p.min_duration) + " s needed)");
+  mf.frame_rate = double(p.sample_rate) / p.hop;
+  mf.frame_time0 = onset_frame_time(0, p);
+
+  // Normalise the level so that the log compression below does not depend on it.
+  double peak = 0, energy = 0;
+  for (float v : input) {
+    peak = std::max(peak, double(std::abs(v)));
+    energy += double(v) * v;
+  }
+  const double rms = std::sqrt(energy / std::max<size_t>(1, input.size()));
+  if (rms < 1e-4) {
+    mf.silent = true;
+    mf.warnings.push_back(name + ": the song is silent (RMS " + std::to_string(20 * std::log10(rms + 1e-12)) +
+                          " dBFS): no beats");
+  }
+  std::vector<float> x(input);
+  if (peak > 0)
+    for (float& v : x) v = static_cast<float>(v / peak);
+
+  // Power spectrogram and onset components on the backend.
+  const int64_t T = compute::spectrogram_frames(x.size(), p.nfft, p.hop);
+  const int F = p.nfft / 2 + 1;
+  std::vector<float> power(T * F);
+  {
+    compute::SpectrogramInput in{x, p.nfft, p.hop, T};
+    compute::SpectrogramOutput out{power};
+    backend.spectrogram(in, out);
+  }
+  // Onsets on log-compressed power: Eq. 3's comparisons are unchanged (log is monotonic), and
+  // the increases no longer depend on the loudness of the instrument that makes them.
+  std::vector<float> logp(power.size());
+  for (size_t i = 0; i < power.size(); ++i) logp[i] = std::log1p(power[i]);
+  mf.onset.assign(T, 0.0f);
+  {
+    compute::OnsetInput in{logp, T, F};
+    compute::OnsetOutput out{{}, mf.onset};
+    backend.onset(in, out);
+  }
+
+  // Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
+  const double bin_hz = double(p.sample_rate) / p.nfft;
+  const int mel_lo = std::max(1, int(std::ceil(p.melody_min_hz / bin_hz)));
+  const int mel_hi = std::min(F - 2, int(std::floor(p.melody_max_hz / bin_hz)));
+  mf.intensity.assign(T, 0.0f);
+  for (int64_t t = 0; t < T; ++t) {
+    const float* row = power.data() + t * F;
+    double s = 0;
+    for (int k = mel_lo; k <= mel_hi; ++k)
+      if (row[k] > row[k - 1] && row[k] >= row[k + 1]) s += row[k];
+    mf.intensity[t] = static_cast<float>(10.0 * std::log10(s + 1e-6));
+  }
+  {
+    const float top = *std::max_element(mf.intensity.begin(), mf.intensity.end());
+    for (float& v : mf.intensity) v = std::max(v, top - 80.0f);
+    gaussian_smooth(mf.intensity, p.intensity_smooth * mf.frame_rate);
+  }
+  if (mf.silent) return mf;
+
+  // Novelty: D(t) minus its local mean, half-wave rectified, unit standard deviation.
+  std::vector<float> nov = mf.onset;
+  gaussian_smooth(nov, 0.01 * mf.frame_rate);
+  {
+    std::vector<float> local = nov;
+    moving_average(local, static_cast<int>(0.25 * mf.frame_rate));
+    for (int64_t t = 0; t < T; ++t) nov[t] = std::max(0.0f, nov[t] - local[t]);
+    double m = 0, s2 = 0;
+    for (float v : nov) m += v;
+    m /= std::max<int64_t>(1, T);
+    for (float v : nov) s2 += (v - m) * (v - m);
+    const double sd = std::sqrt(s2 / std::max<int64_t>(1, T));
+    if (sd > 0)
+      for (float& v : nov) v = static_cast<float>(v / sd);
+  }
+
+  // Beat interval from the autocorrelation of the novelty (Sec. III-A, Assumption 2).
+  const double lo = 60.0 / p.tempo_max * mf.frame_rate, hi = 60.0 / p.tempo_min * mf.frame_rate;
+  const double prior = 60.0 / p.tempo_prior * mf.frame_rate;
+  const int max_lag = static_cast<int>(std::min<double>(3 * hi + 2, T - 1));
+  auto r = autocorrelation(nov, 0, T, max_lag);
+  const double period = pick_period(r, lo, hi, prior, p.tempo_prior_width);
+  mf.tempo_bpm = 60.0 * mf.frame_rate / period;
+
+  // Local period over sliding windows, searched near the global one (tempo drift and changes).
+  std::vector<double> local_period(T, period);
+  {
+    const int win = static_cast<int>(p.tempo_window * mf.frame_rate);
+    const int step = static_cast<int>(mf.frame_rate);
+    if (win < T) {
+      std::vector<std::pair<double, double>> knots;  // (centre frame, period)
+      for (int64_t s = 0; s + win <= T; s += step) {
+        auto lr = autocorrelation(nov, s, s + win, static_cast<int>(std::min<double>(3 * period * 1.3 + 2, win - 1)));
+        knots.push_back({s + win / 2.0, pick_period(lr, period * 0.8, period * 1.25, period, 0.1)});
+      }
+      // Median of three against single-window outliers.
+      std::vector<std::pair<double, double>> med = knots;
+      for (size_t i = 1; i + 1 < knots.size(); ++i) {
+        double a[3] = {knots[i - 1].second, knots[i].second, knots[i + 1].second};
+        std::sort(a, a + 3);
+        med[i].second = a[1];
+      }
+      for (int64_t t = 0; t < T; ++t) {
+        if (med.empty()) break;
+        if (t <= med.front().first) local_period[t] = med.front().second;
+        else if (t >= med.back().first) local_period[t] = med.back().second;
+        else {
+          size_t j = static_cast<size_t>((t - med.front().first) / step);
+          j = std::min(j, med.size() - 2);
+          while (j + 1 < med.size() && med[j + 1].first < t) ++j;
+          const double w = (t - med[j].first) / (med[j + 1].first - med[j].first);
+          local_period[t] = med[j].second * (1 - w) + med[j + 1].second * w;
+        }
+      }
+    }
+  }
+
+  // Beat phase and refinement: each beat sits at a local maximum of the novelty near where the
+  // previous beat and the local period predict it, chosen jointly over the song by dynamic
+  // programming (the pulse-train cross-correlation of the paper, made to follow tempo drift).
+  std::vector<double> score(T), best(T);
+  std::vector<int64_t> back(T, -1);
+  for (int64_t t = 0; t < T; ++t) {
+    const double P = local_period[t];
+    const int64_t from = t - static_cast<int64_t>(std::round(2.0 * P));
+    const int64_t to = t - static_cast<int64_t>(std::round(0.5 * P));
+    double bv = 0;
+    int64_t bi = -1;
+    for (int64_t u = std::max<int64_t>(0, from); u <= to; ++u) {
+      const double lr = std::log((t - u) / P);
+      const double v = score[u] - p.tightness * lr * lr;
+      if (bi < 0 || v > bv) {
+        bv = v;
+        bi = u;
+      }
+    }
+    score[t] = nov[t] + (bi >= 0 && bv > 0 ? bv : 0);
+    back[t] = (bi >= 0 && bv > 0) ? bi : -1;
+  }
+  // The last beat: the best-scoring local maximum within the last period.
+  int64_t end = -1;
+  {
+    const int64_t from = std::max<int64_t>(1, T - 1 - static_cast<int64_t>(std::round(local_period[T - 1])));
+    for (int64_t t = from; t < T - 1; ++t)
+      if (score[t] >= score[t - 1] && score[t] >= score[t + 1] && (end < 0 || score[t] > score[end])) end = t;
+    if (end < 0) end = T - 1;
+  }
+  std::vector<int64_t> beat_frames;
+  for (int64_t t = end; t >= 0; t = back[t]) beat_frames.push_back(t);
+  std::reverse(beat_frames.begin(), beat_frames.end());
+  // Trim beats in leading and trailing silence: beats whose novelty neighbourhood is far below
+  // the typical beat's.
+  if (!beat_frames.empty()) {
+    auto strength = [&](int64_t f) {
+      float m = 0;
+      for (int64_t u = std::max<int64_t>(0, f - 3); u <= std::min<int64_t>(T - 1, f + 3); ++u) m = std::max(m, nov[u]);
+      return m;
+    };
+    std::vector<float> s;
+    for (auto f : beat_frames) s.push_back(strength(f));
+    std::vector<float> sorted = s;
+    std::sort(sorted.begin(), sorted.end());
+    const float thr = 0.1f * sorted[sorted.size() / 2];
+    size_t a = 0, b = beat_frames.size();
+    while (a < b && s[a] < thr) ++a;
+    while (b > a && s[b - 1] < thr) --b;
+    beat_frames = std::vector<int64_t>(beat_frames.begin() + a, beat_frames.begin() + b);
+  }
+  std::vector<double> novd(nov.begin(), nov.end());
+  for (auto f : beat_frames) {
+    const double ft = parabolic_peak(novd, static_cast<int>(f));
+    const double t = onset_frame_time(ft, p);
+    if (t >= 0 && t <= mf.duration) mf.beats.push_back(t);
+  }
+  if (mf.beats.size() < 2) {
+    mf.warnings.push_back(name + ": no steady beat found");
+    return mf;
+  }
+
+  // Chord change at each beat (Eq. 5-6): histogram of spectral peaks below chord-max-hz over each
+  // inter-beat strip, its peaks P_peak, and the summed positive change P_diff.
+  const int chord_hi = std::min(F - 2, int(std::floor(p.chord_max_hz / bin_hz)));
+  auto frame_of = [&](double time) {
+    return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
+  };
+  std::vector<std::vector<double>> ppeak(mf.beats.size(), std::vector<double>(chord_hi + 1, 0.0));
+  for (size_t b = 0; b < mf.beats.size(); ++b) {
+    const int64_t f0 = frame_of(mf.beats[b]);
+    const int64_t f1 = b + 1 < mf.beats.size() ? frame_of(mf.beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(mf.beats[b - 1])));
+    std::vector<double> hist(chord_hi + 2, 0.0);
+    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t) {
+      const float* row = power.data() + t * F;
+      for (int k = 1; k <= chord_hi; ++k)
+        if (row[k] > row[k - 1] && row[k] >= row[k + 1]) hist[k] += row[k];
+    }
+    const double total = std::accumulate(hist.begin(), hist.end(), 0.0);
+    if (total <= 0) continue;
+    for (int k = 1; k <= chord_hi; ++k)
+      if (hist[k] >= hist[k - 1] && hist[k] >= hist[k + 1]) ppeak[b][k] = hist[k] / total;
+  }
+  mf.chord_change.assign(mf.beats.size(), 0.0);
+  for (size_t b = 1; b < mf.beats.size(); ++b) {
+    double s = 0;
+    for (int k = 0; k <= chord_hi; ++k) s += std::max(0.0, ppeak[b][k] - ppeak[b - 1][k]);
+    mf.chord_change[b] = s;
+  }
+  if (mf.beats.size() > 1) mf.chord_change[0] = mf.chord_change[1];
+
+  // Bar structure (Assumption 3): the meter and phase whose beats carry the most chord change.
+  {
+    const size_t n = mf.beats.size();
+    double mean = 0, var = 0;
+    for (double v : mf.chord_change) mean += v;
+    mean /= n;
+    for (double v : mf.chord_change) var += (v - mean) * (v - mean);
+    const double sd = std::sqrt(var / n) + 1e-12;
+    double best_score = -1e300;
+    int best_m = 4, best_phase = 0;
+    for (int m : {4, 3}) {
+      for (int ph = 0; ph < m; ++ph) {
+        double a = 0, c = 0;
+        int na = 0, nc = 0;
+        for (size_t i = 1; i < n; ++i) {
+          if (static_cast<int>(i % m) == ph) a += mf.chord_change[i], ++na;
+          else c += mf.chord_change[i], ++nc;
+        }
+        if (!na || !nc) continue;
+        // Standardised contrast, scaled by sqrt(bars) so the two meters compare fairly.
+        const double sc = (a / na - c / nc) / sd * std::sqrt(double(na));
+        if (sc > best_score + 1e-9) {
+          best_score = sc;
+          best_m = m;
+          best_phase = ph;
+        }
+      }
+    }
+    mf.meter = best_m;
+    mf.beat_in_bar.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      mf.beat_in_bar[i] = static_cast<int>(((static_cast<int>(i) - best_phase) % best_m + best_m) % best_m) + 1;
+      if (mf.beat_in_bar[i] == 1) mf.downbeats.push_back(mf.beats[i]);
+    }
+    mf.asc_beat.resize(n);
+    const double m = mean > 0 ? mean : 1;
+    for (size_t i = 0; i < n; ++i)
+      mf.asc_beat[i] = std::min(4.0, p.beat_floor + (1 - p.beat_floor) * mf.chord_change[i] / m);
+  }
+  return mf;
+}
+
+MusicFeatures analyze_music_file(const std::string& path, const MusicParams& params, compute::Backend& backend) {
+  Audio a = decode_audio(path, params.sample_rate, 1);
+  MusicFeatures mf = analyze_music(a.samples, params, backend, path);
+  mf.warnings.insert(mf.warnings.begin(), a.warnings.begin(), a.warnings.end());
+  return mf;
+}
+
+std::vector<float> MusicFeatures::beat_on_grid(double fps, size_t frames) const {
+  std::vector<float> g(frames, 0.0f);
+  for (size_t i = 0; i < beats.size(); ++i) {
+    const long f = std::lround(beats[i] * fps);
+    if (f >= 0 && static_cast<size_t>(f) < frames) g[f] += static_cast<float>(asc_beat.empty() ? 1.0 : asc_beat[i]);
+  }
+  return g;
+}
+
+std::vector<float> MusicFeatures::intensity_on_grid(double fps, size_t frames) const {
+  std::vector<float> g(frames, 0.0f);
+  if (intensity.empty()) return g;
+  for (size_t i = 0; i < frames; ++i) {
+    const double t = (i / fps - frame_time0) * frame_rate;
+    const double c = std::clamp(t, 0.0, double(intensity.size() - 1));
+    const size_t a = static_cast<size_t>(c);
+    const size_t b = std::min(a + 1, intensity.size() - 1);
+    const double w = c - a;
+    g[i] = static_cast<float>(intensity[a] * (1 - w) + intensity[b] * w);
+  }
+  return g;
+}
+
+}  // namespace dg

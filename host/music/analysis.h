@@ -1,0 +1,60 @@
+// Music analysis (paper Sec. III): power spectrogram and onset components on the compute
+// backend, then beats (autocorrelation tempo, pulse-train phase, local refinement), chord
+// change at beats and the bar structure (ASC_beat), and melody intensity (ASC_intensity).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "compute/backend.h"
+#include "host/util/params.h"
+
+namespace dg {
+
+struct MusicParams {
+  int sample_rate = 22050;      // analysis rate
+  int nfft = 2048;              // STFT window
+  int hop = 128;                // STFT hop
+  double tempo_min = 55;        // BPM
+  double tempo_max = 215;       // BPM
+  double tempo_prior = 115;     // BPM: centre of the log-normal tempo prior (octave errors)
+  double tempo_prior_width = 0.9;  // octaves
+  double tempo_window = 8;      // s: window of the local tempo estimate (tempo changes)
+  double tightness = 100;       // how strongly beat intervals stay near the local period
+  double chord_max_hz = 500;    // Eq. 5-6 band upper edge
+  double melody_min_hz = 250;   // Eq. 7 band
+  double melody_max_hz = 1000;
+  double intensity_smooth = 0.5;  // s
+  double beat_floor = 0.5;      // ASC_beat at a beat without chord change (mean over beats is 1)
+  double min_duration = 2;      // s: shorter songs are refused
+  void describe(ParamTable& t);
+};
+
+struct MusicFeatures {
+  double duration = 0;
+  double tempo_bpm = 0;
+  int meter = 4;
+  std::vector<double> beats;         // s
+  std::vector<int> beat_in_bar;      // 1 = downbeat
+  std::vector<double> downbeats;     // s
+  std::vector<double> chord_change;  // Eq. 6 sum of P_diff, per beat
+  std::vector<double> asc_beat;      // per beat, normalised (mean 1)
+  double frame_rate = 0;             // onset / intensity frames per second
+  double frame_time0 = 0;            // s: time of frame 0
+  std::vector<float> onset;          // D(t)
+  std::vector<float> intensity;      // ASC_intensity(t) (Eq. 7), log-compressed and smoothed
+  std::vector<std::string> warnings;
+  bool silent = false;
+  // On an output frame grid of `frames` frames at `fps`: ASC_beat at the nearest frame of each
+  // beat (0 elsewhere), and ASC_intensity interpolated.
+  std::vector<float> beat_on_grid(double fps, size_t frames) const;
+  std::vector<float> intensity_on_grid(double fps, size_t frames) const;
+};
+
+// `mono` at params.sample_rate. Throws dg::Error(Input) when the song is too short.
+MusicFeatures analyze_music(const std::vector<float>& mono, const MusicParams& params, compute::Backend& backend,
+                            const std::string& name);
+
+// Decodes (any FFmpeg format) and analyses.
+MusicFeatures analyze_music_file(const std::string& path, const MusicParams& params, compute::Backend& backend);
+
+}  // namespace dg

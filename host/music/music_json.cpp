@@ -1,0 +1,26 @@
+#include "host/music/music_json.h"
+
+#include <cmath>
+
+namespace dg {
+
+nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps) {
+  nlohmann::json j;
+  j["duration_s"] = mf.duration;
+  j["silent"] = mf.silent;
+  j["tempo_bpm"] = mf.tempo_bpm;
+  j["meter"] = mf.meter;
+  j["beats_s"] = mf.beats;
+  j["beat_in_bar"] = mf.beat_in_bar;
+  j["downbeats_s"] = mf.downbeats;
+  j["chord_change"] = mf.chord_change;
+  j["asc_beat_at_beats"] = mf.asc_beat;
+  const size_t frames = static_cast<size_t>(std::ceil(mf.duration * grid_fps));
+  j["grid"] = {{"fps", grid_fps}, {"frames", frames}, {"time_of_frame_i", "i / fps seconds"}};
+  j["asc_beat"] = mf.beat_on_grid(grid_fps, frames);
+  j["asc_intensity"] = mf.intensity_on_grid(grid_fps, frames);
+  j["warnings"] = mf.warnings;
+  return j;
+}
+
+}  // namespace dg
