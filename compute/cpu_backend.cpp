@@ -7,6 +7,7 @@
 #include <complex>
 #include <numbers>
 #include <unsupported/Eigen/FFT>
+#include <mutex>
 #include <vector>
 
 #include "compute/backend.h"
@@ -15,6 +16,8 @@
 namespace dg::compute {
 
 void Backend::record_timing(const std::string& kernel, double seconds) {
+  static std::mutex m;  // kernels may run on several threads at once (graph tiles)
+  std::lock_guard<std::mutex> lock(m);
   for (auto& t : timings_)
     if (t.kernel == kernel) {
       t.seconds = seconds;

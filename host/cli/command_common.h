@@ -27,3 +27,11 @@ namespace dg::cli {
 void add_motion_options(ArgParser& p, MotionParams& mp, ParamTable& table);
 void apply_motion_options(const ArgParser& p, MotionParams& mp);
 }  // namespace dg::cli
+
+#include <cstdio>
+#include "host/graph/motion_graph.h"
+namespace dg::cli {
+Progress stderr_progress(bool quiet);
+MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp);
+void print_graph_stats(const MotionGraph& g, FILE* out);
+}  // namespace dg::cli

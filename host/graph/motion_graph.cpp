@@ -1,0 +1,541 @@
+#include "host/graph/motion_graph.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "compute/error.h"
+#include "host/util/atomic_file.h"
+
+namespace dg {
+
+void GraphParams::describe(ParamTable& t) {
+  t.add("alpha", "s^2", 0.0, 10.0, &alpha, "weight of the link-velocity term of Eq. 9");
+  t.add("threshold", "", -100.0, 1000.0, &threshold, "Eq. 9 similarity a transition must reach (pose term <= 17)");
+  t.add("min-gap", "s", 0.0, 60.0, &min_gap, "pairs closer than this within one clip are not transitions");
+  t.add("max-out", "", 1, 64, &max_out, "transitions kept per source frame");
+  t.add("max-transition", "s", 0.05, 10.0, &max_transition, "longest transition motion");
+  t.add("min-transition", "s", 0.0, 5.0, &min_transition, "shortest transition motion");
+  t.add("omega-percentile", "%", 50.0, 100.0, &omega_percentile, "percentile of link angular speed taken as the maximum");
+  t.add("tile", "frames", 64, 8192, &tile, "similarity tile side");
+}
+
+void MotionLibrary::index() {
+  offset.clear();
+  int64_t o = 0;
+  for (auto& c : clips) {
+    offset.push_back(o);
+    o += c.size();
+  }
+}
+
+std::pair<int, int> MotionLibrary::locate(int64_t g) const {
+  auto it = std::upper_bound(offset.begin(), offset.end(), g);
+  const int c = static_cast<int>(it - offset.begin()) - 1;
+  return {c, static_cast<int>(g - offset[c])};
+}
+
+int64_t MotionGraph::next_in_clip(int64_t f) const {
+  auto [c, i] = library.locate(f);
+  if (i + 1 >= static_cast<int>(library.clips[c].size())) return -1;
+  return in_component[f + 1] ? f + 1 : -1;
+}
+
+glm::dvec3 link_velocity(const MotionClip& c, int f, int l) {
+  const int n = static_cast<int>(c.size());
+  const int a = std::max(0, f - 1), b = std::min(n - 1, f + 1);
+  if (a == b) return glm::dvec3(0.0);
+  return (c.links[b][l] - c.links[a][l]) / double(b - a);
+}
+
+std::vector<float> pose_descriptors(const MotionLibrary& lib, double alpha) {
+  const int64_t n = lib.frames();
+  std::vector<float> d(n * kDescriptorDim);
+  const double w = std::sqrt(alpha);
+  for (size_t ci = 0; ci < lib.clips.size(); ++ci) {
+    const MotionClip& c = lib.clips[ci];
+    for (size_t f = 0; f < c.size(); ++f) {
+      float* row = d.data() + (lib.offset[ci] + f) * kDescriptorDim;
+      for (int l = 0; l < kLinks; ++l) {
+        const glm::dvec3 v = c.links[f][l];
+        const glm::dvec3 vel = link_velocity(c, static_cast<int>(f), l) * c.fps * w;  // per second
+        for (int k = 0; k < 3; ++k) {
+          row[l * 3 + k] = static_cast<float>(v[k]);
+          row[kLinks * 3 + l * 3 + k] = static_cast<float>(vel[k]);
+        }
+      }
+    }
+  }
+  return d;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double angle(const glm::dvec3& a, const glm::dvec3& b) {
+  return std::acos(std::clamp(glm::dot(a, b) / std::max(1e-12, glm::length(a) * glm::length(b)), -1.0, 1.0));
+}
+
+struct Candidate {
+  uint32_t from, to;
+  float s;
+  uint16_t duration = 0;
+};
+
+// Keeps the `k` most similar candidates of each source frame (ties: smaller target first).
+void keep_top_k(std::vector<Candidate>& c, int k) {
+  std::sort(c.begin(), c.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.from != b.from) return a.from < b.from;
+    if (a.s != b.s) return a.s > b.s;
+    return a.to < b.to;
+  });
+  size_t w = 0;
+  for (size_t i = 0; i < c.size();) {
+    size_t j = i;
+    while (j < c.size() && c[j].from == c[i].from) ++j;
+    for (size_t u = i; u < std::min(j, i + static_cast<size_t>(k)); ++u) c[w++] = c[u];
+    i = j;
+  }
+  c.resize(w);
+}
+
+// Largest strongly connected component of the frame graph (iterative Tarjan).
+std::vector<uint8_t> largest_component(int64_t n, const std::vector<int>& clip_of, const std::vector<Transition>& tr,
+                                       const std::vector<uint32_t>& begin) {
+  std::vector<int64_t> index(n, -1), low(n, 0), comp(n, -1);
+  std::vector<uint8_t> on_stack(n, 0);
+  std::vector<int64_t> stack;
+  struct Frame { int64_t v; int64_t edge; };
+  std::vector<Frame> call;
+  int64_t counter = 0, ncomp = 0;
+  std::vector<int64_t> comp_size;
+  auto edge_target = [&](int64_t v, int64_t e) -> int64_t {
+    // Edge 0: the next frame of the clip; edges 1..: transitions.
+    if (e == 0) return (v + 1 < n && clip_of[v + 1] == clip_of[v]) ? v + 1 : -1;
+    const int64_t t = begin[v] + e - 1;
+    return t < static_cast<int64_t>(begin[v + 1]) ? static_cast<int64_t>(tr[t].to) : int64_t{-2};
+  };
+  for (int64_t s = 0; s < n; ++s) {
+    if (index[s] >= 0) continue;
+    call.push_back({s, 0});
+    index[s] = low[s] = counter++;
+    stack.push_back(s);
+    on_stack[s] = 1;
+    while (!call.empty()) {
+      Frame& fr = call.back();
+      const int64_t v = fr.v;
+      const int64_t w = edge_target(v, fr.edge);
+      if (w == -2) {  // all edges done
+        if (low[v] == index[v]) {
+          int64_t size = 0;
+          while (true) {
+            const int64_t x = stack.back();
+            stack.pop_back();
+            on_stack[x] = 0;
+            comp[x] = ncomp;
+            ++size;
+            if (x == v) break;
+          }
+          comp_size.push_back(size);
+          ++ncomp;
+        }
+        call.pop_back();
+        if (!call.empty()) low[call.back().v] = std::min(low[call.back().v], low[v]);
+        continue;
+      }
+      ++fr.edge;
+      if (w < 0) continue;
+      if (index[w] < 0) {
+        index[w] = low[w] = counter++;
+        stack.push_back(w);
+        on_stack[w] = 1;
+        call.push_back({w, 0});
+      } else if (on_stack[w]) {
+        low[v] = std::min(low[v], index[w]);
+      }
+    }
+  }
+  int64_t best = 0;
+  for (int64_t c = 1; c < ncomp; ++c)
+    if (comp_size[c] > comp_size[best]) best = c;
+  std::vector<uint8_t> in(n, 0);
+  if (ncomp == 0 || comp_size[best] < 2) return in;
+  for (int64_t v = 0; v < n; ++v) in[v] = comp[v] == best;
+  return in;
+}
+
+void build_csr(MotionGraph& g) {
+  const int64_t n = g.library.frames();
+  std::sort(g.transitions.begin(), g.transitions.end(),
+            [](const Transition& a, const Transition& b) { return a.from != b.from ? a.from < b.from : a.to < b.to; });
+  g.out_begin.assign(n + 1, 0);
+  for (auto& t : g.transitions) ++g.out_begin[t.from + 1];
+  for (int64_t i = 0; i < n; ++i) g.out_begin[i + 1] += g.out_begin[i];
+}
+
+std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile) {
+  std::array<double, kLinks> out{};
+  for (int l = 0; l < kLinks; ++l) {
+    std::vector<double> w;
+    for (auto& c : lib.clips)
+      for (size_t f = 0; f + 1 < c.size(); ++f) w.push_back(angle(c.links[f][l], c.links[f + 1][l]) * c.fps);
+    if (w.empty()) continue;
+    const size_t k = std::min(w.size() - 1, static_cast<size_t>(percentile / 100.0 * (w.size() - 1)));
+    std::nth_element(w.begin(), w.begin() + k, w.end());
+    out[l] = std::max(w[k], 0.5);  // at least 0.5 rad/s, so that a still library can still move
+  }
+  return out;
+}
+
+void prune_to_component(MotionGraph& g) {
+  const int64_t n = g.library.frames();
+  std::vector<int> clip_of(n);
+  for (size_t c = 0; c < g.library.clips.size(); ++c)
+    for (size_t f = 0; f < g.library.clips[c].size(); ++f) clip_of[g.library.offset[c] + f] = static_cast<int>(c);
+  build_csr(g);
+  g.in_component = largest_component(n, clip_of, g.transitions, g.out_begin);
+  std::vector<Transition> kept;
+  for (auto& t : g.transitions)
+    if (g.in_component[t.from] && g.in_component[t.to]) kept.push_back(t);
+  g.stats.dropped_transitions = static_cast<int64_t>(g.transitions.size() - kept.size());
+  g.transitions.swap(kept);
+  build_csr(g);
+  g.stats.component_frames = std::count(g.in_component.begin(), g.in_component.end(), 1);
+  g.stats.dropped_frames = n - g.stats.component_frames;
+  g.stats.kept = static_cast<int64_t>(g.transitions.size());
+}
+
+}  // namespace
+
+std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T) {
+  auto [ca, fa] = lib.locate(a);
+  auto [cb, fb] = lib.locate(b);
+  const MotionClip& A = lib.clips[ca];
+  const MotionClip& B = lib.clips[cb];
+  std::vector<std::array<glm::dvec3, kLinks>> out(T + 1);
+  for (int l = 0; l < kLinks; ++l) {
+    const glm::dvec3 va = A.links[fa][l], vb = B.links[fb][l];
+    const glm::dvec3 da = link_velocity(A, fa, l), db = link_velocity(B, fb, l);
+    // Eq. 10 with f in frames.
+    const double Td = T;
+    const glm::dvec3 ca3 = (Td * (db - da) - 2.0 * (vb - va - da * Td)) / (Td * Td * Td);
+    const glm::dvec3 cb2 = (-Td * (db - da) + 3.0 * (vb - va - da * Td)) / (Td * Td);
+    for (int f = 0; f <= T; ++f) {
+      const double x = f;
+      glm::dvec3 v = x * x * x * ca3 + x * x * cb2 + x * da + va;
+      const double len = glm::length(v);
+      out[f][l] = len > 1e-9 ? v / len : (f * 2 < T ? va : vb);
+    }
+  }
+  return out;
+}
+
+int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const std::array<double, kLinks>& omega_max,
+                        int tmin, int tmax) {
+  const double fps = lib.clips[lib.locate(a).first].fps;
+  auto [ca, fa] = lib.locate(a);
+  auto [cb, fb] = lib.locate(b);
+  // Lower bound: every link must turn through its angular distance at no more than its maximum.
+  double need = tmin;
+  for (int l = 0; l < kLinks; ++l)
+    need = std::max(need, angle(lib.clips[ca].links[fa][l], lib.clips[cb].links[fb][l]) * fps / omega_max[l]);
+  for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T) {
+    auto v = transition_links(lib, a, b, T);
+    bool ok = true;
+    for (int f = 0; f < T && ok; ++f)
+      for (int l = 0; l < kLinks && ok; ++l)
+        if (angle(v[f][l], v[f + 1][l]) * fps > omega_max[l] * 1.0000001) ok = false;
+    if (ok) return T;
+  }
+  return 0;
+}
+
+MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, const MotionParams& mp,
+                               compute::Backend& backend, const Progress& progress) {
+  MotionGraph g;
+  g.library = std::move(library);
+  g.library.index();
+  g.params = p;
+  g.motion_params = mp;
+  const int64_t n = g.library.frames();
+  g.stats.frames = n;
+  g.stats.backend = backend.name();
+  if (n < 2) throw input_error("the motion library has fewer than two frames");
+  if (p.min_transition > p.max_transition) throw usage_error("--min-transition must not exceed --max-transition");
+  g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
+
+  // Similarity tiles with fused candidate extraction: a tile of rows [r0, r1) and columns
+  // [c0, c1) is computed with a one-frame halo on every side, so that each pair's eight
+  // neighbours are at hand; only local maxima above the threshold leave the tile. Tiles are
+  // visited in the upper triangle (Eq. 9 is symmetric) and each maximum yields both directions.
+  auto t0 = Clock::now();
+  const std::vector<float> desc = pose_descriptors(g.library, p.alpha);
+  std::vector<int> clip_of(n);
+  for (size_t c = 0; c < g.library.clips.size(); ++c)
+    for (size_t f = 0; f < g.library.clips[c].size(); ++f) clip_of[g.library.offset[c] + f] = static_cast<int>(c);
+  const int64_t gap = static_cast<int64_t>(std::llround(p.min_gap * mp.fps));
+  auto eligible = [&](int64_t i, int64_t j) { return clip_of[i] != clip_of[j] || std::llabs(i - j) >= std::max<int64_t>(gap, 1); };
+  const int64_t B = p.tile;
+  const int64_t nb = (n + B - 1) / B;
+  std::vector<std::pair<int64_t, int64_t>> tiles;
+  for (int64_t r = 0; r < nb; ++r)
+    for (int64_t c = r; c < nb; ++c) tiles.push_back({r, c});
+  std::atomic<int64_t> done{0};
+  std::atomic<double> flops{0};
+  std::vector<Candidate> all;
+  std::mutex merge;
+  double best_sim = -1e30;
+  const bool parallel_tiles = !backend.is_vulkan();
+  const int64_t prune_at = std::max<int64_t>(1 << 20, 4 * p.max_out * n);
+  auto last_report = Clock::now();
+  auto run_tile = [&](int64_t r, int64_t c, std::vector<float>& s, std::vector<Candidate>& local, double& local_best) {
+    const int64_t r0 = r * B, r1 = std::min(n, r0 + B), c0 = c * B, c1 = std::min(n, c0 + B);
+    const int64_t hr0 = std::max<int64_t>(0, r0 - 1), hr1 = std::min(n, r1 + 1);
+    const int64_t hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
+    const int64_t rows = hr1 - hr0, cols = hc1 - hc0;
+    s.resize(rows * cols);
+    compute::SimilarityInput in{std::span<const float>(desc.data() + hr0 * kDescriptorDim, rows * kDescriptorDim), rows,
+                                std::span<const float>(desc.data() + hc0 * kDescriptorDim, cols * kDescriptorDim), cols,
+                                kDescriptorDim};
+    compute::SimilarityOutput out{s};
+    backend.similarity(in, out);
+    double f = flops.load();
+    while (!flops.compare_exchange_weak(f, f + 2.0 * rows * cols * kDescriptorDim)) {
+    }
+    auto at = [&](int64_t i, int64_t j) { return s[(i - hr0) * cols + (j - hc0)]; };
+    for (int64_t i = r0; i < r1; ++i) {
+      for (int64_t j = std::max(c0, i + 1); j < c1; ++j) {
+        if (!eligible(i, j)) continue;
+        const float v = at(i, j);
+        if (v > local_best) local_best = v;
+        if (v < p.threshold) continue;
+        bool is_max = true;
+        for (int di = -1; di <= 1 && is_max; ++di)
+          for (int dj = -1; dj <= 1 && is_max; ++dj) {
+            if (!di && !dj) continue;
+            const int64_t a = i + di, b = j + dj;
+            if (a < 0 || b < 0 || a >= n || b >= n || clip_of[a] != clip_of[i] || clip_of[b] != clip_of[j]) continue;
+            const float w = at(a, b);
+            // Strict against earlier neighbours, non-strict against later: one maximum per plateau.
+            if (w > v || (w == v && (di < 0 || (di == 0 && dj < 0)))) is_max = false;
+          }
+        if (!is_max) continue;
+        local.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j), v});
+        local.push_back({static_cast<uint32_t>(j), static_cast<uint32_t>(i), v});
+      }
+    }
+    if (static_cast<int64_t>(local.size()) > prune_at) keep_top_k(local, p.max_out * 4);
+    const int64_t d = ++done;
+    if (progress && omp_get_thread_num() == 0 && since(last_report) > 1.0) {
+      last_report = Clock::now();
+      progress("similarity", double(d) / tiles.size());
+    }
+  };
+  if (parallel_tiles) {
+#pragma omp parallel
+    {
+      std::vector<float> s;
+      std::vector<Candidate> local;
+      double local_best = -1e30;
+#pragma omp for schedule(dynamic, 1)
+      for (size_t t = 0; t < tiles.size(); ++t) run_tile(tiles[t].first, tiles[t].second, s, local, local_best);
+      std::lock_guard<std::mutex> lock(merge);
+      all.insert(all.end(), local.begin(), local.end());
+      best_sim = std::max(best_sim, local_best);
+    }
+  } else {
+    std::vector<float> s;
+    double local_best = -1e30;
+    for (auto& t : tiles) run_tile(t.first, t.second, s, all, local_best);
+    best_sim = local_best;
+  }
+  if (progress) progress("similarity", 1.0);
+  g.stats.seconds_similarity = since(t0);
+  g.stats.gflops = flops.load() / std::max(1e-9, g.stats.seconds_similarity) * 1e-9;
+  g.stats.best_similarity = best_sim;
+  g.stats.candidates = static_cast<int64_t>(all.size());
+  if (all.empty())
+    throw input_error("no pair of frames reaches the similarity threshold " + format_number(p.threshold) +
+                      " (the most similar pair scores " + format_number(best_sim) + "; try --threshold " +
+                      format_number(std::floor(best_sim * 0.98 * 100) / 100) + ")");
+
+  // Transition durations (Eq. 10 and the angular-speed limit); keep the max_out most similar
+  // feasible transitions of each source frame.
+  t0 = Clock::now();
+  keep_top_k(all, p.max_out * 2);
+  const int tmin = std::max(2, static_cast<int>(std::lround(p.min_transition * mp.fps)));
+  const int tmax = std::max(tmin, static_cast<int>(std::lround(p.max_transition * mp.fps)));
+#pragma omp parallel for schedule(dynamic, 64)
+  for (size_t i = 0; i < all.size(); ++i)
+    all[i].duration = static_cast<uint16_t>(transition_duration(g.library, all[i].from, all[i].to, g.omega_max, tmin, tmax));
+  std::vector<Candidate> feasible;
+  for (auto& c : all) {
+    if (c.duration == 0) ++g.stats.too_fast;
+    else feasible.push_back(c);
+  }
+  keep_top_k(feasible, p.max_out);
+  for (auto& c : feasible) g.transitions.push_back({c.from, c.to, c.duration, c.s});
+  g.stats.seconds_transitions = since(t0);
+
+  t0 = Clock::now();
+  prune_to_component(g);
+  g.stats.seconds_prune = since(t0);
+  if (g.stats.component_frames < 2)
+    throw input_error("the motion graph has no strongly connected part: the transitions found (" +
+                      std::to_string(g.stats.candidates) + ") never lead back; try a lower --threshold than " +
+                      format_number(p.threshold));
+  return g;
+}
+
+// ---- file format -------------------------------------------------------------------------
+
+namespace {
+
+constexpr char kMagic[8] = {'D', 'G', 'R', 'A', 'P', 'H', '\r', '\n'};
+
+struct Writer {
+  std::string buf;
+  template <class T>
+  void put(const T& v) { buf.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void str(const std::string& s) {
+    put<uint32_t>(static_cast<uint32_t>(s.size()));
+    buf += s;
+  }
+};
+
+struct Reader {
+  const std::string& buf;
+  size_t pos = 0;
+  std::string path;
+  template <class T>
+  T get() {
+    if (pos + sizeof(T) > buf.size()) throw input_error(path + ": truncated motion-graph file");
+    T v;
+    std::memcpy(&v, buf.data() + pos, sizeof v);
+    pos += sizeof v;
+    return v;
+  }
+  std::string str() {
+    const uint32_t n = get<uint32_t>();
+    if (pos + n > buf.size()) throw input_error(path + ": truncated motion-graph file");
+    std::string s = buf.substr(pos, n);
+    pos += n;
+    return s;
+  }
+};
+
+nlohmann::json params_json(const MotionGraph& g) {
+  GraphParams gp = g.params;
+  MotionParams mp = g.motion_params;
+  ParamTable a("graph"), b("motion");
+  gp.describe(a);
+  mp.describe(b);
+  nlohmann::json j;
+  for (auto& s : a.specs()) j["graph"][s.name] = a.get(s.name);
+  for (auto& s : b.specs()) j["motion"][s.name] = b.get(s.name);
+  j["motion"]["units"] = mp.units;
+  j["motion"]["mapping"] = mp.mapping;
+  return j;
+}
+
+}  // namespace
+
+void save_motion_graph(const std::string& path, const MotionGraph& g) {
+  Writer w;
+  w.buf.append(kMagic, 8);
+  w.put<uint32_t>(kGraphFileVersion);
+  w.str(params_json(g).dump());
+  w.put<uint32_t>(static_cast<uint32_t>(g.library.clips.size()));
+  for (auto& c : g.library.clips) {
+    std::error_code ec;
+    auto abs = std::filesystem::absolute(c.path, ec);
+    w.str(ec ? c.path : abs.string());
+    w.put<uint64_t>(c.content_hash);
+    w.put<uint64_t>(c.size());
+  }
+  w.put<uint64_t>(g.transitions.size());
+  for (auto& t : g.transitions) {
+    w.put(t.from);
+    w.put(t.to);
+    w.put(t.duration);
+    w.put(t.similarity);
+  }
+  w.put<uint64_t>(fnv1a(w.buf.data(), w.buf.size()));
+  write_file_atomic(path, w.buf);
+}
+
+MotionGraph load_motion_graph(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw input_error(path + ": cannot open the motion-graph file");
+  std::string buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (buf.size() < 20 || std::memcmp(buf.data(), kMagic, 8) != 0)
+    throw input_error(path + ": not a dancegraph motion-graph file (.dgraph)");
+  uint64_t stored;
+  std::memcpy(&stored, buf.data() + buf.size() - 8, 8);
+  Reader r{buf, 8, path};
+  const uint32_t version = r.get<uint32_t>();
+  if (version != kGraphFileVersion)
+    throw input_error(path + ": motion-graph file version " + std::to_string(version) + ", this dancegraph reads version " +
+                      std::to_string(kGraphFileVersion) + "; rebuild it with dancegraph graph");
+  if (fnv1a(buf.data(), buf.size() - 8) != stored) throw input_error(path + ": the motion-graph file is damaged (checksum mismatch)");
+  nlohmann::json pj;
+  try {
+    pj = nlohmann::json::parse(r.str());
+  } catch (const std::exception&) {
+    throw input_error(path + ": damaged parameter block");
+  }
+  MotionGraph g;
+  {
+    ParamTable a("graph"), b("motion");
+    g.params.describe(a);
+    g.motion_params.describe(b);
+    for (auto& [k, v] : pj["graph"].items()) a.set(k, format_number(v.get<double>()));
+    for (auto& [k, v] : pj["motion"].items())
+      if (v.is_number()) b.set(k, format_number(v.get<double>()));
+    g.motion_params.units = pj["motion"].value("units", "");
+    if (pj["motion"].contains("mapping")) g.motion_params.mapping = pj["motion"]["mapping"].get<std::map<std::string, std::string>>();
+  }
+  const uint32_t nclips = r.get<uint32_t>();
+  for (uint32_t i = 0; i < nclips; ++i) {
+    const std::string clip_path = r.str();
+    const uint64_t hash = r.get<uint64_t>();
+    const uint64_t frames = r.get<uint64_t>();
+    std::error_code ec;
+    if (!std::filesystem::exists(clip_path, ec))
+      throw input_error(path + ": source clip " + clip_path + " is missing; rebuild the graph");
+    if (hash_file(clip_path) != hash)
+      throw input_error(path + ": source clip " + clip_path + " has changed since the graph was built; rebuild the graph");
+    MotionClip c = load_motion_clip(clip_path, g.motion_params);
+    if (c.size() != frames) throw input_error(path + ": source clip " + clip_path + " no longer gives the recorded frames");
+    g.library.clips.push_back(std::move(c));
+  }
+  g.library.index();
+  const uint64_t nt = r.get<uint64_t>();
+  const int64_t n = g.library.frames();
+  if (nt > buf.size()) throw input_error(path + ": damaged transition table");
+  for (uint64_t i = 0; i < nt; ++i) {
+    Transition t;
+    t.from = r.get<uint32_t>();
+    t.to = r.get<uint32_t>();
+    t.duration = r.get<uint16_t>();
+    t.similarity = r.get<float>();
+    if (t.from >= n || t.to >= n || t.duration == 0) throw input_error(path + ": damaged transition table");
+    g.transitions.push_back(t);
+  }
+  g.omega_max = max_angular_speeds(g.library, g.params.omega_percentile);
+  g.stats.frames = n;
+  prune_to_component(g);
+  return g;
+}
+
+}  // namespace dg
