@@ -35,3 +35,10 @@ Progress stderr_progress(bool quiet);
 MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp);
 void print_graph_stats(const MotionGraph& g, FILE* out);
 }  // namespace dg::cli
+namespace dg::cli {
+struct DanceRequest;
+struct DanceResult;
+void add_output_options(ArgParser& p);
+void apply_output_options(const ArgParser& p, DanceRequest& req);
+void print_dance_summary(const DanceResult& r, const DanceRequest& req);
+}  // namespace dg::cli

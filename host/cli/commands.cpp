@@ -16,16 +16,6 @@
 
 namespace dg::cli {
 
-namespace {
-std::atomic<bool> g_interrupted{false};
-void on_signal(int) { g_interrupted = true; }
-}  // namespace
-
-void install_interrupt_handler() {
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-}
-bool interrupted() { return g_interrupted.load(); }
 
 void add_backend_options(ArgParser& p) {
   p.option("backend", "auto|cpu|vulkan", "compute backend; auto picks Vulkan only on a hardware GPU", "auto");

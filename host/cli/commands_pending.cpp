@@ -3,7 +3,6 @@
 #include "host/cli/command_common.h"
 #include "host/cli/conformance_inputs.h"
 namespace dg::cli {
-int cmd_dance(const std::vector<std::string>&) { throw usage_error("dance: not built yet"); }
 int cmd_demo(const std::vector<std::string>&) { throw usage_error("demo: not built yet"); }
 }  // namespace dg::cli
 namespace dg {

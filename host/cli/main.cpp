@@ -8,6 +8,7 @@
 
 #include "compute/error.h"
 #include "host/cli/commands.h"
+#include "host/util/interrupt.h"
 
 namespace {
 
@@ -30,7 +31,7 @@ void print_usage(FILE* f) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  dg::cli::install_interrupt_handler();
+  dg::install_interrupt_handler();
   if (argc < 2) {
     print_usage(stderr);
     return 2;

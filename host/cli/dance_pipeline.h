@@ -1,0 +1,46 @@
+// The whole pipeline behind `dance` and `demo`: music analysis, motion graph, synthesis, poses,
+// and the outputs (MP4, PNG frames, BVH, JSON report, feature plot), with time per stage.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "compute/backend.h"
+#include "host/graph/motion_graph.h"
+#include "host/io/audio.h"
+#include "host/music/analysis.h"
+#include "host/synth/synthesis.h"
+#include "render/rasterizer.h"
+#include "render/video.h"
+
+namespace dg::cli {
+
+struct DanceOutputs {
+  std::string mp4, frames_dir, bvh, report, plot;
+};
+
+struct DanceRequest {
+  std::string song_name;
+  std::vector<float> analysis_pcm;  // mono at music.sample_rate
+  Audio song_audio;                 // for the video's audio track
+  std::vector<std::string> audio_warnings;
+  MotionGraph graph;
+  MusicParams music;
+  SynthParams synth;
+  RenderOptions render;
+  VideoOptions video;
+  DanceOutputs out;
+  bool quiet = false;
+  double seconds_motion = 0, seconds_graph = 0;  // spent before (loading, building)
+  nlohmann::json extra_report;      // merged into the report
+};
+
+struct DanceResult {
+  MusicFeatures music;
+  Choreography choreo;
+  std::vector<OutputFrame> frames;
+  nlohmann::json report;
+};
+
+DanceResult run_dance(DanceRequest& req, compute::Backend& backend);
+
+}  // namespace dg::cli

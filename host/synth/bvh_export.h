@@ -1,0 +1,15 @@
+// The dance as BVH on an input skeleton: each frame's body-model pose is put on the skeleton by
+// aiming the joint that drives each link at the link's target (swing only: twist about a link
+// stays at the rest pose), with the root's rotation from the body-centre frame.
+#pragma once
+#include <vector>
+
+#include "host/io/bvh.h"
+#include "host/motion/motion.h"
+#include "host/synth/synthesis.h"
+
+namespace dg {
+
+BvhClip retarget_to_bvh(const MotionClip& skeleton_source, const std::vector<OutputFrame>& frames, double fps);
+
+}  // namespace dg

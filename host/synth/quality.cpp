@@ -1,0 +1,89 @@
+#include "host/synth/quality.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "host/motion/motion.h"
+#include "host/util/signal.h"
+
+namespace dg {
+
+namespace {
+
+double nearest(const std::vector<double>& sorted, double t) {
+  if (sorted.empty()) return 1e9;
+  auto it = std::lower_bound(sorted.begin(), sorted.end(), t);
+  double d = 1e9;
+  if (it != sorted.end()) d = std::min(d, *it - t);
+  if (it != sorted.begin()) d = std::min(d, t - *(it - 1));
+  return d;
+}
+
+double pearson(const std::vector<double>& a, const std::vector<double>& b) {
+  const size_t n = std::min(a.size(), b.size());
+  if (n < 2) return 0;
+  double ma = 0, mb = 0;
+  for (size_t i = 0; i < n; ++i) ma += a[i], mb += b[i];
+  ma /= n, mb /= n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0;
+}
+
+}  // namespace
+
+DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& beats,
+                            const std::vector<float>& asc_intensity, double window, double sigma) {
+  DanceQuality q;
+  if (frames.size() < 3) return q;
+  // Hand keyframes of the result, with the same analysis as the library's clips.
+  MotionClip c;
+  c.fps = fps;
+  for (auto& f : frames) {
+    c.poses.push_back(f.joints);
+    c.frames.push_back(f.body);
+  }
+  MotionParams mp;
+  mp.fps = fps;
+  compute_motion_features(c, mp);
+  for (int h = 0; h < 2; ++h)
+    for (int f : c.keyframes[h]) q.keyframes_s.push_back(f / fps);
+  std::sort(q.keyframes_s.begin(), q.keyframes_s.end());
+  // Kinematic beats: local minima of the mean joint speed.
+  std::vector<double> speed(frames.size(), 0.0);
+  for (size_t f = 1; f + 1 < frames.size(); ++f) {
+    double s = 0;
+    for (int k = 0; k < kModelJoints; ++k) s += glm::length(frames[f + 1].joints[k] - frames[f - 1].joints[k]) * fps / 2;
+    speed[f] = s / kModelJoints;
+  }
+  speed.front() = speed[1];
+  speed.back() = speed[speed.size() - 2];
+  gaussian_smooth(speed, 1.0);
+  for (size_t f = 1; f + 1 < speed.size(); ++f)
+    if (speed[f] < speed[f - 1] && speed[f] <= speed[f + 1]) q.kinematic_beats_s.push_back(f / fps);
+  int hits = 0, n = 0;
+  double bas = 0;
+  const double end = (frames.size() - 1) / fps;
+  for (double b : beats) {
+    if (b > end) continue;
+    ++n;
+    if (nearest(q.keyframes_s, b) <= window) ++hits;
+    const double d = nearest(q.kinematic_beats_s, b);
+    bas += std::exp(-d * d / (2 * sigma * sigma));
+  }
+  q.beat_hit_fraction = n ? double(hits) / n : 0;
+  q.beat_alignment = n ? bas / n : 0;
+  std::vector<double> mi, ai;
+  for (size_t f = 0; f < frames.size() && f < asc_intensity.size(); ++f) {
+    mi.push_back(frames[f].mc_intensity);
+    ai.push_back(asc_intensity[f]);
+  }
+  q.intensity_correlation = pearson(mi, ai);
+  return q;
+}
+
+}  // namespace dg

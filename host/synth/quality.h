@@ -1,0 +1,22 @@
+// How well a dance follows its music: the fraction of music beats with a motion keyframe
+// within 50 ms, the Beat Alignment Score of Li et al. 2021 (kinematic beats at local minima of
+// the mean joint speed; mean over music beats of exp(-d^2 / 2 sigma^2), sigma = 50 ms), and the
+// correlation of MC_intensity with ASC_intensity along the result.
+#pragma once
+#include <vector>
+
+#include "host/synth/synthesis.h"
+
+namespace dg {
+
+struct DanceQuality {
+  double beat_hit_fraction = 0;   // music beats with a hand keyframe within `window`
+  double beat_alignment = 0;      // BAS
+  double intensity_correlation = 0;
+  std::vector<double> keyframes_s, kinematic_beats_s;
+};
+
+DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& music_beats,
+                            const std::vector<float>& asc_intensity, double window = 0.05, double sigma = 0.05);
+
+}  // namespace dg

@@ -1,0 +1,89 @@
+#include "render/plot.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "compute/error.h"
+#include "host/util/atomic_file.h"
+
+namespace dg {
+
+void write_image(const std::string& path, int width, int height, const unsigned char* rgb) {
+  // OpenImageIO picks the format from the extension, so the temporary keeps it.
+  const std::filesystem::path p(path);
+  const std::string tmp = (p.parent_path() / (".tmp-" + p.filename().string())).string();
+  auto out = OIIO::ImageOutput::create(path);
+  if (!out) throw output_error(path + ": no image writer for this file type");
+  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
+  if (!out->open(tmp, spec)) throw output_error(path + ": cannot write (" + out->geterror() + ")");
+  const bool ok = out->write_image(OIIO::TypeDesc::UINT8, rgb);
+  out->close();
+  if (!ok) {
+    std::filesystem::remove(tmp);
+    throw output_error(path + ": write failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw output_error(path + ": cannot rename into place (" + ec.message() + ")");
+  }
+}
+
+namespace {
+
+struct Canvas {
+  int w, h;
+  std::vector<unsigned char> px;
+  Canvas(int w_, int h_) : w(w_), h(h_), px(static_cast<size_t>(w_) * h_ * 3, 255) {}
+  void set(int x, int y, const unsigned char* c) {
+    if (x < 0 || y < 0 || x >= w || y >= h) return;
+    std::copy(c, c + 3, &px[(static_cast<size_t>(y) * w + x) * 3]);
+  }
+  void line(double x0, double y0, double x1, double y1, const unsigned char* c) {
+    const int n = static_cast<int>(std::max(std::abs(x1 - x0), std::abs(y1 - y0))) + 1;
+    for (int i = 0; i <= n; ++i) {
+      const double t = double(i) / n;
+      set(static_cast<int>(std::lround(x0 + (x1 - x0) * t)), static_cast<int>(std::lround(y0 + (y1 - y0) * t)), c);
+      set(static_cast<int>(std::lround(x0 + (x1 - x0) * t)), static_cast<int>(std::lround(y0 + (y1 - y0) * t)) + 1, c);
+    }
+  }
+};
+
+}  // namespace
+
+void write_feature_plot(const std::string& path, double fps, const std::vector<float>& asc_beat,
+                        const std::vector<float>& mc_stop, const std::vector<float>& asc_intensity,
+                        const std::vector<float>& mc_intensity) {
+  const int W = 1600, H = 700, margin = 40;
+  Canvas c(W, H);
+  const unsigned char red[3] = {210, 40, 40}, blue[3] = {40, 80, 210}, grey[3] = {200, 200, 200}, black[3] = {0, 0, 0};
+  const size_t n = std::max({asc_beat.size(), mc_stop.size(), size_t(2)});
+  auto x_of = [&](size_t i) { return margin + double(i) / (n - 1) * (W - 2 * margin); };
+  // Grid: one line per second.
+  for (double s = 0; s * fps < n; s += 1)
+    c.line(x_of(static_cast<size_t>(s * fps)), margin, x_of(static_cast<size_t>(s * fps)), H - margin, grey);
+  auto panel = [&](int top, int bottom, const std::vector<float>& a, const std::vector<float>& b, bool bars) {
+    c.line(margin, bottom, W - margin, bottom, black);
+    float lo = 0, hi = 1e-6f;
+    for (float v : a) lo = std::min(lo, v), hi = std::max(hi, v);
+    for (float v : b) lo = std::min(lo, v), hi = std::max(hi, v);
+    auto y_of = [&](float v) { return bottom - (v - lo) / (hi - lo) * (bottom - top); };
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (bars) {
+        if (a[i] > 0) c.line(x_of(i), y_of(0), x_of(i), y_of(a[i]), red);
+      } else if (i > 0) {
+        c.line(x_of(i - 1), y_of(a[i - 1]), x_of(i), y_of(a[i]), red);
+      }
+    }
+    for (size_t i = 1; i < b.size(); ++i) c.line(x_of(i - 1), y_of(b[i - 1]), x_of(i), y_of(b[i]), blue);
+  };
+  panel(margin, H / 2 - 10, asc_beat, mc_stop, true);
+  panel(H / 2 + 10, H - margin, asc_intensity, mc_intensity, false);
+  write_image(path, W, H, c.px.data());
+}
+
+}  // namespace dg

@@ -1,0 +1,328 @@
+#include "render/rasterizer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "compute/error.h"
+#include "host/util/signal.h"
+
+namespace dg {
+
+glm::vec3 parse_color(const std::string& s, const std::string& option) {
+  glm::vec3 c;
+  if (s.size() == 7 && s[0] == '#') {
+    char* end = nullptr;
+    const long v = std::strtol(s.c_str() + 1, &end, 16);
+    if (*end == '\0') return glm::vec3((v >> 16) & 255, (v >> 8) & 255, v & 255) / 255.0f;
+  } else if (std::sscanf(s.c_str(), "%f,%f,%f", &c.x, &c.y, &c.z) == 3 && c.x >= 0 && c.x <= 1 && c.y >= 0 &&
+             c.y <= 1 && c.z >= 0 && c.z <= 1) {
+    return c;
+  }
+  throw usage_error("--" + option + ": '" + s + "' is not a colour (#rrggbb or r,g,b in 0..1)");
+}
+
+double floor_height(const std::vector<OutputFrame>& frames) {
+  double lo = 1e30;
+  for (auto& f : frames)
+    for (int k : {kLAnkle, kRAnkle, kLToe, kRToe}) lo = std::min(lo, f.joints[k].y);
+  return frames.empty() ? 0.0 : lo - 0.03;  // the foot joints sit a little above the sole
+}
+
+CameraPath plan_camera(const std::vector<OutputFrame>& frames, const RenderOptions& o) {
+  CameraPath cam;
+  const size_t n = frames.size();
+  if (n == 0) return cam;
+  const double floor_y = floor_height(frames);
+  std::vector<double> tx(n), tz(n), ty(n), radius(n);
+  for (size_t i = 0; i < n; ++i) {
+    const auto& j = frames[i].joints;
+    double lo = 1e30, hi = -1e30;
+    for (auto& p : j) lo = std::min(lo, p.y), hi = std::max(hi, p.y);
+    tx[i] = j[kHips].x;
+    tz[i] = j[kHips].z;
+    ty[i] = 0.5 * (std::min(lo, floor_y) + hi);
+    double r = 0;
+    for (auto& p : j) r = std::max(r, glm::length(glm::dvec2(p.x - j[kHips].x, p.z - j[kHips].z)));
+    radius[i] = std::max(r, 0.5 * (hi - std::min(lo, floor_y)));
+  }
+  const double sigma = o.camera_smooth * o.fps;
+  gaussian_smooth(tx, sigma);
+  gaussian_smooth(tz, sigma);
+  gaussian_smooth(ty, sigma);
+  const double aspect = double(o.width) / o.height;
+  const double tan_v = std::tan(cam.vertical_fov / 2), tan_h = tan_v * aspect;
+  std::vector<double> need(n);
+  for (size_t i = 0; i < n; ++i) {
+    // The dancer's farthest joint from the smoothed target must stay inside the frustum.
+    double r = 0;
+    for (auto& p : frames[i].joints) {
+      const glm::dvec3 d = p - glm::dvec3(tx[i], ty[i], tz[i]);
+      r = std::max({r, std::abs(d.x) / tan_h, std::abs(d.y) / tan_v});
+    }
+    r = std::max(r, (ty[i] - floor_y) / tan_v);
+    need[i] = 1.1 * r + 0.4;
+  }
+  // Max filter then smoothing keeps the distance above what each frame needs without jitter.
+  std::vector<double> dist(n);
+  const int win = static_cast<int>(2 * sigma) + 1;
+  for (size_t i = 0; i < n; ++i) {
+    double m = 0;
+    for (int k = -win; k <= win; ++k) {
+      const long u = static_cast<long>(i) + k;
+      if (u >= 0 && u < static_cast<long>(n)) m = std::max(m, need[u]);
+    }
+    dist[i] = m;
+  }
+  gaussian_smooth(dist, sigma);
+  cam.eye.resize(n);
+  cam.target.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double d = std::max(dist[i], need[i]);
+    cam.target[i] = {tx[i], ty[i], tz[i]};
+    cam.eye[i] = cam.target[i] + glm::dvec3(0.25 * d, 0.35 * d, 0.95 * d) * (1.0 / std::sqrt(0.25 * 0.25 + 0.35 * 0.35 + 0.95 * 0.95));
+  }
+  return cam;
+}
+
+Rasterizer::Rasterizer(RenderOptions options) : opt_(std::move(options)) {}
+
+namespace {
+
+struct Capsule {
+  glm::vec3 a, b;
+  float r;
+  glm::vec3 color;
+  // screen bounds
+  int x0, y0, x1, y1;
+};
+
+inline float fract(float x) { return x - std::floor(x); }
+
+// Anti-aliased checker: box-filtered over the pixel footprint w (in tile units).
+inline float checker(float x, float z, float w) {
+  w = std::max(w, 1e-3f);
+  auto tri = [](float p, float ww) {
+    return 2.0f * (std::abs(fract((p - 0.5f * ww) * 0.5f) - 0.5f) - std::abs(fract((p + 0.5f * ww) * 0.5f) - 0.5f)) / ww;
+  };
+  const float ix = tri(x, w), iz = tri(z, w);
+  return 0.5f - 0.5f * ix * iz;
+}
+
+}  // namespace
+
+void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const glm::dvec3& target_d, double fov,
+                        double floor_y_d, unsigned char* rgb) const {
+  const int W = opt_.width, H = opt_.height;
+  const glm::vec3 eye(eye_d), target(target_d);
+  const glm::vec3 fwd = glm::normalize(target - eye);
+  const glm::vec3 right = glm::normalize(glm::cross(fwd, glm::vec3(0, 1, 0)));
+  const glm::vec3 up = glm::cross(right, fwd);
+  const float tan_v = std::tan(float(fov) / 2), tan_h = tan_v * float(W) / H;
+  const float floor_y = float(floor_y_d);
+  const float pix = 2.0f * tan_v / H;  // angular size of a pixel
+  const glm::vec3 light = glm::normalize(glm::vec3(0.4f, 0.9f, 0.5f));
+
+  // Primitives: a capsule per link, spheres for the joints and the head.
+  std::vector<Capsule> caps;
+  auto color_of = [&](int joint) {
+    if ((joint >= kLShoulder && joint <= kLWrist) || (joint >= kLThigh && joint <= kLToe)) return opt_.left;
+    if ((joint >= kRShoulder && joint <= kRWrist) || (joint >= kRThigh && joint <= kRToe)) return opt_.right;
+    return opt_.body;
+  };
+  const auto& J = frame.joints;
+  for (int l = 0; l < kLinks; ++l) {
+    const int a = kModelLinks[l].from, b = kModelLinks[l].to;
+    float r = 0.045f;
+    if (l <= 1) r = 0.11f;            // spine
+    else if (l == 2) r = 0.05f;       // neck
+    else if (l == 3 || l == 6 || l == 9 || l == 13) r = 0.06f;  // shoulders and pelvis
+    caps.push_back({glm::vec3(J[a]), glm::vec3(J[b]), r, color_of(b), 0, 0, 0, 0});
+  }
+  {
+    const glm::vec3 neck(J[kNeck]), head(J[kHead]);
+    glm::vec3 dir = head - neck;
+    const float L = glm::length(dir);
+    dir = L > 1e-6f ? dir / L : glm::vec3(0, 1, 0);
+    caps.push_back({head + dir * 0.08f, head + dir * 0.08f, 0.11f, opt_.body, 0, 0, 0, 0});
+  }
+  for (int k : {kLElbow, kRElbow, kLKnee, kRKnee, kLWrist, kRWrist, kLShoulder, kRShoulder})
+    caps.push_back({glm::vec3(J[k]), glm::vec3(J[k]), k == kLWrist || k == kRWrist ? 0.05f : 0.058f, color_of(k), 0, 0, 0, 0});
+  // Screen bounds of each primitive (conservative: the bounding sphere of the capsule).
+  auto project = [&](const glm::vec3& p, float& sx, float& sy, float& depth) {
+    const glm::vec3 d = p - eye;
+    depth = glm::dot(d, fwd);
+    sx = (glm::dot(d, right) / depth / tan_h * 0.5f + 0.5f) * W;
+    sy = (0.5f - glm::dot(d, up) / depth / tan_v * 0.5f) * H;
+  };
+  for (auto& c : caps) {
+    const glm::vec3 mid = 0.5f * (c.a + c.b);
+    const float rad = 0.5f * glm::length(c.b - c.a) + c.r + 0.01f;
+    float sx, sy, depth;
+    project(mid, sx, sy, depth);
+    if (depth < 0.05f) {
+      c.x0 = c.y0 = 1;
+      c.x1 = c.y1 = 0;
+      continue;
+    }
+    const float pr = rad / (depth - std::min(rad, depth * 0.5f)) / tan_v * 0.5f * H + 2;
+    c.x0 = std::max(0, int(sx - pr));
+    c.x1 = std::min(W - 1, int(sx + pr));
+    c.y0 = std::max(0, int(sy - pr));
+    c.y1 = std::min(H - 1, int(sy + pr));
+  }
+  // Contact shadow: a soft footprint of the links on the floor, baked once per frame into a
+  // small grid and looked up bilinearly (per-pixel evaluation would dominate the frame).
+  constexpr int kShadowGrid = 64;
+  glm::vec2 smin(1e9f), smax(-1e9f);
+  for (auto& p : J) {
+    smin = glm::min(smin, glm::vec2(p.x, p.z));
+    smax = glm::max(smax, glm::vec2(p.x, p.z));
+  }
+  smin -= glm::vec2(0.8f);
+  smax += glm::vec2(0.8f);
+  const glm::vec2 cell = (smax - smin) / float(kShadowGrid - 1);
+  std::vector<float> shadow_grid(kShadowGrid * kShadowGrid, 0.0f);
+#pragma omp parallel for schedule(static)
+  for (int gz = 0; gz < kShadowGrid; ++gz)
+    for (int gx = 0; gx < kShadowGrid; ++gx) {
+      const glm::vec2 q2 = smin + cell * glm::vec2(gx, gz);
+      float shadow = 0;
+      for (int l = 0; l < kLinks; ++l) {
+        const glm::vec3 a(J[kModelLinks[l].from]), b(J[kModelLinks[l].to]);
+        const glm::vec2 a2(a.x, a.z), b2(b.x, b.z);
+        const glm::vec2 ab = b2 - a2;
+        const float h = std::clamp(glm::dot(q2 - a2, ab) / std::max(glm::dot(ab, ab), 1e-8f), 0.0f, 1.0f);
+        const glm::vec2 d = q2 - a2 - h * ab;
+        const float height = std::max(0.0f, a.y + h * (b.y - a.y) - floor_y);
+        const float spread = 0.10f + 0.25f * std::min(height, 2.0f);  // at most 0.6 m < the 0.8 m margin
+        const float u = std::max(0.0f, 1.0f - glm::dot(d, d) / (spread * spread));
+        shadow += u * u * 0.45f / (1.0f + 1.5f * height);
+      }
+      shadow_grid[gz * kShadowGrid + gx] = std::min(shadow, 0.6f);
+    }
+  auto shadow_at = [&](float x, float z) {
+    const float fx = (x - smin.x) / cell.x, fz = (z - smin.y) / cell.y;
+    if (fx < 0 || fz < 0 || fx >= kShadowGrid - 1 || fz >= kShadowGrid - 1) return 0.0f;
+    const int ix = int(fx), iz = int(fz);
+    const float wx = fx - ix, wz = fz - iz;
+    const float* g = &shadow_grid[iz * kShadowGrid + ix];
+    return (g[0] * (1 - wx) + g[1] * wx) * (1 - wz) + (g[kShadowGrid] * (1 - wx) + g[kShadowGrid + 1] * wx) * wz;
+  };
+  // Display encoding (gamma 2.2) through a table.
+  static const std::vector<unsigned char> kGamma = [] {
+    std::vector<unsigned char> t(4096);
+    for (int i = 0; i < 4096; ++i) t[i] = static_cast<unsigned char>(std::pow(i / 4095.0, 1 / 2.2) * 255.0 + 0.5);
+    return t;
+  }();
+
+  constexpr int kTile = 16;
+  const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    std::vector<int> list;
+    for (int tx = 0; tx < tiles_x; ++tx) {
+      const int px0 = tx * kTile, py0 = ty * kTile;
+      const int px1 = std::min(W, px0 + kTile), py1 = std::min(H, py0 + kTile);
+      list.clear();
+      for (int i = 0; i < static_cast<int>(caps.size()); ++i)
+        if (caps[i].x0 < px1 && caps[i].x1 >= px0 && caps[i].y0 < py1 && caps[i].y1 >= py0) list.push_back(i);
+      for (int y = py0; y < py1; ++y) {
+        const float vy = (1.0f - 2.0f * (y + 0.5f) / H) * tan_v;
+        // The floor along a row: with the unnormalised ray fwd + vx*right + vy*up, and right
+        // horizontal, the ray's height slope is constant on the row, so the floor point is linear
+        // in vx and the checker's filter width and the fog are constant.
+        const float rdy = fwd.y + vy * up.y;
+        const bool row_floor = rdy < -1e-4f && eye.y > floor_y;
+        const float tu = row_floor ? (floor_y - eye.y) / rdy : 0.0f;
+        const glm::vec3 q_row = eye + tu * (fwd + vy * up);
+        const glm::vec3 dq = tu * right;
+        const float row_len = glm::length(fwd + vy * up);
+        const float t_row = tu * row_len;
+        const float w_row = t_row * (pix / row_len) / std::max(std::abs(rdy / row_len), 0.05f) / 0.5f;
+        const float fog = 1.0f / (1.0f + t_row * 0.04f);
+        const glm::vec3 sky = glm::mix(opt_.sky_bottom, opt_.sky_top, std::clamp(rdy / row_len * 2.0f, 0.0f, 1.0f));
+        for (int x = px0; x < px1; ++x) {
+          const float vx = (2.0f * (x + 0.5f) / W - 1.0f) * tan_h;
+          glm::vec3 bg;
+          if (row_floor) {
+            const glm::vec3 q = q_row + vx * dq;
+            const float ch = checker(q.x * 2.0f, q.z * 2.0f, w_row);
+            bg = glm::mix(opt_.floor_b, opt_.floor_a, ch) * (1.0f - shadow_at(q.x, q.z));
+            bg = glm::mix(opt_.sky_bottom, bg, fog);
+          } else {
+            bg = sky;
+          }
+          if (list.empty()) {
+            unsigned char* p = rgb + (static_cast<size_t>(y) * W + x) * 3;
+            for (int k = 0; k < 3; ++k) p[k] = kGamma[static_cast<int>(std::clamp(bg[k], 0.0f, 1.0f) * 4095.0f)];
+            continue;
+          }
+          glm::vec3 rd = fwd + vx * right + vy * up;
+          const float rlen = glm::length(rd);
+          rd /= rlen;
+          const float pix_here = pix / rlen;
+          // Primitives: the front-most one with coverage, composited over the nearest solid hit
+          // behind it (or the background).
+          float front_depth = 1e30f, front_alpha = 0, solid_depth = 1e30f;
+          glm::vec3 front_col(0), solid_col(0);
+          for (int i : list) {
+            const Capsule& c = caps[i];
+            const glm::vec3 ba = c.b - c.a, oa = eye - c.a;
+            const float baba = glm::dot(ba, ba);
+            // Closest approach of the ray to the segment.
+            float h, tr;
+            if (baba < 1e-10f) {
+              h = 0;
+              tr = glm::dot(c.a - eye, rd);
+            } else {
+              const float bard = glm::dot(ba, rd), baoa = glm::dot(ba, oa);
+              const float den = baba - bard * bard;
+              tr = den > 1e-8f ? (bard * baoa - baba * glm::dot(rd, oa)) / den : -glm::dot(rd, oa);
+              h = std::clamp((baoa + tr * bard) / baba, 0.0f, 1.0f);
+              tr = glm::dot(c.a + h * ba - eye, rd);
+            }
+            if (tr <= 0) continue;
+            const glm::vec3 axis = c.a + h * ba;
+            const glm::vec3 closest = eye + tr * rd;
+            const float dist = glm::length(closest - axis);
+            const float px_world = pix_here * tr;
+            const float alpha = std::clamp(0.5f + (c.r - dist) / px_world, 0.0f, 1.0f);
+            if (alpha <= 0) continue;
+            // Surface point: the ray's entry when it hits, else the silhouette point.
+            glm::vec3 n;
+            float depth = tr;
+            if (dist < c.r) {
+              const float back = std::sqrt(c.r * c.r - dist * dist);
+              depth = tr - back;
+              n = glm::normalize(eye + depth * rd - axis);
+            } else {
+              n = dist > 1e-6f ? (closest - axis) / dist : -rd;
+            }
+            const float diff = std::max(0.0f, glm::dot(n, light));
+            const float rim0 = 1.0f - std::max(0.0f, -glm::dot(n, rd));
+            const float rim = rim0 * rim0 * rim0;
+            const glm::vec3 col = c.color * (0.30f + 0.70f * diff) + glm::vec3(0.25f * rim);
+            if (alpha >= 1 && depth < solid_depth) {
+              solid_depth = depth;
+              solid_col = col;
+            }
+            if (depth < front_depth) {
+              front_depth = depth;
+              front_alpha = alpha;
+              front_col = col;
+            }
+          }
+          glm::vec3 behind = solid_depth < 1e29f && solid_depth > front_depth + 1e-4f ? solid_col : bg;
+          if (solid_depth < 1e29f && front_alpha >= 1) behind = front_col;
+          const glm::vec3 out = front_alpha > 0 ? glm::mix(behind, front_col, front_alpha) : bg;
+          unsigned char* p = rgb + (static_cast<size_t>(y) * W + x) * 3;
+          for (int k = 0; k < 3; ++k) p[k] = kGamma[static_cast<int>(std::clamp(out[k], 0.0f, 1.0f) * 4095.0f)];
+        }
+      }
+    }
+  }
+}
+
+}  // namespace dg

@@ -1,0 +1,36 @@
+// MP4 output: frames to H.264 (libx264 through libavcodec, yuv420p, BT.709), the song's audio to
+// AAC, muxed by libavformat with faststart. Both streams start at 0. Written to a temporary file
+// beside the target and renamed when complete; destroyed unfinished, it removes the temporary.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "host/io/audio.h"
+
+namespace dg {
+
+struct VideoOptions {
+  int width = 1280, height = 720;
+  double fps = 30;
+  int crf = 20;
+  std::string preset = "veryfast";
+  int audio_bitrate = 160000;
+};
+
+class VideoWriter {
+ public:
+  // `audio` may be empty (no audio stream). Throws dg::Error(Output).
+  VideoWriter(const std::string& path, const VideoOptions& options, const Audio& audio);
+  ~VideoWriter();
+  VideoWriter(const VideoWriter&) = delete;
+  VideoWriter& operator=(const VideoWriter&) = delete;
+  void add_frame(const unsigned char* rgb);  // width*height*3 bytes
+  void finish();                              // flush, trailer, rename into place
+  int64_t frames() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace dg
