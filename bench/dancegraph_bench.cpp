@@ -1,6 +1,6 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
-// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|all] [--n N] [--vulkan-n N]
+// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|all] [--n N] [--vulkan-n N]
 #include <cblas.h>
 #include <fftw3.h>
 
@@ -16,6 +16,13 @@
 
 #include "compute/backend.h"
 #include "compute/error.h"
+#include "host/cli/dance_pipeline.h"
+#include "assets/demo_motion.h"
+#include "assets/demo_song.h"
+#include "host/motion/motion.h"
+#include "render/rasterizer.h"
+#include "render/video.h"
+#include <filesystem>
 
 namespace {
 
@@ -125,6 +132,60 @@ void bench_spectrogram(double seconds) {
   }
 }
 
+// The demo dance's poses (no rendering), to feed the render and encode benchmarks.
+std::vector<dg::OutputFrame> demo_frames(dg::compute::Backend& cpu, std::vector<float>* audio) {
+  using namespace dg;
+  auto song = assets::make_demo_song();
+  const std::string wav = (std::filesystem::temp_directory_path() / "dancegraph-bench-demo.wav").string();
+  write_wav(wav, song.samples, song.sample_rate, song.channels);
+  MusicParams mp;
+  auto mono = decode_audio(wav, mp.sample_rate, 1);
+  if (audio) *audio = decode_audio(wav, 0, 0).samples;
+  std::remove(wav.c_str());
+  MusicFeatures mf = analyze_music(mono.samples, mp, cpu, "demo");
+  MotionParams mop;
+  MotionLibrary lib;
+  for (auto& c : assets::make_demo_motion_library()) lib.clips.push_back(make_motion_clip(c.bvh, c.name, 0, mop));
+  MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, mop, cpu, {});
+  Choreography ch = synthesize(g, mf, SynthParams{}, cpu);
+  return pose_sequence(g, ch);
+}
+
+void bench_render() {
+  using namespace dg;
+  auto cpu = compute::make_cpu_backend();
+  auto frames = demo_frames(*cpu, nullptr);
+  RenderOptions ro;
+  Rasterizer raster(ro);
+  const CameraPath cam = plan_camera(frames, ro);
+  const double floor_y = floor_height(frames);
+  const size_t bytes = size_t(ro.width) * ro.height * 3;
+  const size_t n = std::min<size_t>(frames.size(), 600);
+  std::vector<unsigned char> rgb(bytes);
+  std::vector<std::vector<unsigned char>> keep;
+  auto t0 = Clock::now();
+  for (size_t i = 0; i < n; ++i) {
+    raster.render(frames[i], cam.eye[i], cam.target[i], cam.vertical_fov, floor_y, rgb.data());
+    if (i % 10 == 0) keep.push_back(rgb);
+  }
+  const double t_render = std::chrono::duration<double>(Clock::now() - t0).count();
+  // The encoder alone on the same frames (libx264 veryfast, CRF 20, with colour conversion).
+  Audio none;
+  VideoOptions vo;
+  const std::string mp4 = (std::filesystem::temp_directory_path() / "dancegraph-bench.mp4").string();
+  t0 = Clock::now();
+  {
+    VideoWriter w(mp4, vo, none);
+    for (size_t i = 0; i < n; ++i) w.add_frame(keep[(i / 10) % keep.size()].data());
+    w.finish();
+  }
+  const double t_encode = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::remove(mp4.c_str());
+  std::printf("== render 1280x720, %zu frames of the demo dance\n", n);
+  std::printf("CPU rasterizer %.1f fps, libx264 veryfast encoder alone %.1f fps, ratio render/encode = %.2f\n",
+              n / t_render, n / t_encode, t_encode / t_render);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -134,13 +195,14 @@ int main(int argc, char** argv) {
     std::string a = argv[i];
     if (a == "--n" && i + 1 < argc) n = std::atoll(argv[++i]);
     else if (a == "--vulkan-n" && i + 1 < argc) vulkan_n = std::atoll(argv[++i]);
-    else if (a == "similarity" || a == "spectrogram" || a == "all") what = a;
+    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|all] [--n N] [--vulkan-n N]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|all] [--n N] [--vulkan-n N]\n");
       return 2;
     }
   }
   if (what == "all" || what == "similarity") bench_similarity(n, vulkan_n, 96);
   if (what == "all" || what == "spectrogram") bench_spectrogram(60);
+  if (what == "all" || what == "render") bench_render();
   return 0;
 }

@@ -96,6 +96,8 @@ struct Capsule {
   glm::vec3 color;
   // screen bounds
   int x0, y0, x1, y1;
+  glm::vec2 sa{0}, sb{0};  // projected end points (pixels)
+  float sr = 0;            // projected radius (pixels), conservative
 };
 
 inline float fract(float x) { return x - std::floor(x); }
@@ -157,20 +159,22 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
     sy = (0.5f - glm::dot(d, up) / depth / tan_v * 0.5f) * H;
   };
   for (auto& c : caps) {
-    const glm::vec3 mid = 0.5f * (c.a + c.b);
-    const float rad = 0.5f * glm::length(c.b - c.a) + c.r + 0.01f;
-    float sx, sy, depth;
-    project(mid, sx, sy, depth);
-    if (depth < 0.05f) {
+    float ax, ay, ad, bx, by, bd;
+    project(c.a, ax, ay, ad);
+    project(c.b, bx, by, bd);
+    const float near_depth = std::min(ad, bd) - c.r;
+    if (near_depth < 0.05f) {
       c.x0 = c.y0 = 1;
       c.x1 = c.y1 = 0;
       continue;
     }
-    const float pr = rad / (depth - std::min(rad, depth * 0.5f)) / tan_v * 0.5f * H + 2;
-    c.x0 = std::max(0, int(sx - pr));
-    c.x1 = std::min(W - 1, int(sx + pr));
-    c.y0 = std::max(0, int(sy - pr));
-    c.y1 = std::min(H - 1, int(sy + pr));
+    c.sa = {ax, ay};
+    c.sb = {bx, by};
+    c.sr = c.r / near_depth / tan_v * 0.5f * H + 1.5f;
+    c.x0 = std::max(0, int(std::min(ax, bx) - c.sr));
+    c.x1 = std::min(W - 1, int(std::max(ax, bx) + c.sr));
+    c.y0 = std::max(0, int(std::min(ay, by) - c.sr));
+    c.y1 = std::min(H - 1, int(std::max(ay, by) + c.sr));
   }
   // Contact shadow: a soft footprint of the links on the floor, baked once per frame into a
   // small grid and looked up bilinearly (per-pixel evaluation would dominate the frame).
@@ -210,61 +214,87 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
     const float* g = &shadow_grid[iz * kShadowGrid + ix];
     return (g[0] * (1 - wx) + g[1] * wx) * (1 - wz) + (g[kShadowGrid] * (1 - wx) + g[kShadowGrid + 1] * wx) * wz;
   };
-  // Display encoding (gamma 2.2) through a table.
-  static const std::vector<unsigned char> kGamma = [] {
-    std::vector<unsigned char> t(4096);
-    for (int i = 0; i < 4096; ++i) t[i] = static_cast<unsigned char>(std::pow(i / 4095.0, 1 / 2.2) * 255.0 + 0.5);
-    return t;
-  }();
 
+  // Tile lists: a primitive joins a 16x16 tile when its projected capsule (2-D segment and
+  // radius) comes within the tile's half diagonal of the tile's centre.
   constexpr int kTile = 16;
   const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int ty = 0; ty < tiles_y; ++ty) {
-    std::vector<int> list;
-    for (int tx = 0; tx < tiles_x; ++tx) {
-      const int px0 = tx * kTile, py0 = ty * kTile;
-      const int px1 = std::min(W, px0 + kTile), py1 = std::min(H, py0 + kTile);
-      list.clear();
-      for (int i = 0; i < static_cast<int>(caps.size()); ++i)
-        if (caps[i].x0 < px1 && caps[i].x1 >= px0 && caps[i].y0 < py1 && caps[i].y1 >= py0) list.push_back(i);
-      for (int y = py0; y < py1; ++y) {
-        const float vy = (1.0f - 2.0f * (y + 0.5f) / H) * tan_v;
-        // The floor along a row: with the unnormalised ray fwd + vx*right + vy*up, and right
-        // horizontal, the ray's height slope is constant on the row, so the floor point is linear
-        // in vx and the checker's filter width and the fog are constant.
-        const float rdy = fwd.y + vy * up.y;
-        const bool row_floor = rdy < -1e-4f && eye.y > floor_y;
-        const float tu = row_floor ? (floor_y - eye.y) / rdy : 0.0f;
-        const glm::vec3 q_row = eye + tu * (fwd + vy * up);
+  std::vector<std::vector<int>> tile_list(static_cast<size_t>(tiles_x) * tiles_y);
+  for (int i = 0; i < static_cast<int>(caps.size()); ++i) {
+    const Capsule& c = caps[i];
+    if (c.x1 < c.x0) continue;
+    const glm::vec2 ab = c.sb - c.sa;
+    for (int ty = c.y0 / kTile; ty <= c.y1 / kTile; ++ty)
+      for (int tx = c.x0 / kTile; tx <= c.x1 / kTile; ++tx) {
+        const glm::vec2 centre((tx + 0.5f) * kTile, (ty + 0.5f) * kTile);
+        const float h = std::clamp(glm::dot(centre - c.sa, ab) / std::max(glm::dot(ab, ab), 1e-6f), 0.0f, 1.0f);
+        if (glm::length(centre - c.sa - h * ab) <= c.sr + 0.7072f * kTile) tile_list[ty * tiles_x + tx].push_back(i);
+      }
+  }
+
+  // Rows: the floor and sky for the whole row first, in plain float arrays the compiler
+  // vectorises; then the primitives over the tiles that have any; then display encoding.
+#pragma omp parallel
+  {
+    std::vector<float> cr(W), cg(W), cb(W);
+#pragma omp for schedule(static, 8)
+    for (int y = 0; y < H; ++y) {
+      const float vy = (1.0f - 2.0f * (y + 0.5f) / H) * tan_v;
+      // With the unnormalised ray fwd + vx*right + vy*up and `right` horizontal, the ray's
+      // height slope is constant along the row: the floor point is linear in vx, and the
+      // checker's filter width and the fog are constant.
+      const float rdy = fwd.y + vy * up.y;
+      const bool row_floor = rdy < -1e-4f && eye.y > floor_y;
+      if (row_floor) {
+        const float tu = (floor_y - eye.y) / rdy;
+        const glm::vec3 q0 = eye + tu * (fwd + vy * up);
         const glm::vec3 dq = tu * right;
         const float row_len = glm::length(fwd + vy * up);
         const float t_row = tu * row_len;
-        const float w_row = t_row * (pix / row_len) / std::max(std::abs(rdy / row_len), 0.05f) / 0.5f;
+        const float w = std::max(t_row * (pix / row_len) / std::max(std::abs(rdy / row_len), 0.05f) / 0.5f, 1e-3f);
+        const float inv_w = 1.0f / w;
         const float fog = 1.0f / (1.0f + t_row * 0.04f);
+        const float sx = 2.0f * tan_h / W;
+        const glm::vec3 fa = opt_.floor_a * fog, fb = opt_.floor_b * fog, sky = opt_.sky_bottom * (1.0f - fog);
+        for (int x = 0; x < W; ++x) {
+          const float vx = (x + 0.5f) * sx - tan_h;
+          const float qx = 2.0f * (q0.x + vx * dq.x), qz = 2.0f * (q0.z + vx * dq.z);
+          // Box-filtered checker (see checker()), inlined for vectorisation.
+          const float ax0 = (qx - 0.5f * w) * 0.5f, ax1 = (qx + 0.5f * w) * 0.5f;
+          const float az0 = (qz - 0.5f * w) * 0.5f, az1 = (qz + 0.5f * w) * 0.5f;
+          const float ix = 2.0f * (std::abs(ax0 - std::floor(ax0) - 0.5f) - std::abs(ax1 - std::floor(ax1) - 0.5f)) * inv_w;
+          const float iz = 2.0f * (std::abs(az0 - std::floor(az0) - 0.5f) - std::abs(az1 - std::floor(az1) - 0.5f)) * inv_w;
+          const float ch = 0.5f - 0.5f * ix * iz;
+          cr[x] = fb.x + (fa.x - fb.x) * ch + sky.x;
+          cg[x] = fb.y + (fa.y - fb.y) * ch + sky.y;
+          cb[x] = fb.z + (fa.z - fb.z) * ch + sky.z;
+        }
+        // The contact shadow, over the part of the row inside its footprint.
+        for (int x = 0; x < W; ++x) {
+          const float vx = (x + 0.5f) * sx - tan_h;
+          const float qx = q0.x + vx * dq.x, qz = q0.z + vx * dq.z;
+          if (qx <= smin.x || qx >= smax.x || qz <= smin.y || qz >= smax.y) continue;
+          const float k = 1.0f - shadow_at(qx, qz) * fog;
+          cr[x] *= k, cg[x] *= k, cb[x] *= k;
+        }
+      } else {
+        const float row_len = glm::length(fwd + vy * up);
         const glm::vec3 sky = glm::mix(opt_.sky_bottom, opt_.sky_top, std::clamp(rdy / row_len * 2.0f, 0.0f, 1.0f));
-        for (int x = px0; x < px1; ++x) {
+        std::fill(cr.begin(), cr.end(), sky.x);
+        std::fill(cg.begin(), cg.end(), sky.y);
+        std::fill(cb.begin(), cb.end(), sky.z);
+      }
+      const int ty = y / kTile;
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        const std::vector<int>& list = tile_list[ty * tiles_x + tx];
+        if (list.empty()) continue;
+        for (int x = tx * kTile; x < std::min(W, (tx + 1) * kTile); ++x) {
           const float vx = (2.0f * (x + 0.5f) / W - 1.0f) * tan_h;
-          glm::vec3 bg;
-          if (row_floor) {
-            const glm::vec3 q = q_row + vx * dq;
-            const float ch = checker(q.x * 2.0f, q.z * 2.0f, w_row);
-            bg = glm::mix(opt_.floor_b, opt_.floor_a, ch) * (1.0f - shadow_at(q.x, q.z));
-            bg = glm::mix(opt_.sky_bottom, bg, fog);
-          } else {
-            bg = sky;
-          }
-          if (list.empty()) {
-            unsigned char* p = rgb + (static_cast<size_t>(y) * W + x) * 3;
-            for (int k = 0; k < 3; ++k) p[k] = kGamma[static_cast<int>(std::clamp(bg[k], 0.0f, 1.0f) * 4095.0f)];
-            continue;
-          }
           glm::vec3 rd = fwd + vx * right + vy * up;
           const float rlen = glm::length(rd);
           rd /= rlen;
           const float pix_here = pix / rlen;
-          // Primitives: the front-most one with coverage, composited over the nearest solid hit
-          // behind it (or the background).
+          const glm::vec3 bg(cr[x], cg[x], cb[x]);
           float front_depth = 1e30f, front_alpha = 0, solid_depth = 1e30f;
           glm::vec3 front_col(0), solid_col(0);
           for (int i : list) {
@@ -314,12 +344,19 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
               front_col = col;
             }
           }
+          if (front_alpha <= 0) continue;
           glm::vec3 behind = solid_depth < 1e29f && solid_depth > front_depth + 1e-4f ? solid_col : bg;
           if (solid_depth < 1e29f && front_alpha >= 1) behind = front_col;
-          const glm::vec3 out = front_alpha > 0 ? glm::mix(behind, front_col, front_alpha) : bg;
-          unsigned char* p = rgb + (static_cast<size_t>(y) * W + x) * 3;
-          for (int k = 0; k < 3; ++k) p[k] = kGamma[static_cast<int>(std::clamp(out[k], 0.0f, 1.0f) * 4095.0f)];
+          const glm::vec3 out = glm::mix(behind, front_col, front_alpha);
+          cr[x] = out.x, cg[x] = out.y, cb[x] = out.z;
         }
+      }
+      // Display encoding: gamma 2 (a square root), vectorised.
+      unsigned char* row = rgb + static_cast<size_t>(y) * W * 3;
+      for (int x = 0; x < W; ++x) {
+        row[3 * x + 0] = static_cast<unsigned char>(std::sqrt(std::clamp(cr[x], 0.0f, 1.0f)) * 255.0f + 0.5f);
+        row[3 * x + 1] = static_cast<unsigned char>(std::sqrt(std::clamp(cg[x], 0.0f, 1.0f)) * 255.0f + 0.5f);
+        row[3 * x + 2] = static_cast<unsigned char>(std::sqrt(std::clamp(cb[x], 0.0f, 1.0f)) * 255.0f + 0.5f);
       }
     }
   }

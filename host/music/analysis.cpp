@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <cstdio>
+#include <cstdlib>
 
 #include "compute/error.h"
 #include "host/io/audio.h"
@@ -119,10 +121,38 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   std::vector<float> logp(power.size());
   for (size_t i = 0; i < power.size(); ++i) logp[i] = std::log1p(power[i]);
   mf.onset.assign(T, 0.0f);
+  std::vector<float> d(static_cast<size_t>(T) * F);
   {
     compute::OnsetInput in{logp, T, F};
-    compute::OnsetOutput out{{}, mf.onset};
+    compute::OnsetOutput out{d, mf.onset};
     backend.onset(in, out);
+  }
+  // Beat-tracking novelty: the d(t,f) of Eq. 3 averaged within octave bands, then summed over
+  // bands. D(t) itself sums bins, so broadband noise (snares, hats: hundreds of bins) would
+  // outweigh a kick drum or bass note (a few low bins); per-octave weighting hears both.
+  std::vector<float> band_novelty(T, 0.0f);
+  {
+    const double bin_hz0 = double(p.sample_rate) / p.nfft;
+    std::vector<int> edges = {1};
+    for (double f = 60; f < p.sample_rate / 2.0; f *= 2) edges.push_back(std::min(F, int(f / bin_hz0) + 1));
+    edges.push_back(F);
+    for (int64_t t = 0; t < T; ++t) {
+      const float* row = d.data() + t * F;
+      double s = 0;
+      for (size_t b = 0; b + 1 < edges.size(); ++b) {
+        if (edges[b + 1] <= edges[b]) continue;
+        double m = 0;
+        for (int k = edges[b]; k < edges[b + 1]; ++k) m += row[k];
+        s += m / (edges[b + 1] - edges[b]);
+      }
+      band_novelty[t] = static_cast<float>(s);
+    }
+    // Equal parts of the paper's D(t) and the per-octave novelty, each scaled to unit mean.
+    double md = 0, mb = 0;
+    for (int64_t t = 0; t < T; ++t) md += mf.onset[t], mb += band_novelty[t];
+    md = md > 0 ? T / md : 0;
+    mb = mb > 0 ? T / mb : 0;
+    for (int64_t t = 0; t < T; ++t) band_novelty[t] = static_cast<float>(band_novelty[t] * mb + mf.onset[t] * md);
   }
 
   // Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
@@ -145,7 +175,7 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   if (mf.silent) return mf;
 
   // Novelty: D(t) minus its local mean, half-wave rectified, unit standard deviation.
-  std::vector<float> nov = mf.onset;
+  std::vector<float> nov = band_novelty;
   gaussian_smooth(nov, 0.01 * mf.frame_rate);
   {
     std::vector<float> local = nov;
@@ -166,6 +196,7 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   const int max_lag = static_cast<int>(std::min<double>(3 * hi + 2, T - 1));
   auto r = autocorrelation(nov, 0, T, max_lag);
   const double period = pick_period(r, lo, hi, prior, p.tempo_prior_width);
+  if (std::getenv("DG_DEBUG_TEMPO")) for (int L = int(lo); L <= int(hi); L += 2) std::fprintf(stderr, "L %d bpm %.1f r %.3f\n", L, 60 * mf.frame_rate / L, r[L]);
   mf.tempo_bpm = 60.0 * mf.frame_rate / period;
 
   // Local period over sliding windows, searched near the global one (tempo drift and changes).

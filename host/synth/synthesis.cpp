@@ -142,7 +142,9 @@ Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const 
         int played = 0;  // clip frames after P.last
         while (true) {
           const int len_here = P.length + played;
-          if (level < p.max_transitions && P.since + played >= min_seg && len_here < Weff) {
+          // Leaving early is allowed where the clip ends (a dead end) and nothing else leads on.
+          const bool dead_end = g.next_in_clip(u) < 0;
+          if (level < p.max_transitions && (P.since + played >= min_seg || dead_end) && len_here < Weff) {
             auto [tb, te] = g.out(u);
             for (const Transition* t = tb; t != te; ++t) {
               Partial Q;
