@@ -58,7 +58,8 @@ double parabolic_peak(const std::vector<double>& v, int i) {
   return i + std::clamp(0.5 * (a - c) / den, -0.5, 0.5);
 }
 
-// Best beat period (in frames) over [lo, hi] by the autocorrelation with its harmonics, weighted
+// Best beat period (in frames) over [lo, hi] by the autocorrelation plus half its value at twice
+// the lag (a beat period is also a period of the bar level), weighted
 // by a log-normal prior around `prior` frames.
 double pick_period(const std::vector<double>& r, double lo, double hi, double prior, double width_octaves) {
   std::vector<double> score(r.size(), -1e300);
@@ -66,8 +67,6 @@ double pick_period(const std::vector<double>& r, double lo, double hi, double pr
   for (int L = std::max(2, int(std::floor(lo))); L <= int(std::ceil(hi)) && L < int(r.size()); ++L) {
     double s = r[L];
     if (2 * L < int(r.size())) s += 0.5 * r[2 * L];
-    if (3 * L < int(r.size())) s += 0.25 * r[3 * L];
-    if (L % 2 == 0) s += 0.25 * r[L / 2];
     const double oct = std::log2(L / prior) / width_octaves;
     score[L] = s * std::exp(-0.5 * oct * oct);
     if (best < 0 || score[L] > score[best]) best = L;
@@ -196,7 +195,6 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   const int max_lag = static_cast<int>(std::min<double>(3 * hi + 2, T - 1));
   auto r = autocorrelation(nov, 0, T, max_lag);
   const double period = pick_period(r, lo, hi, prior, p.tempo_prior_width);
-  if (std::getenv("DG_DEBUG_TEMPO")) for (int L = int(lo); L <= int(hi); L += 2) std::fprintf(stderr, "L %d bpm %.1f r %.3f\n", L, 60 * mf.frame_rate / L, r[L]);
   mf.tempo_bpm = 60.0 * mf.frame_rate / period;
 
   // Local period over sliding windows, searched near the global one (tempo drift and changes).

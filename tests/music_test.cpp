@@ -1,0 +1,248 @@
+// Music analysis: exact answers on synthetic songs, the demo song, MIDI renders, and accuracy on
+// the annotated songs of the shared data.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "assets/demo_song.h"
+#include "compute/error.h"
+#include "host/io/audio.h"
+#include "host/music/analysis.h"
+#include "tests/test_signals.h"
+#include "tests/test_support.h"
+
+namespace dg {
+namespace {
+
+MusicFeatures analyse(const std::vector<float>& x) {
+  auto cpu = compute::make_cpu_backend();
+  return analyze_music(x, MusicParams{}, *cpu, "test");
+}
+
+double max_error(const std::vector<double>& truth, const std::vector<double>& est, double from = 0) {
+  double worst = 0;
+  for (double t : truth) {
+    if (t < from) continue;
+    double d = 1e9;
+    for (double e : est) d = std::min(d, std::abs(e - t));
+    worst = std::max(worst, d);
+  }
+  return worst;
+}
+
+class ClickTrack : public ::testing::TestWithParam<double> {};
+
+TEST_P(ClickTrack, EveryBeatWithinTenMilliseconds) {
+  const double bpm = GetParam();
+  std::vector<double> truth;
+  for (double t = 0.3; t < 20; t += 60.0 / bpm) truth.push_back(t);
+  MusicFeatures mf = analyse(test::click_track(truth, 20.5, 22050));
+  EXPECT_NEAR(mf.tempo_bpm, bpm, bpm * 0.02);
+  ASSERT_GE(mf.beats.size(), truth.size() - 1);
+  EXPECT_LE(max_error(truth, mf.beats, 0.5), 0.010);
+  // And no beat without a click.
+  EXPECT_LE(max_error(mf.beats, truth), 0.010);
+}
+INSTANTIATE_TEST_SUITE_P(Tempi, ClickTrack, ::testing::Values(72.0, 96.0, 120.0, 137.0));
+
+TEST(Music, FollowsATempoRamp) {
+  const auto truth = test::ramp_beats(100, 130, 0.4, 30);
+  MusicFeatures mf = analyse(test::click_track(truth, 30, 22050));
+  EXPECT_GE(test::beat_f_measure(truth, mf.beats), 0.95);
+  EXPECT_LE(max_error(truth, mf.beats, 1.0), 0.02);
+}
+
+TEST(Music, FindsFourFourAndThreeFourFromChordChanges) {
+  for (int meter : {4, 3}) {
+    std::vector<double> beats, downbeats;
+    auto x = test::chord_song(110, meter, 12, 22050, &beats, &downbeats);
+    MusicFeatures mf = analyse(x);
+    EXPECT_EQ(mf.meter, meter);
+    EXPECT_GE(test::beat_f_measure(beats, mf.beats), 0.95) << meter;
+    EXPECT_GE(test::beat_f_measure(downbeats, mf.downbeats), 0.9) << meter;
+  }
+}
+
+TEST(Music, DemoSongBeatsWithinTwentyMillisecondsAndMeterFound) {
+  const auto song = assets::make_demo_song();
+  const std::string wav = test::temp_dir("demo-song") + "/demo.wav";
+  write_wav(wav, song.samples, song.sample_rate, song.channels);
+  auto cpu = compute::make_cpu_backend();
+  MusicFeatures mf = analyze_music_file(wav, MusicParams{}, *cpu);
+  EXPECT_NEAR(mf.tempo_bpm, song.tempo_bpm, 1.0);
+  EXPECT_EQ(mf.meter, song.meter);
+  EXPECT_EQ(mf.beats.size(), song.beats.size());
+  EXPECT_LE(max_error(song.beats, mf.beats), 0.020);
+  EXPECT_LE(max_error(song.downbeats, mf.downbeats), 0.020);
+  // The louder half is more intense.
+  const auto grid = mf.intensity_on_grid(30, static_cast<size_t>(mf.duration * 30));
+  double quiet = 0, loud = 0;
+  int nq = 0, nl = 0;
+  for (size_t i = 0; i < grid.size(); ++i) {
+    const double t = i / 30.0;
+    if (t > 1 && t < song.quiet_until - 1) quiet += grid[i], ++nq;
+    if (t > song.quiet_until + 1 && t < song.beats.back()) loud += grid[i], ++nl;
+  }
+  EXPECT_GT(loud / nl, quiet / nq + 3.0);  // dB
+}
+
+TEST(Music, SilenceHasNoBeatsAndSaysSo) {
+  MusicFeatures mf = analyse(std::vector<float>(22050 * 5, 0.0f));
+  EXPECT_TRUE(mf.silent);
+  EXPECT_TRUE(mf.beats.empty());
+  ASSERT_FALSE(mf.warnings.empty());
+  EXPECT_NE(mf.warnings[0].find("silent"), std::string::npos);
+}
+
+TEST(Music, TooShortIsAnInputError) {
+  try {
+    analyse(std::vector<float>(22050, 0.1f));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Input);
+    EXPECT_NE(std::string(e.what()).find("too short"), std::string::npos);
+  }
+}
+
+TEST(Music, CpuAndVulkanAgreeOnBeats) {
+  auto vkb = test::vulkan_backend_or_skip();
+  if (!vkb) GTEST_SKIP() << "no Vulkan device";
+  std::vector<double> beats;
+  auto x = test::chord_song(120, 4, 6, 22050, &beats, nullptr);
+  auto cpu = compute::make_cpu_backend();
+  MusicFeatures a = analyze_music(x, MusicParams{}, *cpu, "t"), b = analyze_music(x, MusicParams{}, *vkb, "t");
+  ASSERT_EQ(a.beats.size(), b.beats.size());
+  for (size_t i = 0; i < a.beats.size(); ++i) EXPECT_NEAR(a.beats[i], b.beats[i], 1e-3);
+  EXPECT_EQ(a.meter, b.meter);
+}
+
+// Audio decoding: formats, truncation, garbage.
+TEST(Audio, DecodesCompressedFormatsAndResamples) {
+  if (std::system("command -v ffmpeg > /dev/null") != 0) GTEST_SKIP() << "ffmpeg CLI not installed";
+  const std::string dir = test::temp_dir("formats");
+  std::vector<double> truth;
+  for (double t = 0.3; t < 8; t += 0.5) truth.push_back(t);
+  auto x = test::click_track(truth, 8, 44100);
+  std::vector<float> stereo;
+  for (float v : x) stereo.push_back(v), stereo.push_back(v);
+  write_wav(dir + "/a.wav", stereo, 44100, 2);
+  for (const char* ext : {"mp3", "ogg", "flac", "opus", "m4a"}) {
+    const std::string out = dir + "/a." + ext;
+    const std::string cmd = "ffmpeg -loglevel error -y -i " + dir + "/a.wav " + out;
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << ext;
+    Audio a = decode_audio(out, 22050, 1);
+    EXPECT_EQ(a.sample_rate, 22050);
+    EXPECT_NEAR(a.duration(), 8.0, 0.1) << ext;
+    auto cpu = compute::make_cpu_backend();
+    MusicFeatures mf = analyze_music(a.samples, MusicParams{}, *cpu, out);
+    EXPECT_GE(test::beat_f_measure(truth, mf.beats), 0.9) << ext;
+  }
+}
+
+TEST(Audio, BadFilesAreClearErrors) {
+  const std::string dir = test::temp_dir("badaudio");
+  auto expect_input_error = [](const std::string& path, const std::string& needle) {
+    try {
+      decode_audio(path, 22050, 1);
+      ADD_FAILURE() << path << ": expected an error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::Input);
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  expect_input_error(dir + "/missing.wav", "no such file");
+  { std::ofstream(dir + "/text.mp3") << "this is not audio at all\n"; }
+  expect_input_error(dir + "/text.mp3", "not a readable audio file");
+  { std::ofstream(dir + "/empty.wav"); }
+  expect_input_error(dir + "/empty.wav", "");
+  expect_input_error(dir, "directory");
+}
+
+TEST(Audio, TruncatedWavDecodesWhatItCan) {
+  const std::string dir = test::temp_dir("trunc");
+  std::vector<float> x(44100 * 4, 0.1f);
+  write_wav(dir + "/t.wav", x, 44100, 1);
+  std::filesystem::resize_file(dir + "/t.wav", 44 + 44100 * 2 * 2);  // half of the data
+  Audio a = decode_audio(dir + "/t.wav", 22050, 1);
+  EXPECT_NEAR(a.duration(), 2.0, 0.05);
+}
+
+// Rendered MIDI: beats from the tempo map (steady-tempo files start their first beat at 0).
+TEST(Music, RenderedMidiFollowsTheTempoMap) {
+  DG_REQUIRE_DATA(data);
+  if (std::system("command -v fluidsynth > /dev/null") != 0 || !std::filesystem::exists("/usr/share/sounds/sf2/FluidR3_GM.sf2")) {
+    if (test::in_ci()) FAIL() << "fluidsynth or its General MIDI soundfont is missing";
+    GTEST_SKIP() << "fluidsynth not installed";
+  }
+  // same_level: the tempo must be found at the tempo map's level; otherwise (a human drum
+  // performance, where half time is a fair hearing) the half or double level is allowed, and
+  // every beat must still land on the tempo map's grid (the AMLt idea of MIR evaluation).
+  struct Case { const char* file; double bpm; bool same_level; };
+  const Case cases[] = {{"midi/openmsx/city_blues_redfarn.mid", 120, true},
+                        {"midi/openmsx/mosey_along_redfarn.mid", 140, true},
+                        {"midi/groove/1_funk-groove1_138_beat_4-4.mid", 138, false}};
+  const std::string dir = test::temp_dir("midi");
+  auto cpu = compute::make_cpu_backend();
+  for (auto& c : cases) {
+    const std::string wav = dir + "/" + std::filesystem::path(c.file).stem().string() + ".wav";
+    const std::string cmd = "fluidsynth -ni -q /usr/share/sounds/sf2/FluidR3_GM.sf2 " + data + "/" + c.file + " -F " + wav +
+                            " -r 22050 > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << c.file;
+    // Analyse the first 25 s (the renders carry a long reverb tail).
+    Audio a = decode_audio(wav, 22050, 1);
+    a.samples.resize(std::min<size_t>(a.samples.size(), 22050 * 25));
+    MusicFeatures mf = analyze_music(a.samples, MusicParams{}, *cpu, wav);
+    std::vector<double> truth;
+    for (double t = 0; t < 25; t += 60.0 / c.bpm) truth.push_back(t);
+    if (c.same_level) {
+      EXPECT_NEAR(mf.tempo_bpm, c.bpm, 0.03 * c.bpm) << c.file;
+      EXPECT_GE(test::beat_f_measure(truth, mf.beats), 0.8) << c.file;
+    } else {
+      const double ratio = mf.tempo_bpm / c.bpm;
+      EXPECT_TRUE(std::abs(ratio - 1) < 0.03 || std::abs(ratio - 0.5) < 0.015 || std::abs(ratio - 2) < 0.06) << mf.tempo_bpm;
+      int on_grid = 0;
+      for (double b : mf.beats) {
+        double d = 1e9;
+        for (double t : truth) d = std::min(d, std::abs(t - b));
+        on_grid += d <= 0.07;
+      }
+      EXPECT_GE(on_grid, 0.9 * mf.beats.size()) << c.file;
+    }
+  }
+}
+
+// Accuracy on the annotated real songs (mir_eval's F-measure, +-70 ms).
+TEST(Music, AnnotatedSongsBeatTheEssentiaPeer) {
+  DG_REQUIRE_DATA(data);
+  namespace fs = std::filesystem;
+  auto cpu = compute::make_cpu_backend();
+  double sum = 0;
+  int n = 0;
+  for (auto& e : fs::recursive_directory_iterator(data + "/audio_beats")) {
+    if (e.path().extension() != ".beats") continue;
+    const std::string wav = fs::path(e.path()).replace_extension(".wav").string();
+    Audio a = decode_audio(wav, 22050, 1);
+    std::vector<double> ref;
+    std::ifstream in(e.path());
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      const double t = std::stod(line);
+      if (t <= a.duration()) ref.push_back(t);
+    }
+    MusicFeatures mf = analyze_music(a.samples, MusicParams{}, *cpu, wav);
+    sum += test::beat_f_measure(ref, mf.beats);
+    ++n;
+  }
+  ASSERT_GT(n, 20);
+  const double mean = sum / n;
+  std::cout << "mean F-measure over " << n << " annotated songs: " << mean << "\n";
+  // The peer measured on these files (essentia.js BeatTrackerMultiFeature) scores 0.77.
+  EXPECT_GE(mean, 0.77);
+}
+
+}  // namespace
+}  // namespace dg
