@@ -1,0 +1,219 @@
+// BVH reading and writing, forward kinematics, the body model and the motion features.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "assets/demo_motion.h"
+#include "compute/error.h"
+#include "host/io/bvh.h"
+#include "host/motion/motion.h"
+#include "tests/test_support.h"
+
+namespace dg {
+namespace {
+
+const char* kTiny =
+    "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "\tJOINT Chest\n\t{\n\t\tOFFSET 0 10 0\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 5 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: .0333333\n"
+    "1 2 3 0 0 0 0 0 0\r\n1 2 3 90 0 0 0 0 0\n";
+
+std::string expect_bvh_error(const std::string& text, const std::string& needle) {
+  try {
+    parse_bvh(text, "bad.bvh");
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Input);
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bad.bvh"), std::string::npos) << m;
+    EXPECT_NE(m.find(needle), std::string::npos) << m;
+    return m;
+  }
+  ADD_FAILURE() << "expected an error containing '" << needle << "'";
+  return {};
+}
+
+TEST(Bvh, ParsesQuirksAndComputesForwardKinematics) {
+  BvhClip c = parse_bvh(kTiny, "tiny.bvh");
+  ASSERT_EQ(c.joints.size(), 2u);
+  EXPECT_EQ(c.frames, 2);
+  EXPECT_NEAR(c.frame_time, 0.0333333, 1e-9);
+  std::vector<glm::dmat4> w;
+  forward_kinematics(c, 1, w);
+  // Root at (1,2,3) rotated 90 degrees about Z: the chest offset (0,10,0) goes to (-10,0,0).
+  EXPECT_NEAR(w[1][3].x, 1 - 10, 1e-9);
+  EXPECT_NEAR(w[1][3].y, 2, 1e-9);
+  EXPECT_NEAR(w[1][3].z, 3, 1e-9);
+}
+
+TEST(Bvh, RotationOrderIsTheListedOrder) {
+  // Zrotation Xrotation Yrotation means R = Rz * Rx * Ry.
+  BvhJoint j;
+  j.channels = {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation};
+  const double v[3] = {90, 90, 0};
+  const glm::dmat3 R = channel_rotation(j, v);
+  // Rz(90) * Rx(90) applied to +Y: Rx(90) takes +Y to +Z, Rz leaves +Z.
+  const glm::dvec3 y = R * glm::dvec3(0, 1, 0);
+  EXPECT_NEAR(y.z, 1, 1e-12);
+}
+
+TEST(Bvh, RoundTripIsExactToThePrintedPrecision) {
+  auto lib = assets::make_demo_motion_library();
+  const BvhClip& a = lib[0].bvh;
+  const std::string text = format_bvh(a);
+  BvhClip b = parse_bvh(text, "rt.bvh");
+  ASSERT_EQ(a.frames, b.frames);
+  ASSERT_EQ(a.channels, b.channels);
+  for (size_t i = 0; i < a.motion.size(); ++i) ASSERT_NEAR(a.motion[i], b.motion[i], 5e-7) << i;
+  EXPECT_EQ(format_bvh(b), text);  // a second pass changes nothing
+}
+
+TEST(Bvh, BadInputsNameTheFileAndLine) {
+  expect_bvh_error("", "empty");
+  expect_bvh_error(std::string("HIER\0ARCHY", 10), "binary");
+  expect_bvh_error("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0", "end of file");
+  expect_bvh_error("HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nJOINT A\n{\nOFFSET 0 1 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n}\n}\n", "no CHANNELS");
+  std::string t(kTiny);
+  expect_bvh_error(t.substr(0, t.find("MOTION")) + "}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3 4 5 6 7 8 9\n", "unbalanced");
+  std::string few = t;
+  few.replace(few.find("1 2 3 90"), 8, "1 2 90");
+  expect_bvh_error(few, "frame 2 has 8 values, expected 9");
+  std::string nan = t;
+  nan.replace(nan.find("1 2 3 90"), 8, "1 2 nan 90");
+  expect_bvh_error(nan, "non-finite");
+  std::string text = t;
+  text.replace(text.find("1 2 3 90"), 8, "1 2 x 90");
+  expect_bvh_error(text, "not a number");
+  std::string zero = t.substr(0, t.find("Frames:")) + "Frames: 0\nFrame Time: 0.1\n";
+  expect_bvh_error(zero, "no motion frames");
+  std::string trunc = t;
+  trunc.replace(trunc.find("Frames: 2"), 9, "Frames: 9");
+  expect_bvh_error(trunc, "truncated motion section");
+  expect_bvh_error("MOTION\n", "not a BVH file");
+  const std::string m = expect_bvh_error(few, ":");
+  EXPECT_NE(m.find("bad.bvh:20:"), std::string::npos) << m;  // the line of the bad frame
+}
+
+TEST(Bvh, FrameCountOffByOneIsAWarning) {
+  std::string t(kTiny);
+  t.replace(t.find("Frames: 2"), 9, "Frames: 3");
+  BvhClip c = parse_bvh(t, "off.bvh");
+  EXPECT_EQ(c.frames, 2);
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_NE(c.warnings[0].find("declares 3"), std::string::npos);
+}
+
+TEST(Motion, EveryRealClipLoadsAndMaps) {
+  DG_REQUIRE_DATA(data);
+  int n = 0;
+  for (auto& f : find_bvh_files({data + "/bvh"})) {
+    MotionClip c = load_motion_clip(f, MotionParams{});
+    ++n;
+    EXPECT_GT(c.size(), 10u) << f;
+    // A person: 1.2 to 2.2 m from ankle to head, standing on the Y-up axis.
+    const Pose& p = c.poses[0];
+    const double height = p[kHead].y - std::min(p[kLAnkle].y, p[kRAnkle].y);
+    EXPECT_GT(height, 1.0) << f << " units " << c.mapping.units;
+    EXPECT_LT(height, 2.2) << f << " units " << c.mapping.units;
+    // Left is left: the left thigh lies on the body frame's -X side (X points right).
+    const glm::dvec3 l = glm::transpose(c.frames[0].R) * (p[kLThigh] - c.frames[0].t);
+    EXPECT_LT(l.x, 0) << f;
+    EXPECT_EQ(std::lround(c.fps), 30);
+  }
+  EXPECT_EQ(n, 33);
+}
+
+TEST(Motion, ResamplingKeepsDurationAcrossFrameRates) {
+  DG_REQUIRE_DATA(data);
+  // 120 fps and 60 fps sources land on the same 30 fps grid, with the same duration.
+  MotionClip a = load_motion_clip(data + "/bvh/cmu_mb_friendly/01_01.bvh", MotionParams{});
+  EXPECT_NEAR(a.duration(), (2752 - 1) / 120.0, 1.0 / 30);
+  MotionClip b = load_motion_clip(data + "/bvh/cmu_05_dance_cc/005_02.bvh", MotionParams{});
+  EXPECT_NEAR(b.duration(), (562 - 1) / 60.0, 1.0 / 30);
+}
+
+TEST(Motion, KeyframesAreTheKnownStops) {
+  // The demo clips stop both hands at every key pose (minimum-jerk trajectories).
+  MotionParams mp;
+  mp.hand_smooth = 0;
+  for (auto& dc : assets::make_demo_motion_library()) {
+    if (dc.name != "wave_slow") continue;
+    MotionClip c = make_motion_clip(dc.bvh, dc.name, 0, mp);
+    // The arms move between every pair of key poses in this clip, so each interior key pose is
+    // a keyframe of the hand that moves there.
+    std::vector<int> all = c.keyframes[0];
+    all.insert(all.end(), c.keyframes[1].begin(), c.keyframes[1].end());
+    for (size_t k = 1; k + 1 < dc.key_times.size(); ++k) {
+      const int f = static_cast<int>(std::lround(dc.key_times[k] * c.fps));
+      bool found = false;
+      for (int kf : all) found |= std::abs(kf - f) <= 1;
+      EXPECT_TRUE(found) << "key pose " << k << " at frame " << f;
+    }
+    // MC_stop peaks at keyframes and MC_intensity is positive between them.
+    for (int kf : c.keyframes[0]) EXPECT_GE(c.mc_stop[kf], 0.99);
+    double mi = 0;
+    for (double v : c.mc_intensity) mi = std::max(mi, v);
+    EXPECT_GT(mi, 0.1);
+  }
+}
+
+TEST(Motion, SyntheticStopsGiveExactlyThoseKeyframes) {
+  // A hand that moves with speed |sin(pi t / T)| (stops every T seconds) in the body frame.
+  MotionClip c;
+  c.fps = 30;
+  const int n = 300;
+  const int stop_every = 24;
+  for (int f = 0; f < n; ++f) {
+    Pose p{};
+    p[kHips] = {0, 1, 0};
+    p[kChest] = {0, 1.5, 0};
+    p[kLThigh] = {0.1, 0.95, 0};
+    p[kRThigh] = {-0.1, 0.95, 0};
+    // Position: integral of |sin|, i.e. a cosine ramp between stops.
+    const double phase = double(f % stop_every) / stop_every;
+    const double cycles = f / stop_every;
+    const double x = 0.3 * (cycles + (1 - std::cos(M_PI * phase)) / 2);
+    p[kLWrist] = {0.5, 1.2 + x, 0};
+    p[kRWrist] = {-0.5, 1.2 + x, 0};
+    c.poses.push_back(p);
+    c.frames.push_back(body_frame(p.data()));
+  }
+  MotionParams mp;
+  mp.hand_smooth = 0;
+  compute_motion_features(c, mp);
+  std::vector<int> expect;
+  for (int f = 0; f < n - 1; f += stop_every) expect.push_back(f);  // the hands start at rest too
+  EXPECT_EQ(c.keyframes[0], expect);
+  EXPECT_EQ(c.keyframes[1], expect);
+  // Eq. 1: both hands stop together, so MC_stop = 2 at each stop.
+  for (int f : expect) EXPECT_NEAR(c.mc_stop[f], 2.0, 1e-6);
+}
+
+TEST(Motion, UnmappableSkeletonListsWhatIsMissing) {
+  try {
+    MotionParams mp;
+    BvhClip c = parse_bvh(kTiny, "tiny.bvh");
+    make_motion_clip(c, "tiny", 0, mp);
+    FAIL();
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("not found"), std::string::npos) << m;
+    EXPECT_NE(m.find("left_wrist"), std::string::npos) << m;
+  }
+}
+
+TEST(Motion, UserMappingOverridesNames) {
+  const std::string dir = test::temp_dir("mapping");
+  { std::ofstream(dir + "/m.json") << R"({"left_wrist": "LeftForeArm"})"; }
+  MotionParams mp;
+  mp.mapping = read_mapping_file(dir + "/m.json");
+  auto lib = assets::make_demo_motion_library();
+  MotionClip c = make_motion_clip(lib[0].bvh, "x", 0, mp);
+  EXPECT_EQ(c.skeleton.joints[c.mapping.joint[kLWrist]].name, "LeftForeArm");
+  { std::ofstream(dir + "/bad.json") << R"({"elbow_of_doom": "X"})"; }
+  EXPECT_THROW(read_mapping_file(dir + "/bad.json"), Error);
+}
+
+}  // namespace
+}  // namespace dg
