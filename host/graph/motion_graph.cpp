@@ -86,11 +86,6 @@ double angle(const glm::dvec3& a, const glm::dvec3& b) {
   return std::acos(std::clamp(glm::dot(a, b) / std::max(1e-12, glm::length(a) * glm::length(b)), -1.0, 1.0));
 }
 
-struct Candidate {
-  uint32_t from, to;
-  float s;
-  uint16_t duration = 0;
-};
 
 // Keeps the `k` most similar candidates of each source frame (ties: smaller target first).
 void keep_top_k(std::vector<Candidate>& c, int k) {
@@ -260,30 +255,19 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const st
   return 0;
 }
 
-MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, const MotionParams& mp,
-                               compute::Backend& backend, const Progress& progress) {
-  MotionGraph g;
-  g.library = std::move(library);
-  g.library.index();
-  g.params = p;
-  g.motion_params = mp;
-  const int64_t n = g.library.frames();
-  g.stats.frames = n;
-  g.stats.backend = backend.name();
-  if (n < 2) throw input_error("the motion library has fewer than two frames");
-  if (p.min_transition > p.max_transition) throw usage_error("--min-transition must not exceed --max-transition");
-  g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
-
+std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const GraphParams& p, double fps,
+                                             compute::Backend& backend, const Progress& progress, double* flops_out,
+                                             double* best_out) {
+  const int64_t n = lib.frames();
   // Similarity tiles with fused candidate extraction: a tile of rows [r0, r1) and columns
   // [c0, c1) is computed with a one-frame halo on every side, so that each pair's eight
   // neighbours are at hand; only local maxima above the threshold leave the tile. Tiles are
   // visited in the upper triangle (Eq. 9 is symmetric) and each maximum yields both directions.
-  auto t0 = Clock::now();
-  const std::vector<float> desc = pose_descriptors(g.library, p.alpha);
+  const std::vector<float> desc = pose_descriptors(lib, p.alpha);
   std::vector<int> clip_of(n);
-  for (size_t c = 0; c < g.library.clips.size(); ++c)
-    for (size_t f = 0; f < g.library.clips[c].size(); ++f) clip_of[g.library.offset[c] + f] = static_cast<int>(c);
-  const int64_t gap = static_cast<int64_t>(std::llround(p.min_gap * mp.fps));
+  for (size_t c = 0; c < lib.clips.size(); ++c)
+    for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_of[lib.offset[c] + f] = static_cast<int>(c);
+  const int64_t gap = static_cast<int64_t>(std::llround(p.min_gap * fps));
   auto eligible = [&](int64_t i, int64_t j) { return clip_of[i] != clip_of[j] || std::llabs(i - j) >= std::max<int64_t>(gap, 1); };
   const int64_t B = p.tile;
   const int64_t nb = (n + B - 1) / B;
@@ -360,8 +344,30 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
     best_sim = local_best;
   }
   if (progress) progress("similarity", 1.0);
+  if (flops_out) *flops_out = flops.load();
+  if (best_out) *best_out = best_sim;
+  return all;
+}
+
+MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, const MotionParams& mp,
+                               compute::Backend& backend, const Progress& progress) {
+  MotionGraph g;
+  g.library = std::move(library);
+  g.library.index();
+  g.params = p;
+  g.motion_params = mp;
+  const int64_t n = g.library.frames();
+  g.stats.frames = n;
+  g.stats.backend = backend.name();
+  if (n < 2) throw input_error("the motion library has fewer than two frames");
+  if (p.min_transition > p.max_transition) throw usage_error("--min-transition must not exceed --max-transition");
+  g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
+
+  auto t0 = Clock::now();
+  double flops = 0, best_sim = 0;
+  std::vector<Candidate> all = similarity_candidates(g.library, p, mp.fps, backend, progress, &flops, &best_sim);
   g.stats.seconds_similarity = since(t0);
-  g.stats.gflops = flops.load() / std::max(1e-9, g.stats.seconds_similarity) * 1e-9;
+  g.stats.gflops = flops / std::max(1e-9, g.stats.seconds_similarity) * 1e-9;
   g.stats.best_similarity = best_sim;
   g.stats.candidates = static_cast<int64_t>(all.size());
   if (all.empty())

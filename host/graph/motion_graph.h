@@ -72,6 +72,19 @@ std::vector<float> pose_descriptors(const MotionLibrary& lib, double alpha);
 
 using Progress = std::function<void(const char* stage, double fraction)>;
 
+// A pair of frames whose Eq. 9 similarity reaches the threshold and is a local maximum of the
+// similarity surface (8 neighbours, within the two clips).
+struct Candidate {
+  uint32_t from, to;
+  float s;
+  uint16_t duration = 0;
+};
+// The tiled similarity pass with fused extraction (both directions of each symmetric pair);
+// never holds more than one tile per thread of the N x N matrix.
+std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const GraphParams& params, double fps,
+                                             compute::Backend& backend, const Progress& progress = {},
+                                             double* flops = nullptr, double* best_similarity = nullptr);
+
 // Throws dg::Error(Input) when no transition survives (saying which threshold would give some).
 MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& params, const MotionParams& motion_params,
                                compute::Backend& backend, const Progress& progress = {});

@@ -1,0 +1,291 @@
+// The motion graph: tiled similarity with fused extraction against brute force, transitions,
+// pruning, the graph file, and CPU-vs-Vulkan candidates.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "assets/demo_motion.h"
+#include "compute/error.h"
+#include "host/graph/motion_graph.h"
+#include "tests/test_support.h"
+
+namespace dg {
+namespace {
+
+MotionLibrary demo_library() {
+  MotionLibrary lib;
+  for (auto& c : assets::make_demo_motion_library()) lib.clips.push_back(make_motion_clip(c.bvh, c.name, 0, MotionParams{}));
+  lib.index();
+  return lib;
+}
+
+std::set<std::pair<uint32_t, uint32_t>> pairs(const std::vector<Candidate>& c) {
+  std::set<std::pair<uint32_t, uint32_t>> s;
+  for (auto& x : c) s.insert({x.from, x.to});
+  return s;
+}
+
+// Brute force in double precision over the whole matrix. Float GEMMs of different blockings
+// round differently (about 1e-6 of |x||y|), so a pair within 1e-4 of the threshold or of a
+// neighbour's value may flip between them; only such pairs may differ.
+TEST(Graph, TiledExtractionMatchesBruteForceAcrossTileBorders) {
+  MotionLibrary lib = demo_library();
+  GraphParams p;
+  p.max_out = 1000;  // no per-frame cap, so the sets are comparable
+  auto cpu = compute::make_cpu_backend();
+  const int64_t n = lib.frames();
+  const auto d = pose_descriptors(lib, p.alpha);
+  std::vector<double> S(n * n);
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < n; ++j) {
+      double v = 0;
+      for (int k = 0; k < kDescriptorDim; ++k) v += double(d[i * kDescriptorDim + k]) * d[j * kDescriptorDim + k];
+      S[i * n + j] = v;
+    }
+  std::vector<int> clip(n);
+  for (size_t c = 0; c < lib.clips.size(); ++c)
+    for (size_t f = 0; f < lib.clips[c].size(); ++f) clip[lib.offset[c] + f] = static_cast<int>(c);
+  const int64_t gap = 30;
+  std::set<std::pair<uint32_t, uint32_t>> brute, borderline;
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < n; ++j) {
+      if (i == j || (clip[i] == clip[j] && std::llabs(i - j) < gap)) continue;
+      const double v = S[i * n + j];
+      if (v < p.threshold - 1e-4) continue;
+      bool mx = v >= p.threshold, close = std::abs(v - p.threshold) < 1e-4;
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj) {
+          if (!di && !dj) continue;
+          const int64_t a = i + di, b = j + dj;
+          if (a < 0 || b < 0 || a >= n || b >= n || clip[a] != clip[i] || clip[b] != clip[j]) continue;
+          const double w = S[a * n + b];
+          if (w > v) mx = false;
+          if (std::abs(w - v) < 1e-4) close = true;
+        }
+      if (close) borderline.insert({static_cast<uint32_t>(i), static_cast<uint32_t>(j)});
+      else if (mx) brute.insert({static_cast<uint32_t>(i), static_cast<uint32_t>(j)});
+    }
+  ASSERT_GT(brute.size(), 100u);
+  for (int tile : {64, 100, 1024, 4096}) {
+    p.tile = tile;
+    auto got = pairs(similarity_candidates(lib, p, 30, *cpu));
+    int differ = 0;
+    for (auto& x : got) differ += !brute.count(x) && !borderline.count(x);
+    for (auto& x : brute) differ += !got.count(x);
+    EXPECT_EQ(differ, 0) << "tile " << tile;
+  }
+}
+
+TEST(Graph, PrunedGraphHasNoDeadEndsAndIsStronglyConnected) {
+  auto cpu = compute::make_cpu_backend();
+  MotionGraph g = build_motion_graph(demo_library(), GraphParams{}, MotionParams{}, *cpu);
+  const int64_t n = g.library.frames();
+  int64_t start = -1, members = 0;
+  for (int64_t f = 0; f < n; ++f) {
+    if (!g.in_component[f]) continue;
+    ++members;
+    if (start < 0) start = f;
+    auto [b, e] = g.out(f);
+    EXPECT_TRUE(g.next_in_clip(f) >= 0 || b != e) << "dead end at " << f;
+    for (auto* t = b; t != e; ++t) EXPECT_TRUE(g.in_component[t->to]);
+  }
+  // Forward and backward reachability from one member cover every member.
+  std::vector<std::vector<int64_t>> fwd(n), bwd(n);
+  for (int64_t f = 0; f < n; ++f) {
+    if (!g.in_component[f]) continue;
+    auto add = [&](int64_t a, int64_t b) { fwd[a].push_back(b), bwd[b].push_back(a); };
+    if (g.next_in_clip(f) >= 0) add(f, g.next_in_clip(f));
+    auto [b, e] = g.out(f);
+    for (auto* t = b; t != e; ++t) add(f, t->to);
+  }
+  for (auto* adj : {&fwd, &bwd}) {
+    std::vector<char> seen(n, 0);
+    std::vector<int64_t> stack = {start};
+    seen[start] = 1;
+    int64_t count = 0;
+    while (!stack.empty()) {
+      const int64_t v = stack.back();
+      stack.pop_back();
+      ++count;
+      for (int64_t w : (*adj)[v])
+        if (!seen[w]) seen[w] = 1, stack.push_back(w);
+    }
+    EXPECT_EQ(count, members);
+  }
+  EXPECT_EQ(members, g.stats.component_frames);
+}
+
+TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
+  auto cpu = compute::make_cpu_backend();
+  MotionGraph g = build_motion_graph(demo_library(), GraphParams{}, MotionParams{}, *cpu);
+  ASSERT_FALSE(g.transitions.empty());
+  for (size_t i = 0; i < g.transitions.size(); i += 17) {
+    const Transition& t = g.transitions[i];
+    auto v = transition_links(g.library, t.from, t.to, t.duration);
+    // The ends are the two poses.
+    auto [ca, fa] = g.library.locate(t.from);
+    auto [cb, fb] = g.library.locate(t.to);
+    for (int l = 0; l < kLinks; ++l) {
+      EXPECT_NEAR(glm::length(v[0][l] - g.library.clips[ca].links[fa][l]), 0, 1e-9);
+      EXPECT_NEAR(glm::length(v[t.duration][l] - g.library.clips[cb].links[fb][l]), 0, 1e-9);
+    }
+    for (int f = 0; f < t.duration; ++f)
+      for (int l = 0; l < kLinks; ++l) {
+        const double a = std::acos(std::clamp(glm::dot(v[f][l], v[f + 1][l]), -1.0, 1.0)) * 30;
+        EXPECT_LE(a, g.omega_max[l] * (1 + 1e-6));
+      }
+    // And the duration is the shortest that does so.
+    if (t.duration > 3) EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.omega_max, 3, t.duration - 1), 0);
+  }
+}
+
+TEST(Graph, NoTransitionAboveThresholdSaysWhichThresholdWould) {
+  auto cpu = compute::make_cpu_backend();
+  GraphParams p;
+  p.threshold = 999;
+  try {
+    build_motion_graph(demo_library(), p, MotionParams{}, *cpu);
+    FAIL();
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("try --threshold"), std::string::npos) << m;
+  }
+}
+
+class GraphFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::temp_dir("graphfile");
+    for (auto& c : assets::make_demo_motion_library()) write_bvh(dir + "/" + c.name + ".bvh", c.bvh);
+  }
+  MotionGraph build() {
+    MotionLibrary lib;
+    for (auto& f : find_bvh_files({dir})) lib.clips.push_back(load_motion_clip(f, MotionParams{}));
+    auto cpu = compute::make_cpu_backend();
+    return build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
+  }
+  std::string dir;
+};
+
+TEST_F(GraphFile, SaveLoadRoundTrip) {
+  MotionGraph g = build();
+  save_motion_graph(dir + "/lib.dgraph", g);
+  MotionGraph h = load_motion_graph(dir + "/lib.dgraph");
+  ASSERT_EQ(g.transitions.size(), h.transitions.size());
+  for (size_t i = 0; i < g.transitions.size(); ++i) {
+    EXPECT_EQ(g.transitions[i].from, h.transitions[i].from);
+    EXPECT_EQ(g.transitions[i].to, h.transitions[i].to);
+    EXPECT_EQ(g.transitions[i].duration, h.transitions[i].duration);
+  }
+  EXPECT_EQ(g.in_component, h.in_component);
+}
+
+TEST_F(GraphFile, DamagedVersionedAndStaleFilesAreClearErrors) {
+  MotionGraph g = build();
+  const std::string path = dir + "/lib.dgraph";
+  save_motion_graph(path, g);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  auto expect = [&](const std::string& content, const std::string& needle) {
+    const std::string p2 = dir + "/x.dgraph";
+    std::ofstream(p2, std::ios::binary) << content;
+    try {
+      load_motion_graph(p2);
+      ADD_FAILURE() << needle;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  std::string damaged = bytes;
+  damaged[bytes.size() / 2] ^= 0x5a;
+  expect(damaged, "damaged");
+  std::string version = bytes;
+  version[8] = 99;
+  expect(version, "version 99");
+  expect(bytes.substr(0, 30), "");
+  expect("hello", "not a dancegraph motion-graph file");
+  // A changed source clip.
+  { std::ofstream(dir + "/wave_slow.bvh", std::ios::app) << "\n"; }
+  try {
+    load_motion_graph(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("has changed"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Graph, ClipsOfDifferentSkeletonsCombine) {
+  DG_REQUIRE_DATA(data);
+  MotionLibrary lib = demo_library();
+  lib.clips.push_back(load_motion_clip(data + "/bvh/cmu_05_dance_cc/005_02.bvh", MotionParams{}));
+  lib.clips.push_back(load_motion_clip(data + "/bvh/bandai_namco_ds1/dataset-1_dance-short_normal_001.bvh", MotionParams{}));
+  lib.index();
+  auto cpu = compute::make_cpu_backend();
+  MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
+  // Some transitions join clips of different skeletons.
+  int cross = 0;
+  for (auto& t : g.transitions)
+    cross += g.library.clips[g.library.locate(t.from).first].skeleton.joints.size() !=
+             g.library.clips[g.library.locate(t.to).first].skeleton.joints.size();
+  EXPECT_GT(cross, 0);
+}
+
+// Vulkan and CPU give the same candidates on real clips. Similarities agree to the kernel's
+// tolerance (1e-5 of |x||y|, i.e. about 3e-4 here, where |x|^2 is about 17 + the velocity
+// term), so a candidate whose value lies within 1e-3 of the threshold or of one of its
+// neighbours may legitimately flip; those are excluded from the comparison.
+TEST(conformance, GraphCandidatesCpuVsVulkanOnRealClips) {
+  auto vkb = test::vulkan_backend_or_skip();
+  if (!vkb) GTEST_SKIP() << "no Vulkan device";
+  MotionLibrary lib;
+  std::string data = test::data_dir();
+  if (!data.empty()) {
+    for (const char* f : {"005_02.bvh", "005_03.bvh", "005_11.bvh"})
+      lib.clips.push_back(load_motion_clip(data + "/bvh/cmu_05_dance_cc/" + f, MotionParams{}));
+  } else {
+    if (test::in_ci()) FAIL() << "CI=true but ../shared/data is missing";
+    lib = demo_library();
+  }
+  lib.index();
+  GraphParams p;
+  p.max_out = 1000;
+  p.tile = 256;
+  auto cpu = compute::make_cpu_backend();
+  auto a = similarity_candidates(lib, p, 30, *cpu);
+  auto b = similarity_candidates(lib, p, 30, *vkb);
+  const auto d = pose_descriptors(lib, p.alpha);
+  const int64_t n = lib.frames();
+  auto sim = [&](int64_t i, int64_t j) {
+    double s = 0;
+    for (int k = 0; k < kDescriptorDim; ++k) s += double(d[i * kDescriptorDim + k]) * d[j * kDescriptorDim + k];
+    return s;
+  };
+  auto borderline = [&](uint32_t i, uint32_t j) {
+    const double v = sim(i, j);
+    if (std::abs(v - p.threshold) < 1e-3) return true;
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj) {
+        const int64_t x = int64_t(i) + di, y = int64_t(j) + dj;
+        if ((di || dj) && x >= 0 && y >= 0 && x < n && y < n && std::abs(sim(x, y) - v) < 1e-3) return true;
+      }
+    return false;
+  };
+  auto sa = pairs(a), sb = pairs(b);
+  int differ = 0;
+  for (auto& x : sa)
+    if (!sb.count(x) && !borderline(x.first, x.second)) ++differ;
+  for (auto& x : sb)
+    if (!sa.count(x) && !borderline(x.first, x.second)) ++differ;
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(sa.size(), 50u);
+}
+
+}  // namespace
+}  // namespace dg
