@@ -109,6 +109,9 @@ Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const 
   std::vector<int64_t> comp_frames;
   for (int64_t f = 0; f < N; ++f)
     if (g.in_component[f]) comp_frames.push_back(f);
+  if (static_cast<int64_t>(comp_frames.size()) < total)
+    ch.warnings.push_back("the motion graph (" + format_number(comp_frames.size() / fps) + " s of motion) is shorter than the song (" +
+                          format_number(music.duration) + " s): the dance loops through it");
   int64_t cur;
   if (p.start >= 0) {
     if (p.start >= N || !g.in_component[p.start])
@@ -295,8 +298,10 @@ Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const 
     // Commit the first `advance` of the window (never stopping inside a transition).
     const int commit = std::max(1, static_cast<int>(std::lround(p.advance * Weff)));
     int committed = 0;
+    bool after_transition = false;  // a transition's destination frame is always committed with it
     for (const PathItem& it : complete[chosen]) {
-      if (committed >= commit && !it.transition) break;
+      if (committed >= commit && !it.transition && !after_transition) break;
+      after_transition = it.transition;
       if (it.transition) {
         const Transition& t = g.transitions[it.start];
         for (int k = 1; k < t.duration; ++k) ch.items.push_back({-1, static_cast<int32_t>(it.start), k});
