@@ -14,6 +14,9 @@ namespace dg {
 void write_image(const std::string& path, int width, int height, const unsigned char* rgb) {
   // OpenImageIO picks the format from the extension, so the temporary keeps it.
   const std::filesystem::path p(path);
+  std::error_code ec0;
+  if (std::filesystem::exists(p, ec0) && !std::filesystem::is_regular_file(p, ec0))
+    throw output_error(path + ": exists and is not a regular file");
   const std::string tmp = (p.parent_path() / (".tmp-" + p.filename().string())).string();
   auto out = OIIO::ImageOutput::create(path);
   if (!out) throw output_error(path + ": no image writer for this file type");

@@ -104,6 +104,7 @@ VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, const A
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw output_error(path + ": is a directory");
+  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec)) throw output_error(path + ": exists and is not a regular file");
   const fs::path parent = fs::path(path).parent_path();
   if (!parent.empty() && !fs::is_directory(parent, ec)) throw output_error(path + ": folder " + parent.string() + " does not exist");
   if (o.width % 2 || o.height % 2) throw usage_error("video width and height must be even");

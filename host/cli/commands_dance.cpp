@@ -26,6 +26,7 @@ void add_output_options(ArgParser& p) {
   p.flag("rhythm-only", "ignore intensity: choose by the beat score alone (the paper's Fig. 8 comparison)");
   p.flag("random-walk", "walk the same graph at random (baseline)");
   p.flag("quiet", "no progress or warnings on stderr");
+  p.flag("no-timing", "leave the time per stage out of the report (which is then byte-identical across runs)");
 }
 
 void apply_output_options(const ArgParser& p, DanceRequest& req) {
@@ -51,6 +52,7 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
   req.synth.random_walk = p.has("random-walk");
   if (req.synth.rhythm_only && req.synth.random_walk) throw usage_error("--rhythm-only and --random-walk exclude each other");
   req.quiet = p.has("quiet");
+  req.report_timing = !p.has("no-timing");
   // Refuse before any work when an output folder is missing.
   for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.report, &req.out.plot}) {
     if (o->empty()) continue;
@@ -63,7 +65,7 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
 }
 
 void print_dance_summary(const DanceResult& r, const DanceRequest& req) {
-  const auto& t = r.report["timing"];
+  const auto& t = r.timing;
   std::printf("song: %s, %.2f s, tempo %.1f BPM, %zu beats, meter %d\n", req.song_name.c_str(), r.music.duration,
               r.music.tempo_bpm, r.music.beats.size(), r.music.meter);
   std::printf("dance: %zu frames at %.0f fps, %zu steps, %zu segments\n", r.frames.size(), r.choreo.fps, r.choreo.steps.size(),

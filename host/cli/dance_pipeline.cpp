@@ -166,7 +166,8 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     timing["render_encode_s"] = since(t);
     timing["render_only_s"] = rs.render_seconds;
   }
-  r["timing"] = timing;
+  if (req.report_timing) r["timing"] = timing;
+  res.timing = timing;
   if (!req.out.report.empty()) write_file_atomic(req.out.report, r.dump(1) + "\n");
   return res;
 }

@@ -30,6 +30,7 @@ struct DanceRequest {
   VideoOptions video;
   DanceOutputs out;
   bool quiet = false;
+  bool report_timing = true;       // --no-timing leaves it out: the report is then byte-reproducible
   double seconds_motion = 0, seconds_graph = 0;  // spent before (loading, building)
   nlohmann::json extra_report;      // merged into the report
 };
@@ -39,6 +40,7 @@ struct DanceResult {
   Choreography choreo;
   std::vector<OutputFrame> frames;
   nlohmann::json report;
+  nlohmann::json timing;  // seconds per stage
 };
 
 DanceResult run_dance(DanceRequest& req, compute::Backend& backend);

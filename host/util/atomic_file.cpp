@@ -15,6 +15,8 @@ AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
   std::error_code ec;
   if (target_.empty()) throw output_error("empty output path");
   if (fs::is_directory(target_, ec)) throw output_error(target_ + ": is a directory");
+  // Never rename over a device, pipe or socket.
+  if (fs::exists(target_, ec) && !fs::is_regular_file(target_, ec)) throw output_error(target_ + ": exists and is not a regular file");
   fs::path parent = fs::path(target_).parent_path();
   if (!parent.empty() && !fs::is_directory(parent, ec)) throw output_error(target_ + ": folder " + parent.string() + " does not exist");
   temp_ = target_ + ".tmp-" + std::to_string(::getpid());
