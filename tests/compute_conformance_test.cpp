@@ -5,6 +5,7 @@
 
 #include "compute/backend.h"
 #include "compute/error.h"
+#include "compute/vulkan/context.h"
 #include "host/cli/conformance.h"
 #include "tests/test_support.h"
 
@@ -22,6 +23,9 @@ TEST(conformance, AllKernelsRandomAndReal) {
   ASSERT_FALSE(rows.empty());
   for (auto& r : rows) EXPECT_TRUE(r.pass()) << r.kernel << " on " << r.inputs << ": " << r.max_error << " > " << r.tolerance;
   std::cout << format_conformance(rows);
+  if (vk::validation_layer_available() && std::getenv("DANCEGRAPH_VALIDATION"))
+    std::cout << "validation layer on: " << vk::validation_error_count() << " errors\n";
+  EXPECT_EQ(vk::validation_error_count(), 0);
 }
 
 // Forcing a tiny storage-buffer limit makes every kernel split its inputs and outputs; the

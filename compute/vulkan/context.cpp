@@ -111,6 +111,8 @@ DeviceInfo describe(VkPhysicalDevice pd, int index) {
 
 }  // namespace
 
+bool validation_layer_available() { return layer_available(kValidationLayer); }
+
 Instance::Instance(bool validation) {
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "dancegraph";

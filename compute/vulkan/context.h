@@ -13,6 +13,10 @@
 namespace dg::vk {
 
 std::string result_name(VkResult r);
+// Errors reported by VK_LAYER_KHRONOS_validation since start (0 when the layer is off).
+int validation_error_count();
+// Whether the layer could be enabled on this machine.
+bool validation_layer_available();
 void check(VkResult r, const char* what);  // throws dg::Error(Device) unless VK_SUCCESS
 
 struct DeviceInfo {
