@@ -18,7 +18,12 @@ if(DANCEGRAPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-if(DANCEGRAPH_NATIVE AND NOT DANCEGRAPH_SANITIZE)
+if(DANCEGRAPH_FUZZ)
+  # Coverage instrumentation and sanitizers for the whole library; the targets add the driver.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(DANCEGRAPH_NATIVE AND NOT DANCEGRAPH_SANITIZE AND NOT DANCEGRAPH_FUZZ)
   add_compile_options(-march=native)
 endif()
 

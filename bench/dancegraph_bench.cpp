@@ -1,6 +1,6 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
-// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|all] [--n N] [--vulkan-n N]
+// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR]
 #include <cblas.h>
 #include <fftw3.h>
 
@@ -186,23 +186,101 @@ void bench_render() {
               n / t_render, n / t_encode, t_encode / t_render);
 }
 
+long peak_rss_kb() {
+  FILE* f = std::fopen("/proc/self/status", "r");
+  char line[256];
+  long kb = 0;
+  while (f && std::fgets(line, sizeof line, f))
+    if (std::strncmp(line, "VmHWM:", 6) == 0) kb = std::atol(line + 6);
+  if (f) std::fclose(f);
+  return kb;
+}
+
+// The motion graph at database scale: a library of `frames` frames made by repeating the real
+// clips of `clips_dir` with small perturbations (5 mm of noise per joint), built on the CPU
+// backend. Prints build time, peak memory, and the similarity pass against a bare OpenBLAS
+// sgemm over the same tiles.
+void bench_graph(const std::string& clips_dir, int64_t frames) {
+  using namespace dg;
+  MotionParams mp;
+  std::vector<MotionClip> real;
+  if (!clips_dir.empty() && std::filesystem::exists(clips_dir)) {
+    for (auto& f : find_bvh_files({clips_dir})) real.push_back(load_motion_clip(f, mp));
+  } else {
+    std::printf("graph: %s not found; using the demo clips\n", clips_dir.c_str());
+    for (auto& c : assets::make_demo_motion_library()) real.push_back(make_motion_clip(c.bvh, c.name, 0, mp));
+  }
+  MotionLibrary lib;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.005);
+  int64_t total = 0;
+  for (size_t i = 0; total < frames; ++i) {
+    MotionClip c = real[i % real.size()];
+    c.skeleton.motion.clear();
+    if (i >= real.size())
+      for (auto& p : c.poses)
+        for (auto& j : p) j += glm::dvec3(noise(rng), noise(rng), noise(rng));
+    if (total + static_cast<int64_t>(c.size()) > frames) c.poses.resize(frames - total);
+    if (c.poses.size() < 4) break;
+    derive_from_poses(c, mp);
+    total += c.size();
+    lib.clips.push_back(std::move(c));
+  }
+  lib.index();
+  const long rss_before = peak_rss_kb();
+  auto cpu = compute::make_cpu_backend();
+  GraphParams gp;
+  auto t0 = Clock::now();
+  MotionGraph g = build_motion_graph(std::move(lib), gp, mp, *cpu, {});
+  const double t_build = std::chrono::duration<double>(Clock::now() - t0).count();
+  const long rss = peak_rss_kb();
+  // The peer: a bare sgemm over the same tile shapes (one tile per thread, upper triangle).
+  const int64_t n = g.library.frames();
+  const int64_t B = gp.tile, nb = (n + B - 1) / B;
+  const auto desc = pose_descriptors(g.library, gp.alpha);
+  const int64_t tiles = nb * (nb + 1) / 2;
+  const int64_t sample = std::min<int64_t>(tiles, 64);  // time a sample of tiles, scale up
+  std::vector<float> s((B + 2) * (B + 2));
+  t0 = Clock::now();
+  for (int64_t t = 0; t < sample; ++t) {
+    const int64_t r = (t * 7919) % nb, c = (t * 104729) % nb;
+    const int64_t rows = std::min<int64_t>(B + 2, n - r * B), cols = std::min<int64_t>(B + 2, n - c * B);
+    if (rows <= 0 || cols <= 0) continue;
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, rows, cols, kDescriptorDim, 1.0f, desc.data() + r * B * kDescriptorDim,
+                kDescriptorDim, desc.data() + c * B * kDescriptorDim, kDescriptorDim, 0.0f, s.data(), cols);
+  }
+  const double t_sgemm = std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample;
+  std::printf("== graph of %lld frames (%zu clips)\n", (long long)n, g.library.clips.size());
+  std::printf("build %.2f s (similarity %.2f s at %.1f GFLOP/s, transitions %.2f s, pruning %.2f s); peak memory %.0f MiB "
+              "(%.0f MiB before the build); candidates %lld, kept %lld, component %lld frames\n",
+              t_build, g.stats.seconds_similarity, g.stats.gflops, g.stats.seconds_transitions, g.stats.seconds_prune,
+              rss / 1024.0, rss_before / 1024.0, (long long)g.stats.candidates, (long long)g.stats.kept,
+              (long long)g.stats.component_frames);
+  std::printf("similarity + extraction %.2f s vs bare OpenBLAS sgemm of the same tiles %.2f s: throughput ratio %.2f\n",
+              g.stats.seconds_similarity, t_sgemm, t_sgemm / g.stats.seconds_similarity);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string what = "all";
-  int64_t n = 16384, vulkan_n = 4096;
+  int64_t n = 16384, vulkan_n = 4096, graph_frames = 50000;
+  std::string clips = "../shared/data/bvh/cmu_05_dance_cc";
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--n" && i + 1 < argc) n = std::atoll(argv[++i]);
     else if (a == "--vulkan-n" && i + 1 < argc) vulkan_n = std::atoll(argv[++i]);
-    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "all") what = a;
+    else if (a == "--frames" && i + 1 < argc) graph_frames = std::atoll(argv[++i]);
+    else if (a == "--clips" && i + 1 < argc) clips = argv[++i];
+    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|all] [--n N] [--vulkan-n N]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR]\n");
       return 2;
     }
   }
   if (what == "all" || what == "similarity") bench_similarity(n, vulkan_n, 96);
   if (what == "all" || what == "spectrogram") bench_spectrogram(60);
   if (what == "all" || what == "render") bench_render();
+  if (what == "all" || what == "graph") bench_graph(clips, graph_frames);
   return 0;
 }

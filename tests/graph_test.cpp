@@ -139,7 +139,9 @@ TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
         EXPECT_LE(a, g.omega_max[l] * (1 + 1e-6));
       }
     // And the duration is the shortest that does so.
-    if (t.duration > 3) EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.omega_max, 3, t.duration - 1), 0);
+    if (t.duration > 3) {
+      EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.omega_max, 3, t.duration - 1), 0);
+    }
   }
 }
 

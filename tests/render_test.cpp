@@ -165,7 +165,9 @@ TEST(Render, CameraKeepsEveryJointInFrame) {
       EXPECT_LT(std::abs(glm::dot(d, u) / z), tv * 0.95) << i;
     }
     // Smooth: the camera moves less than 10 cm per frame.
-    if (i) EXPECT_LT(glm::length(cam.eye[i] - cam.eye[i - 1]), 0.1) << i;
+    if (i) {
+      EXPECT_LT(glm::length(cam.eye[i] - cam.eye[i - 1]), 0.1) << i;
+    }
   }
 }
 

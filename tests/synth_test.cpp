@@ -155,8 +155,9 @@ TEST(conformance, DanceCpuVsVulkanChooseTheSameSegments) {
   if (first_diff < a.items.size()) {
     for (size_t s = 0; s < a.steps.size(); ++s) {
       if (a.steps[s].out_frame > static_cast<int64_t>(first_diff)) break;
-      if (s + 1 == a.steps.size() || a.steps[s + 1].out_frame > static_cast<int64_t>(first_diff))
+      if (s + 1 == a.steps.size() || a.steps[s + 1].out_frame > static_cast<int64_t>(first_diff)) {
         EXPECT_NEAR(a.steps[s].chosen_beat, b.steps[s].chosen_beat, 1e-4 * (1 + std::abs(a.steps[s].chosen_beat)));
+      }
     }
   }
   EXPECT_EQ(first_diff, a.items.size()) << "the backends first differ at frame " << first_diff;

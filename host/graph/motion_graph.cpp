@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include "compute/error.h"
@@ -268,7 +269,9 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_of[lib.offset[c] + f] = static_cast<int>(c);
   const int64_t gap = static_cast<int64_t>(std::llround(p.min_gap * fps));
-  auto eligible = [&](int64_t i, int64_t j) { return clip_of[i] != clip_of[j] || std::llabs(i - j) >= std::max<int64_t>(gap, 1); };
+  std::vector<int64_t> clip_end(n);  // one past the last frame of each frame's clip
+  for (size_t c = 0; c < lib.clips.size(); ++c)
+    for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();
   const int64_t B = p.tile;
   const int64_t nb = (n + B - 1) / B;
   std::vector<std::pair<int64_t, int64_t>> tiles;
@@ -282,7 +285,8 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   const bool parallel_tiles = !backend.is_vulkan();
   const int64_t prune_at = std::max<int64_t>(1 << 20, 4 * p.max_out * n);
   auto last_report = Clock::now();
-  auto run_tile = [&](int64_t r, int64_t c, std::vector<float>& s, std::vector<Candidate>& local, double& local_best) {
+  auto run_tile = [&](int64_t r, int64_t c, std::vector<float>& s, std::vector<Candidate>& local, double& local_best,
+                      int64_t& local_kept) {
     const int64_t r0 = r * B, r1 = std::min(n, r0 + B), c0 = c * B, c1 = std::min(n, c0 + B);
     const int64_t hr0 = std::max<int64_t>(0, r0 - 1), hr1 = std::min(n, r1 + 1);
     const int64_t hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
@@ -298,10 +302,23 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     }
     auto at = [&](int64_t i, int64_t j) { return s[(i - hr0) * cols + (j - hc0)]; };
     for (int64_t i = r0; i < r1; ++i) {
-      for (int64_t j = std::max(c0, i + 1); j < c1; ++j) {
-        if (!eligible(i, j)) continue;
-        const float v = at(i, j);
-        if (v > local_best) local_best = v;
+      // Eligible partners j > i form one contiguous range: past the diagonal and past the
+      // min-gap band of i's own clip. A vectorised maximum over it rejects most rows outright.
+      int64_t j0 = std::max(c0, i + 1);
+      if (clip_end[i] > i + 1) j0 = std::max(j0, std::min(i + std::max<int64_t>(gap, 1), clip_end[i]));
+      if (j0 >= c1) continue;
+      const float* row = s.data() + (i - hr0) * cols - hc0;
+      const float m = Eigen::Map<const Eigen::ArrayXf>(row + j0, c1 - j0).maxCoeff();
+      if (m > local_best) local_best = m;
+      if (m < p.threshold) continue;
+      for (int64_t j = j0; j < c1; ++j) {
+        // Skip blocks of 32 below the threshold with a vectorised maximum.
+        if (((j - j0) & 31) == 0 && j + 32 <= c1 &&
+            Eigen::Map<const Eigen::ArrayXf>(row + j, 32).maxCoeff() < p.threshold) {
+          j += 31;
+          continue;
+        }
+        const float v = row[j];
         if (v < p.threshold) continue;
         bool is_max = true;
         for (int di = -1; di <= 1 && is_max; ++di)
@@ -318,7 +335,13 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
         local.push_back({static_cast<uint32_t>(j), static_cast<uint32_t>(i), v});
       }
     }
-    if (static_cast<int64_t>(local.size()) > prune_at) keep_top_k(local, p.max_out * 4);
+    // Memory stays linear in N: a thread's list is cut to the best 4*max_out per source frame
+    // whenever it doubles past what the last cut left (amortised: each candidate is sorted a
+    // constant number of times).
+    if (static_cast<int64_t>(local.size()) > std::max<int64_t>(prune_at, 2 * local_kept)) {
+      keep_top_k(local, p.max_out * 4);
+      local_kept = static_cast<int64_t>(local.size());
+    }
     const int64_t d = ++done;
     if (progress && omp_get_thread_num() == 0 && since(last_report) > 1.0) {
       last_report = Clock::now();
@@ -331,8 +354,9 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       std::vector<float> s;
       std::vector<Candidate> local;
       double local_best = -1e30;
+      int64_t local_kept = 0;
 #pragma omp for schedule(dynamic, 1)
-      for (size_t t = 0; t < tiles.size(); ++t) run_tile(tiles[t].first, tiles[t].second, s, local, local_best);
+      for (size_t t = 0; t < tiles.size(); ++t) run_tile(tiles[t].first, tiles[t].second, s, local, local_best, local_kept);
       std::lock_guard<std::mutex> lock(merge);
       all.insert(all.end(), local.begin(), local.end());
       best_sim = std::max(best_sim, local_best);
@@ -340,7 +364,8 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   } else {
     std::vector<float> s;
     double local_best = -1e30;
-    for (auto& t : tiles) run_tile(t.first, t.second, s, all, local_best);
+    int64_t local_kept = 0;
+    for (auto& t : tiles) run_tile(t.first, t.second, s, all, local_best, local_kept);
     best_sim = local_best;
   }
   if (progress) progress("similarity", 1.0);
@@ -480,10 +505,7 @@ void save_motion_graph(const std::string& path, const MotionGraph& g) {
   write_file_atomic(path, w.buf);
 }
 
-MotionGraph load_motion_graph(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw input_error(path + ": cannot open the motion-graph file");
-  std::string buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+GraphFileContents parse_motion_graph_file(const std::string& buf, const std::string& path) {
   if (buf.size() < 20 || std::memcmp(buf.data(), kMagic, 8) != 0)
     throw input_error(path + ": not a dancegraph motion-graph file (.dgraph)");
   uint64_t stored;
@@ -494,52 +516,73 @@ MotionGraph load_motion_graph(const std::string& path) {
     throw input_error(path + ": motion-graph file version " + std::to_string(version) + ", this dancegraph reads version " +
                       std::to_string(kGraphFileVersion) + "; rebuild it with dancegraph graph");
   if (fnv1a(buf.data(), buf.size() - 8) != stored) throw input_error(path + ": the motion-graph file is damaged (checksum mismatch)");
+  GraphFileContents out;
   nlohmann::json pj;
   try {
     pj = nlohmann::json::parse(r.str());
+    ParamTable a("graph"), b("motion");
+    out.params.describe(a);
+    out.motion_params.describe(b);
+    for (auto& [k, v] : pj.at("graph").items()) a.set(k, format_number(v.get<double>()));
+    for (auto& [k, v] : pj.at("motion").items())
+      if (v.is_number()) b.set(k, format_number(v.get<double>()));
+    out.motion_params.units = pj["motion"].value("units", "");
+    if (pj["motion"].contains("mapping")) out.motion_params.mapping = pj["motion"]["mapping"].get<std::map<std::string, std::string>>();
+  } catch (const Error&) {
+    throw input_error(path + ": damaged parameter block");
   } catch (const std::exception&) {
     throw input_error(path + ": damaged parameter block");
   }
-  MotionGraph g;
-  {
-    ParamTable a("graph"), b("motion");
-    g.params.describe(a);
-    g.motion_params.describe(b);
-    for (auto& [k, v] : pj["graph"].items()) a.set(k, format_number(v.get<double>()));
-    for (auto& [k, v] : pj["motion"].items())
-      if (v.is_number()) b.set(k, format_number(v.get<double>()));
-    g.motion_params.units = pj["motion"].value("units", "");
-    if (pj["motion"].contains("mapping")) g.motion_params.mapping = pj["motion"]["mapping"].get<std::map<std::string, std::string>>();
-  }
   const uint32_t nclips = r.get<uint32_t>();
+  if (nclips == 0 || nclips > buf.size()) throw input_error(path + ": damaged clip table");
+  uint64_t frames = 0;
   for (uint32_t i = 0; i < nclips; ++i) {
-    const std::string clip_path = r.str();
-    const uint64_t hash = r.get<uint64_t>();
-    const uint64_t frames = r.get<uint64_t>();
-    std::error_code ec;
-    if (!std::filesystem::exists(clip_path, ec))
-      throw input_error(path + ": source clip " + clip_path + " is missing; rebuild the graph");
-    if (hash_file(clip_path) != hash)
-      throw input_error(path + ": source clip " + clip_path + " has changed since the graph was built; rebuild the graph");
-    MotionClip c = load_motion_clip(clip_path, g.motion_params);
-    if (c.size() != frames) throw input_error(path + ": source clip " + clip_path + " no longer gives the recorded frames");
-    g.library.clips.push_back(std::move(c));
+    GraphFileContents::Clip c;
+    c.path = r.str();
+    c.hash = r.get<uint64_t>();
+    c.frames = r.get<uint64_t>();
+    if (c.frames < 2 || c.frames > (1ull << 31)) throw input_error(path + ": damaged clip table");
+    frames += c.frames;
+    out.clips.push_back(std::move(c));
   }
-  g.library.index();
+  if (frames > (1ull << 32)) throw input_error(path + ": damaged clip table");
   const uint64_t nt = r.get<uint64_t>();
-  const int64_t n = g.library.frames();
-  if (nt > buf.size()) throw input_error(path + ": damaged transition table");
+  if (nt > buf.size() / 14) throw input_error(path + ": damaged transition table");
   for (uint64_t i = 0; i < nt; ++i) {
     Transition t;
     t.from = r.get<uint32_t>();
     t.to = r.get<uint32_t>();
     t.duration = r.get<uint16_t>();
     t.similarity = r.get<float>();
-    if (t.from >= n || t.to >= n || t.duration == 0) throw input_error(path + ": damaged transition table");
-    g.transitions.push_back(t);
+    if (t.from >= frames || t.to >= frames || t.duration == 0) throw input_error(path + ": damaged transition table");
+    out.transitions.push_back(t);
   }
+  if (r.pos != buf.size() - 8) throw input_error(path + ": damaged motion-graph file (trailing bytes)");
+  return out;
+}
+
+MotionGraph load_motion_graph(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw input_error(path + ": cannot open the motion-graph file");
+  std::string buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  GraphFileContents fc = parse_motion_graph_file(buf, path);
+  MotionGraph g;
+  g.params = fc.params;
+  g.motion_params = fc.motion_params;
+  for (auto& c : fc.clips) {
+    std::error_code ec;
+    if (!std::filesystem::exists(c.path, ec))
+      throw input_error(path + ": source clip " + c.path + " is missing; rebuild the graph");
+    if (hash_file(c.path) != c.hash)
+      throw input_error(path + ": source clip " + c.path + " has changed since the graph was built; rebuild the graph");
+    MotionClip clip = load_motion_clip(c.path, g.motion_params);
+    if (clip.size() != c.frames) throw input_error(path + ": source clip " + c.path + " no longer gives the recorded frames");
+    g.library.clips.push_back(std::move(clip));
+  }
+  g.library.index();
+  g.transitions = std::move(fc.transitions);
   g.omega_max = max_angular_speeds(g.library, g.params.omega_percentile);
-  g.stats.frames = n;
+  g.stats.frames = g.library.frames();
   prune_to_component(g);
   return g;
 }

@@ -114,6 +114,30 @@ void compute_motion_features(MotionClip& c, const MotionParams& p) {
   }
 }
 
+void derive_from_poses(MotionClip& c, const MotionParams& p) {
+  const size_t n = c.poses.size();
+  // Body frames, link directions and lengths.
+  c.frames.resize(n);
+  c.links.resize(n);
+  std::array<std::vector<double>, kLinks> len;
+  for (size_t i = 0; i < n; ++i) {
+    c.frames[i] = body_frame(c.poses[i].data());
+    const glm::dmat3 Rt = glm::transpose(c.frames[i].R);
+    for (int l = 0; l < kLinks; ++l) {
+      const glm::dvec3 d = c.poses[i][kModelLinks[l].to] - c.poses[i][kModelLinks[l].from];
+      const double L = glm::length(d);
+      len[l].push_back(L);
+      c.links[i][l] = L > 1e-9 ? Rt * (d / L) : glm::dvec3(0, 0, 1);
+    }
+  }
+  for (int l = 0; l < kLinks; ++l) {
+    auto v = len[l];
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    c.lengths[l] = v[v.size() / 2];
+  }
+  compute_motion_features(c, p);
+}
+
 MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& p) {
   MotionClip c;
   c.name = name;
@@ -141,29 +165,10 @@ MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash,
     const double w = s - a;
     for (int k = 0; k < kModelJoints; ++k) c.poses[i][k] = src[a][k] * (1 - w) + src[b][k] * w;
   }
-  // Body frames, link directions and lengths.
-  c.frames.resize(n);
-  c.links.resize(n);
-  std::array<std::vector<double>, kLinks> len;
-  for (size_t i = 0; i < n; ++i) {
-    c.frames[i] = body_frame(c.poses[i].data());
-    const glm::dmat3 Rt = glm::transpose(c.frames[i].R);
-    for (int l = 0; l < kLinks; ++l) {
-      const glm::dvec3 d = c.poses[i][kModelLinks[l].to] - c.poses[i][kModelLinks[l].from];
-      const double L = glm::length(d);
-      len[l].push_back(L);
-      c.links[i][l] = L > 1e-9 ? Rt * (d / L) : glm::dvec3(0, 0, 1);
-    }
-  }
-  for (int l = 0; l < kLinks; ++l) {
-    auto v = len[l];
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    c.lengths[l] = v[v.size() / 2];
-  }
   bvh.motion.clear();
   bvh.motion.shrink_to_fit();
   c.skeleton = std::move(bvh);
-  compute_motion_features(c, p);
+  derive_from_poses(c, p);
   return c;
 }
 

@@ -50,6 +50,8 @@ struct MotionClip {
 MotionClip load_motion_clip(const std::string& path, const MotionParams& params);
 // From an already parsed BVH (demo library, tests).
 MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& params);
+// Recomputes body frames, link directions and lengths, then the features, from clip.poses.
+void derive_from_poses(MotionClip& clip, const MotionParams& params);
 // Recomputes hand speeds, keyframes and the two features from clip.poses.
 void compute_motion_features(MotionClip& clip, const MotionParams& params);
 

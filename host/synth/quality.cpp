@@ -58,7 +58,7 @@ DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, 
   for (size_t f = 1; f + 1 < frames.size(); ++f) {
     double s = 0;
     for (int k = 0; k < kModelJoints; ++k) s += glm::length(frames[f + 1].joints[k] - frames[f - 1].joints[k]) * fps / 2;
-    speed[f] = s / kModelJoints;
+    speed[f] = s / static_cast<double>(kModelJoints);
   }
   speed.front() = speed[1];
   speed.back() = speed[speed.size() - 2];
