@@ -203,6 +203,29 @@ TEST(Motion, UnmappableSkeletonListsWhatIsMissing) {
   }
 }
 
+TEST(Motion, MixamoNamesAndZUpAreRecognised) {
+  // The demo skeleton with Mixamo names, in inches, turned Z-up.
+  auto lib = assets::make_demo_motion_library();
+  BvhClip c = lib[0].bvh;
+  for (auto& j : c.joints) {
+    j.name = "mixamorig:" + j.name;
+    j.offset = glm::dvec3(j.offset.x, -j.offset.z, j.offset.y) / 2.54;
+    j.end_offset = glm::dvec3(j.end_offset.x, -j.end_offset.z, j.end_offset.y) / 2.54;
+  }
+  c.frames = 2;
+  c.motion.assign(2 * c.channels, 0.0);
+  c.motion[2] = c.motion[c.channels + 2] = 95 / 2.54;  // root height along Z
+  BvhClip parsed = parse_bvh(format_bvh(c), "mixamo_zup.bvh");
+  MotionClip m = make_motion_clip(parsed, "mixamo", 0, MotionParams{});
+  EXPECT_TRUE(m.mapping.z_up);
+  EXPECT_EQ(m.mapping.units, "inch");
+  EXPECT_EQ(m.skeleton.joints[m.mapping.joint[kLWrist]].name, "mixamorig:LeftHand");
+  EXPECT_EQ(m.skeleton.joints[m.mapping.clavicle[0]].name, "mixamorig:LeftShoulder");
+  const Pose& p = m.poses[0];
+  EXPECT_NEAR(p[kHead].y - p[kLAnkle].y, 1.54, 0.1);  // metres, standing up
+  EXPECT_GT(p[kHips].y, 0.8);
+}
+
 TEST(Motion, UserMappingOverridesNames) {
   const std::string dir = test::temp_dir("mapping");
   { std::ofstream(dir + "/m.json") << R"({"left_wrist": "LeftForeArm"})"; }

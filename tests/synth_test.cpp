@@ -133,19 +133,35 @@ TEST(Synth, ShortSongsSilenceAndSmallGraphsWarnButWork) {
   }
 }
 
+// Backend agreement end to end, on real data when present (the demo otherwise): the same song
+// and library on the CPU and on Vulkan choose the same segments, unless two candidates' scores
+// tie within the kernels' tolerance (1e-5 of the summed terms), which the step records show.
 TEST(conformance, DanceCpuVsVulkanChooseTheSameSegments) {
   auto vkb = test::vulkan_backend_or_skip();
   if (!vkb) GTEST_SKIP() << "no Vulkan device";
   auto cpu = compute::make_cpu_backend();
-  MotionGraph g = demo_graph(*cpu);
-  MusicFeatures m = demo_music(*cpu);
-  MusicFeatures mv = demo_music(*vkb);
+  const std::string data = test::data_dir();
+  MotionGraph g;
+  MusicFeatures m, mv;
+  if (!data.empty()) {
+    MotionLibrary lib;
+    for (const char* f : {"005_02.bvh", "005_04.bvh", "005_07.bvh", "005_12.bvh"})
+      lib.clips.push_back(load_motion_clip(data + "/bvh/cmu_05_dance_cc/" + f, MotionParams{}));
+    g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *vkb);
+    const std::string song = data + "/audio_beats/gtzan/country.00001.wav";
+    m = analyze_music_file(song, MusicParams{}, *cpu);
+    mv = analyze_music_file(song, MusicParams{}, *vkb);
+  } else {
+    if (test::in_ci()) FAIL() << "CI=true but ../shared/data is missing";
+    g = demo_graph(*cpu);
+    m = demo_music(*cpu);
+    mv = demo_music(*vkb);
+  }
   ASSERT_EQ(m.beats.size(), mv.beats.size());
+  for (size_t i = 0; i < m.beats.size(); ++i) EXPECT_NEAR(m.beats[i], mv.beats[i], 1e-3);
   SynthParams p;
   Choreography a = synthesize(g, m, p, *cpu), b = synthesize(g, m, p, *vkb);
   ASSERT_EQ(a.items.size(), b.items.size());
-  // Identical choices, unless two candidates' scores tie within the kernel's tolerance (1e-5 of
-  // the summed terms); then the step's recorded scores must show the tie.
   size_t first_diff = a.items.size();
   for (size_t i = 0; i < a.items.size(); ++i)
     if (a.items[i].frame != b.items[i].frame || a.items[i].transition != b.items[i].transition) {
@@ -153,14 +169,12 @@ TEST(conformance, DanceCpuVsVulkanChooseTheSameSegments) {
       break;
     }
   if (first_diff < a.items.size()) {
-    for (size_t s = 0; s < a.steps.size(); ++s) {
-      if (a.steps[s].out_frame > static_cast<int64_t>(first_diff)) break;
-      if (s + 1 == a.steps.size() || a.steps[s + 1].out_frame > static_cast<int64_t>(first_diff)) {
-        EXPECT_NEAR(a.steps[s].chosen_beat, b.steps[s].chosen_beat, 1e-4 * (1 + std::abs(a.steps[s].chosen_beat)));
-      }
-    }
+    // The step that chose differently must show a tie of its candidates' scores.
+    size_t s = 0;
+    while (s + 1 < a.steps.size() && a.steps[s + 1].out_frame <= static_cast<int64_t>(first_diff)) ++s;
+    EXPECT_NEAR(a.steps[s].chosen_beat, b.steps[s].chosen_beat, 1e-5 * (1 + std::abs(a.steps[s].chosen_beat)))
+        << "the backends first differ at frame " << first_diff << " without a tie";
   }
-  EXPECT_EQ(first_diff, a.items.size()) << "the backends first differ at frame " << first_diff;
 }
 
 // Quality on real data: the cmu_05_dance_cc library and annotated songs.
