@@ -1,6 +1,6 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
-// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR]
+// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE]
 #include <cblas.h>
 #include <fftw3.h>
 
@@ -260,21 +260,61 @@ void bench_graph(const std::string& clips_dir, int64_t frames) {
               g.stats.seconds_similarity, t_sgemm, t_sgemm / g.stats.seconds_similarity);
 }
 
+// End to end: a 60 s song (a real song looped to 60 s) danced by the cmu_05_dance_cc library to
+// a 720p30 MP4, timed as a user runs it; printed with its ratio to the song's duration.
+void bench_e2e(const std::string& song, const std::string& clips_dir) {
+  using namespace dg;
+  if (!std::filesystem::exists(song) || !std::filesystem::exists(clips_dir)) {
+    std::printf("e2e: skipped (%s or %s not found)\n", song.c_str(), clips_dir.c_str());
+    return;
+  }
+  const auto tmp = std::filesystem::temp_directory_path();
+  const std::string wav = (tmp / "dancegraph-bench-60s.wav").string(), mp4 = (tmp / "dancegraph-bench-60s.mp4").string();
+  Audio a = decode_audio(song, 0, 0);
+  std::vector<float> looped;
+  const size_t need = static_cast<size_t>(60.0 * a.sample_rate) * a.channels;
+  while (looped.size() < need) looped.insert(looped.end(), a.samples.begin(), a.samples.end());
+  looped.resize(need);
+  write_wav(wav, looped, a.sample_rate, a.channels);
+  auto t0 = Clock::now();
+  auto cpu = compute::make_cpu_backend();
+  cli::DanceRequest req;
+  Audio mono = decode_audio(wav, req.music.sample_rate, 1);
+  req.song_name = wav;
+  req.analysis_pcm = std::move(mono.samples);
+  req.song_audio = decode_audio(wav, 0, 0);
+  req.out.mp4 = mp4;
+  req.quiet = true;
+  MotionParams mp;
+  MotionLibrary lib;
+  for (auto& f : find_bvh_files({clips_dir})) lib.clips.push_back(load_motion_clip(f, mp));
+  req.graph = build_motion_graph(std::move(lib), GraphParams{}, mp, *cpu, {});
+  cli::DanceResult r = cli::run_dance(req, *cpu);
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::printf("== end to end: 60 s song, %s, 1280x720 at 30 fps\n", clips_dir.c_str());
+  std::printf("wall %.1f s for a 60.0 s song: ratio %.2f of the song's duration (render+encode %.1f s)\n", wall, wall / 60.0,
+              r.timing["render_encode_s"].get<double>());
+  std::remove(wav.c_str());
+  std::remove(mp4.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string what = "all";
   int64_t n = 16384, vulkan_n = 4096, graph_frames = 50000;
   std::string clips = "../shared/data/bvh/cmu_05_dance_cc";
+  std::string song = "../shared/data/audio_beats/gtzan/pop.00001.wav";
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--n" && i + 1 < argc) n = std::atoll(argv[++i]);
     else if (a == "--vulkan-n" && i + 1 < argc) vulkan_n = std::atoll(argv[++i]);
     else if (a == "--frames" && i + 1 < argc) graph_frames = std::atoll(argv[++i]);
     else if (a == "--clips" && i + 1 < argc) clips = argv[++i];
-    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "all") what = a;
+    else if (a == "--song" && i + 1 < argc) song = argv[++i];
+    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE]\n");
       return 2;
     }
   }
@@ -282,5 +322,6 @@ int main(int argc, char** argv) {
   if (what == "all" || what == "spectrogram") bench_spectrogram(60);
   if (what == "all" || what == "render") bench_render();
   if (what == "all" || what == "graph") bench_graph(clips, graph_frames);
+  if (what == "all" || what == "e2e") bench_e2e(song, clips);
   return 0;
 }
