@@ -1,6 +1,6 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
-// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE]
+// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N]
 #include <cblas.h>
 #include <fftw3.h>
 
@@ -200,7 +200,7 @@ long peak_rss_kb() {
 // clips of `clips_dir` with small perturbations (5 mm of noise per joint), built on the CPU
 // backend. Prints build time, peak memory, and the similarity pass against a bare OpenBLAS
 // sgemm over the same tiles.
-void bench_graph(const std::string& clips_dir, int64_t frames) {
+void bench_graph(const std::string& clips_dir, int64_t frames, int tile) {
   using namespace dg;
   MotionParams mp;
   std::vector<MotionClip> real;
@@ -230,6 +230,16 @@ void bench_graph(const std::string& clips_dir, int64_t frames) {
   const long rss_before = peak_rss_kb();
   auto cpu = compute::make_cpu_backend();
   GraphParams gp;
+  if (tile > 0) gp.tile = tile;
+  if (const char* th = std::getenv("DG_BENCH_THRESHOLD")) {
+    // The tiled pass alone at another threshold (e.g. one no pair reaches: the GEMM and the scan).
+    gp.threshold = std::atof(th);
+    auto t1 = Clock::now();
+    auto c = similarity_candidates(lib, gp, mp.fps, *cpu);
+    std::printf("similarity pass at threshold %g: %.2f s, %zu candidates\n", gp.threshold,
+                std::chrono::duration<double>(Clock::now() - t1).count(), c.size());
+    return;
+  }
   auto t0 = Clock::now();
   MotionGraph g = build_motion_graph(std::move(lib), gp, mp, *cpu, {});
   const double t_build = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -305,6 +315,7 @@ int main(int argc, char** argv) {
   int64_t n = 16384, vulkan_n = 4096, graph_frames = 50000;
   std::string clips = "../shared/data/bvh/cmu_05_dance_cc";
   std::string song = "../shared/data/audio_beats/gtzan/pop.00001.wav";
+  int tile = 0;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--n" && i + 1 < argc) n = std::atoll(argv[++i]);
@@ -312,16 +323,17 @@ int main(int argc, char** argv) {
     else if (a == "--frames" && i + 1 < argc) graph_frames = std::atoll(argv[++i]);
     else if (a == "--clips" && i + 1 < argc) clips = argv[++i];
     else if (a == "--song" && i + 1 < argc) song = argv[++i];
+    else if (a == "--tile" && i + 1 < argc) tile = std::atoi(argv[++i]);
     else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N]\n");
       return 2;
     }
   }
   if (what == "all" || what == "similarity") bench_similarity(n, vulkan_n, 96);
   if (what == "all" || what == "spectrogram") bench_spectrogram(60);
   if (what == "all" || what == "render") bench_render();
-  if (what == "all" || what == "graph") bench_graph(clips, graph_frames);
+  if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile);
   if (what == "all" || what == "e2e") bench_e2e(song, clips);
   return 0;
 }

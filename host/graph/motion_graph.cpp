@@ -272,6 +272,9 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   std::vector<int64_t> clip_end(n);  // one past the last frame of each frame's clip
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();
+  // 1 where both neighbours of a frame lie in its clip (the row pre-pass may compare with them).
+  std::vector<uint8_t> interior(n, 0);
+  for (int64_t f = 1; f + 1 < n; ++f) interior[f] = clip_end[f - 1] == clip_end[f] && f + 1 < clip_end[f];
   const int64_t B = p.tile;
   const int64_t nb = (n + B - 1) / B;
   std::vector<std::pair<int64_t, int64_t>> tiles;
@@ -279,14 +282,42 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     for (int64_t c = r; c < nb; ++c) tiles.push_back({r, c});
   std::atomic<int64_t> done{0};
   std::atomic<double> flops{0};
-  std::vector<Candidate> all;
+  // Each source frame keeps its best `keep` candidates in fixed slots (memory linear in N, no
+  // sorting of millions): a tile's maxima are inserted under the lock of their row block.
+  const int keep = 4 * p.max_out;
+  std::vector<Candidate> slots(static_cast<size_t>(n) * keep);
+  std::vector<uint16_t> filled(n, 0);
+  std::vector<std::mutex> block_lock(static_cast<size_t>(nb));
+  auto better = [](const Candidate& a, const Candidate& b) { return a.s != b.s ? a.s > b.s : a.to < b.to; };
+  auto insert = [&](const Candidate& c) {
+    Candidate* row = &slots[static_cast<size_t>(c.from) * keep];
+    uint16_t& k = filled[c.from];
+    if (k < keep) {
+      row[k++] = c;
+      return;
+    }
+    int worst = 0;
+    for (int i = 1; i < keep; ++i)
+      if (better(row[worst], row[i])) worst = i;
+    if (better(c, row[worst])) row[worst] = c;
+  };
+  auto flush = [&](std::vector<Candidate>& local, int64_t r, int64_t c) {
+    {
+      std::lock_guard<std::mutex> lock(block_lock[r]);
+      for (auto& x : local) insert(x);
+    }
+    {
+      std::lock_guard<std::mutex> lock(block_lock[c]);
+      for (auto& x : local) insert({x.to, x.from, x.s});
+    }
+    local.clear();
+  };
   std::mutex merge;
   double best_sim = -1e30;
   const bool parallel_tiles = !backend.is_vulkan();
-  const int64_t prune_at = std::max<int64_t>(1 << 20, 4 * p.max_out * n);
   auto last_report = Clock::now();
-  auto run_tile = [&](int64_t r, int64_t c, std::vector<float>& s, std::vector<Candidate>& local, double& local_best,
-                      int64_t& local_kept) {
+  auto run_tile = [&](int64_t r, int64_t c, std::vector<float>& s, std::vector<Candidate>& local, double& local_best) {
+    thread_local std::vector<uint8_t> mask;
     const int64_t r0 = r * B, r1 = std::min(n, r0 + B), c0 = c * B, c1 = std::min(n, c0 + B);
     const int64_t hr0 = std::max<int64_t>(0, r0 - 1), hr1 = std::min(n, r1 + 1);
     const int64_t hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
@@ -300,7 +331,6 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     double f = flops.load();
     while (!flops.compare_exchange_weak(f, f + 2.0 * rows * cols * kDescriptorDim)) {
     }
-    auto at = [&](int64_t i, int64_t j) { return s[(i - hr0) * cols + (j - hc0)]; };
     for (int64_t i = r0; i < r1; ++i) {
       // Eligible partners j > i form one contiguous range: past the diagonal and past the
       // min-gap band of i's own clip. A vectorised maximum over it rejects most rows outright.
@@ -308,40 +338,37 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       if (clip_end[i] > i + 1) j0 = std::max(j0, std::min(i + std::max<int64_t>(gap, 1), clip_end[i]));
       if (j0 >= c1) continue;
       const float* row = s.data() + (i - hr0) * cols - hc0;
+      const float* up = row - cols;
+      const float* dn = row + cols;
+      const bool up_ok = i > 0 && clip_of[i - 1] == clip_of[i], dn_ok = i + 1 < n && clip_of[i + 1] == clip_of[i];
       const float m = Eigen::Map<const Eigen::ArrayXf>(row + j0, c1 - j0).maxCoeff();
       if (m > local_best) local_best = m;
       if (m < p.threshold) continue;
+      // A vectorised pre-pass marks the pairs above the threshold that beat their row neighbours
+      // (ignoring clip boundaries); the boundary columns are then marked by the threshold alone,
+      // and only marked pairs get the full test below.
+      mask.assign(c1 - j0, 0);
+      const float th = static_cast<float>(p.threshold);
       for (int64_t j = j0; j < c1; ++j) {
-        // Skip blocks of 32 below the threshold with a vectorised maximum.
-        if (((j - j0) & 31) == 0 && j + 32 <= c1 &&
-            Eigen::Map<const Eigen::ArrayXf>(row + j, 32).maxCoeff() < p.threshold) {
-          j += 31;
-          continue;
-        }
+        const float v = row[j];
+        const uint8_t beats_row = (v > row[j - interior[j]]) & (v >= row[j + interior[j]]);
+        mask[j - j0] = (v >= th) & (beats_row | (interior[j] ^ 1));
+      }
+      for (int64_t j = j0; j < c1; ++j) {
+        if (!mask[j - j0]) continue;
         const float v = row[j];
         if (v < p.threshold) continue;
-        bool is_max = true;
-        for (int di = -1; di <= 1 && is_max; ++di)
-          for (int dj = -1; dj <= 1 && is_max; ++dj) {
-            if (!di && !dj) continue;
-            const int64_t a = i + di, b = j + dj;
-            if (a < 0 || b < 0 || a >= n || b >= n || clip_of[a] != clip_of[i] || clip_of[b] != clip_of[j]) continue;
-            const float w = at(a, b);
-            // Strict against earlier neighbours, non-strict against later: one maximum per plateau.
-            if (w > v || (w == v && (di < 0 || (di == 0 && dj < 0)))) is_max = false;
-          }
-        if (!is_max) continue;
+        // A local maximum over the 8 neighbours within the two clips: strict against earlier
+        // neighbours, non-strict against later ones (one maximum per plateau). The neighbours in
+        // the same row come first: along a ridge they reject most pairs.
+        const bool l_ok = j > 0 && clip_end[j - 1] == clip_end[j], r_ok = j + 1 < n && j + 1 < clip_end[j];
+        if ((l_ok && row[j - 1] >= v) || (r_ok && row[j + 1] > v)) continue;
+        if (up_ok && (up[j] >= v || (l_ok && up[j - 1] >= v) || (r_ok && up[j + 1] >= v))) continue;
+        if (dn_ok && (dn[j] > v || (l_ok && dn[j - 1] > v) || (r_ok && dn[j + 1] > v))) continue;
         local.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j), v});
-        local.push_back({static_cast<uint32_t>(j), static_cast<uint32_t>(i), v});
       }
     }
-    // Memory stays linear in N: a thread's list is cut to the best 4*max_out per source frame
-    // whenever it doubles past what the last cut left (amortised: each candidate is sorted a
-    // constant number of times).
-    if (static_cast<int64_t>(local.size()) > std::max<int64_t>(prune_at, 2 * local_kept)) {
-      keep_top_k(local, p.max_out * 4);
-      local_kept = static_cast<int64_t>(local.size());
-    }
+    flush(local, r, c);
     const int64_t d = ++done;
     if (progress && omp_get_thread_num() == 0 && since(last_report) > 1.0) {
       last_report = Clock::now();
@@ -354,21 +381,22 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       std::vector<float> s;
       std::vector<Candidate> local;
       double local_best = -1e30;
-      int64_t local_kept = 0;
 #pragma omp for schedule(dynamic, 1)
-      for (size_t t = 0; t < tiles.size(); ++t) run_tile(tiles[t].first, tiles[t].second, s, local, local_best, local_kept);
+      for (size_t t = 0; t < tiles.size(); ++t) run_tile(tiles[t].first, tiles[t].second, s, local, local_best);
       std::lock_guard<std::mutex> lock(merge);
-      all.insert(all.end(), local.begin(), local.end());
       best_sim = std::max(best_sim, local_best);
     }
   } else {
     std::vector<float> s;
+    std::vector<Candidate> local;
     double local_best = -1e30;
-    int64_t local_kept = 0;
-    for (auto& t : tiles) run_tile(t.first, t.second, s, all, local_best, local_kept);
+    for (auto& t : tiles) run_tile(t.first, t.second, s, local, local_best);
     best_sim = local_best;
   }
   if (progress) progress("similarity", 1.0);
+  std::vector<Candidate> all;
+  for (int64_t f = 0; f < n; ++f)
+    all.insert(all.end(), slots.begin() + f * keep, slots.begin() + f * keep + filled[f]);
   if (flops_out) *flops_out = flops.load();
   if (best_out) *best_out = best_sim;
   return all;
