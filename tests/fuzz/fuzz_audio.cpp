@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::fclose(f);
   try {
     dg::Audio a = dg::decode_audio(path, 22050, 1);
-    if (a.samples.size() > 22050 * 3 && a.samples.size() < 22050 * 30) {
+    if (a.samples.size() > 22050 * 3 && a.samples.size() < 22050 * 8) {  // short decodes keep executions fast
       static auto cpu = dg::compute::make_cpu_backend();
       (void)dg::analyze_music(a.samples, dg::MusicParams{}, *cpu, path);
     }
