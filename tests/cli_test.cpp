@@ -168,7 +168,7 @@ TEST_F(Cli, MissingVulkanDriverFallsBackOrFailsClearly) {
 
 TEST_F(Cli, ConformanceCommandPassesOnThisDevice) {
   std::string out;
-  const int rc = test::run_cli("conformance --quick", &out);
+  const int rc = test::run_cli("conformance", &out);  // the full run, real inputs included
   if (out.find("Vulkan") != std::string::npos && rc == 3) GTEST_SKIP() << out;
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find(" 0 failed"), std::string::npos) << out;

@@ -58,12 +58,19 @@ double spectrogram_error(Backend& a, Backend& b, const std::vector<float>& signa
   compute::SpectrogramOutput oa{pa}, ob{pb};
   a.spectrogram(in, oa);
   b.spectrogram(in, ob);
+  // The scale is the largest total power among the frame and its two neighbours: VkFFT may
+  // transform two real frames as one complex sequence, so a silent frame beside a loud one gets
+  // rounding error of the loud one's size (seen: 6e-16 in a silent frame of the demo song).
+  std::vector<double> total(frames, 0.0);
+  for (int64_t t = 0; t < frames; ++t)
+    for (int k = 0; k < bins; ++k) total[t] += pa[t * bins + k];
   double worst = 0;
   for (int64_t t = 0; t < frames; ++t) {
-    double total = 0;
-    for (int k = 0; k < bins; ++k) total += pa[t * bins + k];
-    total = std::max(total, 1e-20);
-    for (int k = 0; k < bins; ++k) worst = std::max(worst, std::abs(double(pa[t * bins + k]) - pb[t * bins + k]) / total);
+    double scale = total[t];
+    if (t > 0) scale = std::max(scale, total[t - 1]);
+    if (t + 1 < frames) scale = std::max(scale, total[t + 1]);
+    scale = std::max(scale, 1e-30);
+    for (int k = 0; k < bins; ++k) worst = std::max(worst, std::abs(double(pa[t * bins + k]) - pb[t * bins + k]) / scale);
   }
   return worst;
 }
@@ -135,7 +142,7 @@ std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candida
   }
   // Spectrogram and onset: random signals.
   {
-    ConformanceRow sp{"spectrogram", "random", 0, 0, kSpectrogramTol, "|P-P_ref| / frame power"};
+    ConformanceRow sp{"spectrogram", "random", 0, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
     ConformanceRow on{"onset", "random", 0, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
     for (int nfft : {256, 1024, 2048}) {
       auto sig = random_vec(opt.quick ? 20000 : 60000);
@@ -173,7 +180,7 @@ std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candida
   // Real inputs: the demo song (always), songs and clips from the shared data when present.
   for (auto& real : conformance_real_inputs(opt.data_dir, opt.quick)) {
     if (!real.signal.empty()) {
-      ConformanceRow sp{"spectrogram", real.name, 1, 0, kSpectrogramTol, "|P-P_ref| / frame power"};
+      ConformanceRow sp{"spectrogram", real.name, 1, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
       sp.max_error = spectrogram_error(reference, candidate, real.signal, real.nfft, real.hop);
       rows.push_back(sp);
       ConformanceRow on{"onset", real.name, 1, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
