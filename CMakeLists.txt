@@ -65,6 +65,10 @@ target_compile_definitions(dancegraph_vkfft PRIVATE VKFFT_BACKEND=0)
 target_link_libraries(dancegraph_vkfft PRIVATE Vulkan::Vulkan glslang::glslang glslang::SPIRV)
 set_target_properties(dancegraph_vkfft PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The rasterizer's per-pixel loops vectorise only when floor() and sqrt() may ignore FP traps
+# and errno (nothing in it reads either).
+set_source_files_properties(render/rasterizer.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+
 add_library(dancegraph_lib STATIC ${DG_SOURCES} $<TARGET_OBJECTS:dancegraph_vkfft>)
 target_include_directories(dancegraph_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(dancegraph_lib PRIVATE ${DG_WARNINGS})

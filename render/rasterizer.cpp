@@ -256,18 +256,25 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
         const float fog = 1.0f / (1.0f + t_row * 0.04f);
         const float sx = 2.0f * tan_h / W;
         const glm::vec3 fa = opt_.floor_a * fog, fb = opt_.floor_b * fog, sky = opt_.sky_bottom * (1.0f - fog);
+        // Plain restrict pointers and scalars: this loop must vectorise (it is most of the frame).
+        float* __restrict pr = cr.data();
+        float* __restrict pg = cg.data();
+        float* __restrict pb = cb.data();
+        const float q0x = q0.x, q0z = q0.z, dqx = dq.x, dqz = dq.z, hw = 0.5f * w;
+        const float fbx = fb.x, fby = fb.y, fbz = fb.z, dax = fa.x - fb.x, day = fa.y - fb.y, daz = fa.z - fb.z;
+        const float skx = sky.x, sky_ = sky.y, skz = sky.z;
         for (int x = 0; x < W; ++x) {
           const float vx = (x + 0.5f) * sx - tan_h;
-          const float qx = 2.0f * (q0.x + vx * dq.x), qz = 2.0f * (q0.z + vx * dq.z);
+          const float qx = 2.0f * (q0x + vx * dqx), qz = 2.0f * (q0z + vx * dqz);
           // Box-filtered checker (see checker()), inlined for vectorisation.
-          const float ax0 = (qx - 0.5f * w) * 0.5f, ax1 = (qx + 0.5f * w) * 0.5f;
-          const float az0 = (qz - 0.5f * w) * 0.5f, az1 = (qz + 0.5f * w) * 0.5f;
+          const float ax0 = (qx - hw) * 0.5f, ax1 = (qx + hw) * 0.5f;
+          const float az0 = (qz - hw) * 0.5f, az1 = (qz + hw) * 0.5f;
           const float ix = 2.0f * (std::abs(ax0 - std::floor(ax0) - 0.5f) - std::abs(ax1 - std::floor(ax1) - 0.5f)) * inv_w;
           const float iz = 2.0f * (std::abs(az0 - std::floor(az0) - 0.5f) - std::abs(az1 - std::floor(az1) - 0.5f)) * inv_w;
           const float ch = 0.5f - 0.5f * ix * iz;
-          cr[x] = fb.x + (fa.x - fb.x) * ch + sky.x;
-          cg[x] = fb.y + (fa.y - fb.y) * ch + sky.y;
-          cb[x] = fb.z + (fa.z - fb.z) * ch + sky.z;
+          pr[x] = fbx + dax * ch + skx;
+          pg[x] = fby + day * ch + sky_;
+          pb[x] = fbz + daz * ch + skz;
         }
         // The contact shadow, over the part of the row inside its footprint.
         for (int x = 0; x < W; ++x) {
@@ -299,6 +306,13 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
           glm::vec3 front_col(0), solid_col(0);
           for (int i : list) {
             const Capsule& c = caps[i];
+            // Cheap 2-D rejection against the projected capsule before the ray test.
+            {
+              const glm::vec2 px(x + 0.5f, y + 0.5f), sab = c.sb - c.sa;
+              const float hh = std::clamp(glm::dot(px - c.sa, sab) / std::max(glm::dot(sab, sab), 1e-6f), 0.0f, 1.0f);
+              const glm::vec2 dd = px - c.sa - hh * sab;
+              if (glm::dot(dd, dd) > (c.sr + 1.5f) * (c.sr + 1.5f)) continue;
+            }
             const glm::vec3 ba = c.b - c.a, oa = eye - c.a;
             const float baba = glm::dot(ba, ba);
             // Closest approach of the ray to the segment.
@@ -352,11 +366,15 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
         }
       }
       // Display encoding: gamma 2 (a square root), vectorised.
-      unsigned char* row = rgb + static_cast<size_t>(y) * W * 3;
-      for (int x = 0; x < W; ++x) {
-        row[3 * x + 0] = static_cast<unsigned char>(std::sqrt(std::clamp(cr[x], 0.0f, 1.0f)) * 255.0f + 0.5f);
-        row[3 * x + 1] = static_cast<unsigned char>(std::sqrt(std::clamp(cg[x], 0.0f, 1.0f)) * 255.0f + 0.5f);
-        row[3 * x + 2] = static_cast<unsigned char>(std::sqrt(std::clamp(cb[x], 0.0f, 1.0f)) * 255.0f + 0.5f);
+      unsigned char* __restrict row = rgb + static_cast<size_t>(y) * W * 3;
+      const float* __restrict sr = cr.data();
+      const float* __restrict sg = cg.data();
+      const float* __restrict sb = cb.data();
+      const size_t wn = static_cast<size_t>(W);  // a local bound: the byte stores could alias a shared one
+      for (size_t x = 0; x < wn; ++x) {
+        row[3 * x + 0] = static_cast<unsigned char>(std::sqrt(std::min(std::max(sr[x], 0.0f), 1.0f)) * 255.0f + 0.5f);
+        row[3 * x + 1] = static_cast<unsigned char>(std::sqrt(std::min(std::max(sg[x], 0.0f), 1.0f)) * 255.0f + 0.5f);
+        row[3 * x + 2] = static_cast<unsigned char>(std::sqrt(std::min(std::max(sb[x], 0.0f), 1.0f)) * 255.0f + 0.5f);
       }
     }
   }

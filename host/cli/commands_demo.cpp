@@ -39,18 +39,13 @@ int cmd_demo(const std::vector<std::string>& args) {
   if (p.help_requested()) return std::puts(p.help().c_str()), 0;
   if (!p.positional().empty()) throw usage_error("demo: unexpected argument '" + p.positional()[0] + "'");
   apply_output_options(p, req);
-  if (req.out.mp4.empty()) req.out.mp4 = "demo.mp4";
+  // The video defaults to demo.mp4; the other outputs sit beside it unless named.
   namespace fs = std::filesystem;
+  if (req.out.mp4.empty()) req.out.mp4 = "demo.mp4";
   const fs::path stem = fs::path(req.out.mp4).replace_extension();
   if (req.out.bvh.empty()) req.out.bvh = stem.string() + ".bvh";
   if (req.out.report.empty()) req.out.report = stem.string() + ".json";
   if (req.out.plot.empty()) req.out.plot = stem.string() + ".png";
-  apply_output_options(p, req);  // re-validate the derived paths
-  if (p.get("o").empty()) req.out.mp4 = stem.string() + ".mp4";
-  req.out.bvh = req.out.bvh.empty() ? stem.string() + ".bvh" : req.out.bvh;
-  if (req.out.bvh.empty() || p.get("bvh").empty()) req.out.bvh = stem.string() + ".bvh";
-  if (p.get("report").empty()) req.out.report = stem.string() + ".json";
-  if (p.get("plot").empty()) req.out.plot = stem.string() + ".png";
   auto backend = compute::make_backend(backend_options(p));
 
   // The song goes through the same decoding path as any user's file.
