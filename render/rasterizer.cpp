@@ -276,8 +276,24 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
           pg[x] = fby + day * ch + sky_;
           pb[x] = fbz + daz * ch + skz;
         }
-        // The contact shadow, over the part of the row inside its footprint.
-        for (int x = 0; x < W; ++x) {
+        // The contact shadow, over the part of the row inside its footprint: the floor point is
+        // linear in x, so the footprint is one interval of x, found by clipping.
+        double xa = 0, xb = W;
+        for (int axis = 0; axis < 2; ++axis) {
+          const double q0a = axis ? q0.z : q0.x, dqa = axis ? dq.z : dq.x;
+          const double lo = axis ? smin.y : smin.x, hi = axis ? smax.y : smax.x;
+          // q(x) = q0a + ((x + 0.5) * sx - tan_h) * dqa
+          const double c0 = q0a + (0.5 * sx - tan_h) * dqa, c1 = sx * dqa;
+          if (std::abs(c1) < 1e-12) {
+            if (c0 <= lo || c0 >= hi) xb = xa;
+            continue;
+          }
+          double u = (lo - c0) / c1, v = (hi - c0) / c1;
+          if (u > v) std::swap(u, v);
+          xa = std::max(xa, std::floor(u));
+          xb = std::min(xb, std::ceil(v) + 1);
+        }
+        for (int x = static_cast<int>(std::max(0.0, xa)); x < static_cast<int>(std::min<double>(W, xb)); ++x) {
           const float vx = (x + 0.5f) * sx - tan_h;
           const float qx = q0.x + vx * dq.x, qz = q0.z + vx * dq.z;
           if (qx <= smin.x || qx >= smax.x || qz <= smin.y || qz >= smax.y) continue;
