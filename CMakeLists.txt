@@ -43,8 +43,9 @@ include(cmake/PatchVkFFT.cmake)
 include(cmake/EmbedShaders.cmake)
 
 # GCC 12 reports false maybe-uninitialized warnings inside its own AVX-512 intrinsics when
-# inlining Eigen kernels; everything else stays on.
-set(DG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers -Wno-maybe-uninitialized)
+# inlining Eigen kernels, and false -Wrestrict warnings inside std::string at -O3 (GCC bug 105329);
+# everything else stays on.
+set(DG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers -Wno-maybe-uninitialized -Wno-restrict)
 
 embed_shaders(dancegraph_shaders
   shaders/similarity.comp
