@@ -45,7 +45,10 @@ include(cmake/EmbedShaders.cmake)
 # GCC 12 reports false maybe-uninitialized warnings inside its own AVX-512 intrinsics when
 # inlining Eigen kernels, and false -Wrestrict warnings inside std::string at -O3 (GCC bug 105329);
 # everything else stays on.
-set(DG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers -Wno-maybe-uninitialized -Wno-restrict)
+set(DG_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND DG_WARNINGS -Wno-maybe-uninitialized -Wno-restrict)
+endif()
 
 embed_shaders(dancegraph_shaders
   shaders/similarity.comp
