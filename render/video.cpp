@@ -14,16 +14,9 @@ extern "C" {
 #include <filesystem>
 
 #include "compute/error.h"
+#include "host/io/av_error.h"
 
 namespace dg {
-
-namespace {
-std::string av_err(int e) {
-  char b[AV_ERROR_MAX_STRING_SIZE] = {0};
-  av_strerror(e, b, sizeof b);
-  return b;
-}
-}  // namespace
 
 struct VideoWriter::Impl {
   std::string path, temp;
@@ -42,7 +35,7 @@ struct VideoWriter::Impl {
   int64_t audio_pos = 0;  // samples (per channel) written
   bool header_written = false, finished = false;
 
-  [[noreturn]] void fail(const std::string& what, int e) { throw output_error(path + ": " + what + " (" + av_err(e) + ")"); }
+  [[noreturn]] void fail(const std::string& what, int e) { throw output_error(path + ": " + what + " (" + av_error_text(e) + ")"); }
 
   void write_packets(AVCodecContext* enc, AVStream* st) {
     while (true) {

@@ -43,7 +43,9 @@ class Cli : public ::testing::Test {
     const int rc = test::run_cli(args, &out);
     EXPECT_EQ(rc, code) << "dancegraph " << args << "\n" << out;
     EXPECT_NE(out.find(needle), std::string::npos) << "dancegraph " << args << "\nmissing '" << needle << "' in:\n" << out;
-    if (!must_not_exist.empty()) EXPECT_FALSE(fs::exists(must_not_exist)) << must_not_exist << " was left behind";
+    if (!must_not_exist.empty()) {
+      EXPECT_FALSE(fs::exists(must_not_exist)) << must_not_exist << " was left behind";
+    }
   }
 };
 std::string* Cli::dir_ = nullptr;

@@ -15,16 +15,11 @@ extern "C" {
 #include <memory>
 
 #include "compute/error.h"
+#include "host/io/av_error.h"
 #include "host/util/atomic_file.h"
 
 namespace dg {
 namespace {
-
-std::string av_error(int err) {
-  char buf[AV_ERROR_MAX_STRING_SIZE] = {0};
-  av_strerror(err, buf, sizeof buf);
-  return buf;
-}
 
 struct FormatCloser {
   void operator()(AVFormatContext* f) const { avformat_close_input(&f); }
@@ -53,10 +48,10 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
 
   AVFormatContext* raw = nullptr;
   int err = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
-  if (err < 0) throw input_error(path + ": not a readable audio file (" + av_error(err) + ")");
+  if (err < 0) throw input_error(path + ": not a readable audio file (" + av_error_text(err) + ")");
   std::unique_ptr<AVFormatContext, FormatCloser> fmt(raw);
   if ((err = avformat_find_stream_info(fmt.get(), nullptr)) < 0)
-    throw input_error(path + ": cannot read stream information (" + av_error(err) + ")");
+    throw input_error(path + ": cannot read stream information (" + av_error_text(err) + ")");
   const AVCodec* codec = nullptr;
   const int stream = av_find_best_stream(fmt.get(), AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
   if (stream < 0 || !codec) throw input_error(path + ": contains no decodable audio stream");
@@ -65,7 +60,7 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   if (!dec) throw std::bad_alloc();
   avcodec_parameters_to_context(dec.get(), st->codecpar);
   if ((err = avcodec_open2(dec.get(), codec, nullptr)) < 0)
-    throw input_error(path + ": cannot open the " + codec->name + " decoder (" + av_error(err) + ")");
+    throw input_error(path + ": cannot open the " + codec->name + " decoder (" + av_error_text(err) + ")");
   if (dec->sample_rate <= 0 || dec->ch_layout.nb_channels <= 0)
     throw input_error(path + ": audio stream has no sample rate or channels");
 
@@ -114,7 +109,7 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
     err = av_read_frame(fmt.get(), pkt.get());
     if (err == AVERROR_EOF) break;
     if (err < 0) {
-      out.warnings.push_back(path + ": reading stopped at " + std::to_string(decoded_seconds) + " s (" + av_error(err) +
+      out.warnings.push_back(path + ": reading stopped at " + std::to_string(decoded_seconds) + " s (" + av_error_text(err) +
                              "); using the audio decoded so far");
       broken = true;
       break;
@@ -123,7 +118,7 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
       int s = avcodec_send_packet(dec.get(), pkt.get());
       if (s < 0 && s != AVERROR(EAGAIN)) {
         if (!broken)
-          out.warnings.push_back(path + ": corrupt data at " + std::to_string(decoded_seconds) + " s (" + av_error(s) +
+          out.warnings.push_back(path + ": corrupt data at " + std::to_string(decoded_seconds) + " s (" + av_error_text(s) +
                                  "); skipped");
         broken = true;
       }
