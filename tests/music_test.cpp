@@ -246,3 +246,26 @@ TEST(Music, AnnotatedSongsBeatTheEssentiaPeer) {
 
 }  // namespace
 }  // namespace dg
+
+namespace dg {
+namespace {
+// Regression: inputs the audio fuzzer found (tests/regress/audio_slow_*.wav). Each is a ~110-byte
+// WAV whose header claims 268 MHz; FFmpeg spent 25 s and 2 GB probing them before we refused.
+TEST(Audio, FuzzFindingsAreRefusedQuickly) {
+  namespace fs = std::filesystem;
+  int n = 0;
+  for (auto& e : fs::directory_iterator(std::string(DG_SOURCE_DIR) + "/tests/regress")) {
+    if (e.path().filename().string().rfind("audio_", 0) != 0) continue;
+    ++n;
+    try {
+      decode_audio(e.path().string(), 22050, 1);
+      ADD_FAILURE() << e.path() << " decoded";
+    } catch (const Error& err) {
+      EXPECT_EQ(err.kind(), ErrorKind::Input);
+      EXPECT_NE(std::string(err.what()).find("implausible"), std::string::npos) << err.what();
+    }
+  }
+  EXPECT_GE(n, 1);
+}
+}  // namespace
+}  // namespace dg

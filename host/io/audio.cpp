@@ -50,12 +50,24 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   int err = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
   if (err < 0) throw input_error(path + ": not a readable audio file (" + av_error_text(err) + ")");
   std::unique_ptr<AVFormatContext, FormatCloser> fmt(raw);
+  // A header can declare anything: refuse implausible rates and channel counts before FFmpeg
+  // sizes its probe buffers by them (a 109-byte WAV claiming 268 MHz took 25 s and 2 GB).
+  auto plausible = [&](const AVCodecParameters* cp) {
+    if (cp->codec_type != AVMEDIA_TYPE_AUDIO) return;
+    if (cp->sample_rate > 768000 || cp->sample_rate < 0 || cp->ch_layout.nb_channels > 64)
+      throw input_error(path + ": implausible audio stream (" + std::to_string(cp->sample_rate) + " Hz, " +
+                        std::to_string(cp->ch_layout.nb_channels) + " channels)");
+  };
+  for (unsigned i = 0; i < fmt->nb_streams; ++i) plausible(fmt->streams[i]->codecpar);
+  fmt->probesize = 8 << 20;
+  fmt->max_analyze_duration = 10 * AV_TIME_BASE;
   if ((err = avformat_find_stream_info(fmt.get(), nullptr)) < 0)
     throw input_error(path + ": cannot read stream information (" + av_error_text(err) + ")");
   const AVCodec* codec = nullptr;
   const int stream = av_find_best_stream(fmt.get(), AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
   if (stream < 0 || !codec) throw input_error(path + ": contains no decodable audio stream");
   AVStream* st = fmt->streams[stream];
+  plausible(st->codecpar);
   std::unique_ptr<AVCodecContext, CodecCloser> dec(avcodec_alloc_context3(codec));
   if (!dec) throw std::bad_alloc();
   avcodec_parameters_to_context(dec.get(), st->codecpar);
