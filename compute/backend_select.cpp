@@ -1,4 +1,7 @@
 #include <cstdio>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 #include "compute/backend.h"
 #include "compute/error.h"
@@ -24,6 +27,9 @@ std::unique_ptr<Backend> make_backend(const BackendOptions& options) {
   }
   // auto: Vulkan only on a hardware GPU; a software device (lavapipe) is far slower than the CPU path.
   std::string why;
+#if defined(__SSE__)
+  const unsigned csr = _mm_getcsr();  // see FpStateGuard in vulkan_backend.cpp
+#endif
   try {
     vk::Instance instance(false);
     auto devices = instance.devices();
@@ -37,6 +43,9 @@ std::unique_ptr<Backend> make_backend(const BackendOptions& options) {
   } catch (const Error& e) {
     why = e.what();
   }
+#if defined(__SSE__)
+  _mm_setcsr(csr);
+#endif
   if (!options.quiet) std::fprintf(stderr, "dancegraph: backend auto: using the CPU: %s\n", why.c_str());
   return make_cpu_backend();
 }

@@ -2,6 +2,9 @@
 // the FFT through VkFFT. Inputs and outputs larger than the storage-buffer limit are split into
 // blocks; each block is one recorded command buffer, timed with timestamps.
 #include <algorithm>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 #include <cstring>
 #include <map>
 #include <memory>
@@ -19,6 +22,20 @@
 namespace dg::compute {
 namespace {
 
+// The software driver (llvmpipe) may switch the calling thread's SSE control register to
+// flush-to-zero / denormals-are-zero. That state leaks into everything the thread computes next
+// (and into threads it starts: the video encoder's), so every entry into the driver restores it.
+class FpStateGuard {
+ public:
+#if defined(__SSE__)
+  FpStateGuard() : csr_(_mm_getcsr()) {}
+  ~FpStateGuard() { _mm_setcsr(csr_); }
+
+ private:
+  unsigned csr_;
+#endif
+};
+
 template <class In, class Out>
 void check_valid(const In& in, const Out& out) {
   if (auto e = validate(in, out); !e.empty()) throw usage_error(e);
@@ -34,6 +51,7 @@ std::span<const uint32_t> spirv(const uint32_t (&code)[N]) {
 class VulkanBackend final : public Backend {
  public:
   explicit VulkanBackend(const BackendOptions& o) {
+    FpStateGuard fp;
     instance_ = std::make_shared<vk::Instance>(o.validation);
     int index = o.device;
     if (index < 0) {
@@ -45,6 +63,7 @@ class VulkanBackend final : public Backend {
     if (o.max_buffer_bytes) limit_ = std::min<uint64_t>(limit_, o.max_buffer_bytes);
   }
   ~VulkanBackend() override {
+    FpStateGuard fp;
     fft_plans_.clear();
     pipelines_.clear();
   }
@@ -54,6 +73,7 @@ class VulkanBackend final : public Backend {
   bool is_vulkan() const override { return true; }
 
   void similarity(const SimilarityInput& in, SimilarityOutput& out) override {
+    FpStateGuard fp;
     check_valid(in, out);
     if (in.rows_x == 0 || in.rows_y == 0) return;
     auto& pipe = pipeline("similarity", spirv(spv_similarity), 3, 12, {16, 16, 16});
@@ -90,6 +110,7 @@ class VulkanBackend final : public Backend {
   }
 
   void spectrogram(const SpectrogramInput& in, SpectrogramOutput& out) override {
+    FpStateGuard fp;
     check_valid(in, out);
     if (in.frames == 0) return;
     const uint32_t nfft = in.nfft, bins = nfft / 2 + 1;
@@ -130,6 +151,7 @@ class VulkanBackend final : public Backend {
   }
 
   void onset(const OnsetInput& in, OnsetOutput& out) override {
+    FpStateGuard fp;
     check_valid(in, out);
     if (in.frames == 0) return;
     auto& pipe = pipeline("onset", spirv(spv_onset), 3, 24, {64});
@@ -161,6 +183,7 @@ class VulkanBackend final : public Backend {
   }
 
   void path_score(const PathScoreInput& in, PathScoreOutput& out) override {
+    FpStateGuard fp;
     check_valid(in, out);
     if (in.paths == 0) return;
     auto& pipe = pipeline("path_score", spirv(spv_path_score), 6, 12, {64});
