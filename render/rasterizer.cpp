@@ -100,18 +100,6 @@ struct Capsule {
   float sr = 0;            // projected radius (pixels), conservative
 };
 
-inline float fract(float x) { return x - std::floor(x); }
-
-// Anti-aliased checker: box-filtered over the pixel footprint w (in tile units).
-inline float checker(float x, float z, float w) {
-  w = std::max(w, 1e-3f);
-  auto tri = [](float p, float ww) {
-    return 2.0f * (std::abs(fract((p - 0.5f * ww) * 0.5f) - 0.5f) - std::abs(fract((p + 0.5f * ww) * 0.5f) - 0.5f)) / ww;
-  };
-  const float ix = tri(x, w), iz = tri(z, w);
-  return 0.5f - 0.5f * ix * iz;
-}
-
 }  // namespace
 
 void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const glm::dvec3& target_d, double fov,
@@ -266,7 +254,8 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
         for (int x = 0; x < W; ++x) {
           const float vx = (x + 0.5f) * sx - tan_h;
           const float qx = 2.0f * (q0x + vx * dqx), qz = 2.0f * (q0z + vx * dqz);
-          // Box-filtered checker (see checker()), inlined for vectorisation.
+          // A checker box-filtered over the pixel footprint w (in tile units): the integral of the
+          // square wave over [q - w/2, q + w/2] along each axis.
           const float ax0 = (qx - hw) * 0.5f, ax1 = (qx + hw) * 0.5f;
           const float az0 = (qz - hw) * 0.5f, az1 = (qz + hw) * 0.5f;
           const float ix = 2.0f * (std::abs(ax0 - std::floor(ax0) - 0.5f) - std::abs(ax1 - std::floor(ax1) - 0.5f)) * inv_w;

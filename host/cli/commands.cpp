@@ -1,7 +1,5 @@
 #include "host/cli/commands.h"
 
-#include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
