@@ -231,7 +231,11 @@ Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const 
     const int paths = static_cast<int>(complete.size());
     int max_seg = 1;
     for (auto& c : complete) max_seg = std::max<int>(max_seg, c.size());
-    std::vector<float> tl_stop(stop), tl_inten(inten);
+    // The timeline: the library's frames, then this step's transitions (appended anew each step).
+    stop.resize(N);
+    inten.resize(N);
+    std::vector<float>& tl_stop = stop;
+    std::vector<float>& tl_inten = inten;
     std::map<int32_t, int32_t> tr_offset;
     std::vector<int32_t> seg_off(static_cast<size_t>(paths) * max_seg, 0), seg_len(seg_off.size(), 0);
     for (int pi = 0; pi < paths; ++pi) {
