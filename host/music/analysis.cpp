@@ -31,9 +31,9 @@ void MusicParams::describe(ParamTable& t) {
 namespace {
 
 // Time of onset frame t. A sound starting at time c raises the log power of the frames whose
-// window has just taken it in: Eq. 3's increase peaks about a quarter window after the window
-// start reaches c; `lag` below is that delay, checked by the click-track tests (every beat within
-// 10 ms in tests/music_test.cpp).
+// window has just taken it in: Eq. 3's increase peaks at the frame whose window starts about
+// 0.73 of a window before c; `lag` below is that offset, checked by the click-track tests (every
+// beat within 10 ms in tests/music_test.cpp).
 double onset_frame_time(double t, const MusicParams& p) {
   const double lag = 0.73 * p.nfft;  // samples from window start to the detected onset
   return (t * p.hop + lag) / p.sample_rate;
