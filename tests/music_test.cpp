@@ -249,8 +249,9 @@ TEST(Music, AnnotatedSongsBeatTheEssentiaPeer) {
 
 namespace dg {
 namespace {
-// Regression: inputs the audio fuzzer found (tests/regress/audio_slow_*.wav). Each is a ~110-byte
-// WAV whose header claims 268 MHz; FFmpeg spent 25 s and 2 GB probing them before we refused.
+// Regression: inputs the audio fuzzer found (tests/regress/audio_slow_*.wav): ~110-byte WAVs whose
+// header claims 268 MHz (FFmpeg spent 25 s and 2 GB probing them before we refused), and a 479-byte
+// WAV at 1 Hz that resampled to 24 minutes of garbage.
 TEST(Audio, FuzzFindingsAreRefusedQuickly) {
   namespace fs = std::filesystem;
   int n = 0;

@@ -51,10 +51,13 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   if (err < 0) throw input_error(path + ": not a readable audio file (" + av_error_text(err) + ")");
   std::unique_ptr<AVFormatContext, FormatCloser> fmt(raw);
   // A header can declare anything: refuse implausible rates and channel counts before FFmpeg
-  // sizes its probe buffers by them (a 109-byte WAV claiming 268 MHz took 25 s and 2 GB).
+  // sizes its probe buffers by them (a 109-byte WAV claiming 268 MHz took 25 s and 2 GB), and
+  // rates too low for music (a 479-byte WAV at 1 Hz resampled to 24 minutes of garbage in 17 s).
   auto plausible = [&](const AVCodecParameters* cp) {
     if (cp->codec_type != AVMEDIA_TYPE_AUDIO) return;
-    if (cp->sample_rate > 768000 || cp->sample_rate < 0 || cp->ch_layout.nb_channels > 64)
+    const bool rate_known = cp->sample_rate != 0;  // some containers only learn it from the codec
+    if (cp->sample_rate > 768000 || cp->sample_rate < 0 || (rate_known && cp->sample_rate < 1000) ||
+        cp->ch_layout.nb_channels > 64)
       throw input_error(path + ": implausible audio stream (" + std::to_string(cp->sample_rate) + " Hz, " +
                         std::to_string(cp->ch_layout.nb_channels) + " channels)");
   };
@@ -75,6 +78,8 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
     throw input_error(path + ": cannot open the " + codec->name + " decoder (" + av_error_text(err) + ")");
   if (dec->sample_rate <= 0 || dec->ch_layout.nb_channels <= 0)
     throw input_error(path + ": audio stream has no sample rate or channels");
+  if (dec->sample_rate < 1000)
+    throw input_error(path + ": implausible audio stream (" + std::to_string(dec->sample_rate) + " Hz)");
 
   Audio out;
   out.sample_rate = sample_rate > 0 ? sample_rate : dec->sample_rate;
@@ -97,15 +102,18 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   std::unique_ptr<AVPacket, PacketCloser> pkt(av_packet_alloc());
   double decoded_seconds = 0;
   bool broken = false;
+  // swr writes into a reused scratch buffer (sized for the largest frame seen), and only what it
+  // produced is appended: resizing the output up to swr's bound and back zero-filled every frame.
+  std::vector<float> chunk;
   auto convert = [&](const AVFrame* f) {
     const int in_n = f ? f->nb_samples : 0;
     const int max_out = swr_get_out_samples(swr.get(), in_n);
     if (max_out <= 0) return;
-    const size_t old = out.samples.size();
-    out.samples.resize(old + static_cast<size_t>(max_out) * out.channels);
-    uint8_t* dst = reinterpret_cast<uint8_t*>(out.samples.data() + old);
+    const size_t bound = static_cast<size_t>(max_out) * out.channels;
+    if (chunk.size() < bound) chunk.resize(bound);
+    uint8_t* dst = reinterpret_cast<uint8_t*>(chunk.data());
     const int got = swr_convert(swr.get(), &dst, max_out, f ? const_cast<const uint8_t**>(f->extended_data) : nullptr, in_n);
-    out.samples.resize(old + static_cast<size_t>(std::max(got, 0)) * out.channels);
+    if (got > 0) out.samples.insert(out.samples.end(), chunk.begin(), chunk.begin() + static_cast<ptrdiff_t>(got) * out.channels);
   };
   auto drain = [&]() {
     while (true) {
@@ -144,8 +152,10 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   avcodec_send_packet(dec.get(), nullptr);
   drain();
   convert(nullptr);  // flush the resampler
+  // Float streams may carry anything: non-finite samples become silence, and magnitudes are bounded
+  // (36 dB above full scale) so that the power spectrogram cannot overflow float.
   for (float& v : out.samples)
-    if (!std::isfinite(v)) v = 0.0f;
+    v = std::isfinite(v) ? std::clamp(v, -kMaxSampleMagnitude, kMaxSampleMagnitude) : 0.0f;
   if (out.samples.empty())
     throw input_error(path + ": no audio could be decoded" + (broken ? " (the stream is corrupt from the start)" : ""));
   return out;

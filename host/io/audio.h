@@ -6,6 +6,9 @@
 
 namespace dg {
 
+// Decoded samples are finite and within +-kMaxSampleMagnitude (1.0 is full scale).
+inline constexpr float kMaxSampleMagnitude = 64.0f;
+
 struct Audio {
   std::vector<float> samples;  // interleaved, `channels` per frame
   int sample_rate = 0;
