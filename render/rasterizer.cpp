@@ -194,14 +194,7 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
       }
       shadow_grid[gz * kShadowGrid + gx] = std::min(shadow, 0.6f);
     }
-  auto shadow_at = [&](float x, float z) {
-    const float fx = (x - smin.x) / cell.x, fz = (z - smin.y) / cell.y;
-    if (fx < 0 || fz < 0 || fx >= kShadowGrid - 1 || fz >= kShadowGrid - 1) return 0.0f;
-    const int ix = int(fx), iz = int(fz);
-    const float wx = fx - ix, wz = fz - iz;
-    const float* g = &shadow_grid[iz * kShadowGrid + ix];
-    return (g[0] * (1 - wx) + g[1] * wx) * (1 - wz) + (g[kShadowGrid] * (1 - wx) + g[kShadowGrid + 1] * wx) * wz;
-  };
+
 
   // Tile lists: a primitive joins a 16x16 tile when its projected capsule (2-D segment and
   // radius) comes within the tile's half diagonal of the tile's centre.
@@ -282,12 +275,22 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
           xa = std::max(xa, std::floor(u));
           xb = std::min(xb, std::ceil(v) + 1);
         }
-        for (int x = static_cast<int>(std::max(0.0, xa)); x < static_cast<int>(std::min<double>(W, xb)); ++x) {
+        // The grid's border cells are zero (the footprint's spread stays inside its margin), so
+        // clamping to the grid is exact and the loop has no branches: it vectorises with gathers.
+        const float* __restrict grid = shadow_grid.data();
+        const float inv_cx = 1.0f / cell.x, inv_cz = 1.0f / cell.y, lim = kShadowGrid - 1.001f;
+        const float gx0 = (q0.x - smin.x) * inv_cx, gz0 = (q0.z - smin.y) * inv_cz, gdx = dq.x * inv_cx, gdz = dq.z * inv_cz;
+        const int x_end = static_cast<int>(std::min<double>(W, xb));
+        for (int x = static_cast<int>(std::max(0.0, xa)); x < x_end; ++x) {
           const float vx = (x + 0.5f) * sx - tan_h;
-          const float qx = q0.x + vx * dq.x, qz = q0.z + vx * dq.z;
-          if (qx <= smin.x || qx >= smax.x || qz <= smin.y || qz >= smax.y) continue;
-          const float k = 1.0f - shadow_at(qx, qz) * fog;
-          cr[x] *= k, cg[x] *= k, cb[x] *= k;
+          const float fx = std::min(std::max(gx0 + vx * gdx, 0.0f), lim), fz = std::min(std::max(gz0 + vx * gdz, 0.0f), lim);
+          const int ix = static_cast<int>(fx), iz = static_cast<int>(fz);
+          const float wx = fx - ix, wz = fz - iz;
+          const int at = iz * kShadowGrid + ix;
+          const float g = (grid[at] * (1 - wx) + grid[at + 1] * wx) * (1 - wz) +
+                          (grid[at + kShadowGrid] * (1 - wx) + grid[at + kShadowGrid + 1] * wx) * wz;
+          const float k = 1.0f - g * fog;
+          pr[x] *= k, pg[x] *= k, pb[x] *= k;
         }
       } else {
         const float row_len = glm::length(fwd + vy * up);
@@ -296,77 +299,90 @@ void Rasterizer::render(const OutputFrame& frame, const glm::dvec3& eye_d, const
         std::fill(cg.begin(), cg.end(), sky.y);
         std::fill(cb.begin(), cb.end(), sky.z);
       }
+      // Primitives, 16 pixels (one tile's span of this row) at a time: every capsule is tested
+      // against the whole span in branch-free float arrays the compiler vectorises.
       const int ty = y / kTile;
       for (int tx = 0; tx < tiles_x; ++tx) {
         const std::vector<int>& list = tile_list[ty * tiles_x + tx];
         if (list.empty()) continue;
-        for (int x = tx * kTile; x < std::min(W, (tx + 1) * kTile); ++x) {
-          const float vx = (2.0f * (x + 0.5f) / W - 1.0f) * tan_h;
-          glm::vec3 rd = fwd + vx * right + vy * up;
-          const float rlen = glm::length(rd);
-          rd /= rlen;
-          const float pix_here = pix / rlen;
-          const glm::vec3 bg(cr[x], cg[x], cb[x]);
-          float front_depth = 1e30f, front_alpha = 0, solid_depth = 1e30f;
-          glm::vec3 front_col(0), solid_col(0);
-          for (int i : list) {
-            const Capsule& c = caps[i];
-            // Cheap 2-D rejection against the projected capsule before the ray test.
-            {
-              const glm::vec2 px(x + 0.5f, y + 0.5f), sab = c.sb - c.sa;
-              const float hh = std::clamp(glm::dot(px - c.sa, sab) / std::max(glm::dot(sab, sab), 1e-6f), 0.0f, 1.0f);
-              const glm::vec2 dd = px - c.sa - hh * sab;
-              if (glm::dot(dd, dd) > (c.sr + 1.5f) * (c.sr + 1.5f)) continue;
-            }
-            const glm::vec3 ba = c.b - c.a, oa = eye - c.a;
-            const float baba = glm::dot(ba, ba);
-            // Closest approach of the ray to the segment.
-            float h, tr;
-            if (baba < 1e-10f) {
-              h = 0;
-              tr = glm::dot(c.a - eye, rd);
-            } else {
-              const float bard = glm::dot(ba, rd), baoa = glm::dot(ba, oa);
-              const float den = baba - bard * bard;
-              tr = den > 1e-8f ? (bard * baoa - baba * glm::dot(rd, oa)) / den : -glm::dot(rd, oa);
-              h = std::clamp((baoa + tr * bard) / baba, 0.0f, 1.0f);
-              tr = glm::dot(c.a + h * ba - eye, rd);
-            }
-            if (tr <= 0) continue;
-            const glm::vec3 axis = c.a + h * ba;
-            const glm::vec3 closest = eye + tr * rd;
-            const float dist = glm::length(closest - axis);
-            const float px_world = pix_here * tr;
-            const float alpha = std::clamp(0.5f + (c.r - dist) / px_world, 0.0f, 1.0f);
-            if (alpha <= 0) continue;
-            // Surface point: the ray's entry when it hits, else the silhouette point.
-            glm::vec3 n;
-            float depth = tr;
-            if (dist < c.r) {
-              const float back = std::sqrt(c.r * c.r - dist * dist);
-              depth = tr - back;
-              n = glm::normalize(eye + depth * rd - axis);
-            } else {
-              n = dist > 1e-6f ? (closest - axis) / dist : -rd;
-            }
-            const float diff = std::max(0.0f, glm::dot(n, light));
-            const float rim0 = 1.0f - std::max(0.0f, -glm::dot(n, rd));
-            const float rim = rim0 * rim0 * rim0;
-            const glm::vec3 col = c.color * (0.30f + 0.70f * diff) + glm::vec3(0.25f * rim);
-            if (alpha >= 1 && depth < solid_depth) {
-              solid_depth = depth;
-              solid_col = col;
-            }
-            if (depth < front_depth) {
-              front_depth = depth;
-              front_alpha = alpha;
-              front_col = col;
-            }
+        const int xs = tx * kTile, n = std::min(W, xs + kTile) - xs;
+        alignas(64) float rx[kTile], ry[kTile], rz[kTile], pixw[kTile];
+        alignas(64) float fd[kTile], fa[kTile], fr[kTile], fg[kTile], fb[kTile];
+        alignas(64) float sd[kTile], sr_[kTile], sg_[kTile], sb_[kTile];
+#pragma omp simd
+        for (int k = 0; k < kTile; ++k) {
+          const float vx = (2.0f * (xs + k + 0.5f) / W - 1.0f) * tan_h;
+          const float dx = fwd.x + vx * right.x + vy * up.x, dy = fwd.y + vx * right.y + vy * up.y,
+                      dz = fwd.z + vx * right.z + vy * up.z;
+          const float inv = 1.0f / std::sqrt(dx * dx + dy * dy + dz * dz);
+          rx[k] = dx * inv, ry[k] = dy * inv, rz[k] = dz * inv;
+          pixw[k] = pix * inv;
+          fd[k] = sd[k] = 1e30f;
+          fa[k] = fr[k] = fg[k] = fb[k] = sr_[k] = sg_[k] = sb_[k] = 0.0f;
+        }
+        const glm::vec2 span_mid(xs + 0.5f * n, y + 0.5f);
+        for (int i : list) {
+          const Capsule& c = caps[i];
+          // Cheap 2-D rejection of the whole span against the projected capsule.
+          {
+            const glm::vec2 sab = c.sb - c.sa;
+            const float hh = std::clamp(glm::dot(span_mid - c.sa, sab) / std::max(glm::dot(sab, sab), 1e-6f), 0.0f, 1.0f);
+            const glm::vec2 dd = span_mid - c.sa - hh * sab;
+            const float reach = c.sr + 1.5f + 0.5f * n;
+            if (glm::dot(dd, dd) > reach * reach) continue;
           }
-          if (front_alpha <= 0) continue;
-          glm::vec3 behind = solid_depth < 1e29f && solid_depth > front_depth + 1e-4f ? solid_col : bg;
-          if (solid_depth < 1e29f && front_alpha >= 1) behind = front_col;
-          const glm::vec3 out = glm::mix(behind, front_col, front_alpha);
+          const glm::vec3 ba = c.b - c.a, oa = eye - c.a;
+          const float baba = glm::dot(ba, ba), baoa = glm::dot(ba, oa);
+          const bool point = baba < 1e-10f;  // a sphere
+          const float inv_baba = point ? 0.0f : 1.0f / baba, r = c.r, r2 = c.r * c.r;
+          const float bax = ba.x, bay = ba.y, baz = ba.z;
+          const float ox = oa.x, oy = oa.y, oz = oa.z, lx = light.x, ly = light.y, lz = light.z;
+          const float cr0 = c.color.x, cg0 = c.color.y, cb0 = c.color.z;
+#pragma omp simd
+          for (int k = 0; k < kTile; ++k) {
+            const float dx = rx[k], dy = ry[k], dz = rz[k];
+            // Closest approach of the ray to the segment: parameter h on the axis, tr on the ray.
+            const float bard = bax * dx + bay * dy + baz * dz, rdoa = dx * ox + dy * oy + dz * oz;
+            const float den = baba - bard * bard;
+            const float t0 = den > 1e-8f ? (bard * baoa - baba * rdoa) / den : -rdoa;
+            const float h = std::min(std::max((baoa + t0 * bard) * inv_baba, 0.0f), 1.0f);  // 0 for a sphere
+            const float tr = h * bard - rdoa;
+            // From the axis point to the ray's closest point.
+            const float qx = ox + tr * dx - h * bax, qy = oy + tr * dy - h * bay, qz = oz + tr * dz - h * baz;
+            const float dist = std::sqrt(qx * qx + qy * qy + qz * qz);
+            const float alpha = std::min(std::max(0.5f + (r - dist) / (pixw[k] * tr), 0.0f), 1.0f);
+            // Surface point: the ray's entry when it hits, else the silhouette point.
+            const float back = dist < r ? std::sqrt(r2 - dist * dist) : 0.0f;
+            const float depth = tr - back;
+            float nx = qx - back * dx, ny = qy - back * dy, nz = qz - back * dz;
+            const float nl = std::sqrt(nx * nx + ny * ny + nz * nz);
+            const bool flat = nl <= 1e-6f;
+            const float inv_nl = flat ? 0.0f : 1.0f / nl;
+            nx = flat ? -dx : nx * inv_nl, ny = flat ? -dy : ny * inv_nl, nz = flat ? -dz : nz * inv_nl;
+            const float diff = std::max(0.0f, nx * lx + ny * ly + nz * lz);
+            const float rim0 = 1.0f - std::max(0.0f, -(nx * dx + ny * dy + nz * dz));
+            const float shade = 0.30f + 0.70f * diff, rim = 0.25f * rim0 * rim0 * rim0;
+            const float pr = cr0 * shade + rim, pg = cg0 * shade + rim, pb = cb0 * shade + rim;
+            // Branch-free selects, each on a single comparison (GCC 12 does not vectorise the loop
+            // when selects combine masks): a pixel the capsule misses gets an infinite depth.
+            const float cand = (tr > 0 ? alpha : 0.0f) > 0 ? depth : 1e30f;
+            const float cand_solid = alpha >= 1 ? cand : 1e30f;
+            const bool solid = cand_solid < sd[k];
+            sd[k] = solid ? cand_solid : sd[k];
+            sr_[k] = solid ? pr : sr_[k], sg_[k] = solid ? pg : sg_[k], sb_[k] = solid ? pb : sb_[k];
+            const bool front = cand < fd[k];
+            fd[k] = front ? cand : fd[k];
+            fa[k] = front ? alpha : fa[k];
+            fr[k] = front ? pr : fr[k], fg[k] = front ? pg : fg[k], fb[k] = front ? pb : fb[k];
+          }
+        }
+        for (int k = 0; k < n; ++k) {
+          if (fa[k] <= 0) continue;
+          const int x = xs + k;
+          const bool has_solid = sd[k] < 1e29f;
+          glm::vec3 behind = has_solid && sd[k] > fd[k] + 1e-4f ? glm::vec3(sr_[k], sg_[k], sb_[k]) : glm::vec3(cr[x], cg[x], cb[x]);
+          if (has_solid && fa[k] >= 1) behind = glm::vec3(fr[k], fg[k], fb[k]);
+          const glm::vec3 out = glm::mix(behind, glm::vec3(fr[k], fg[k], fb[k]), fa[k]);
           cr[x] = out.x, cg[x] = out.y, cb[x] = out.z;
         }
       }

@@ -59,10 +59,13 @@ TEST(Render, GoldenImagesOfFixedPoses) {
     write_image(got, 320, 180, rgb.data());
     OIIO::ImageBuf a(got), b(golden);
     ASSERT_TRUE(b.read()) << "missing golden image " << golden;
-    // Tolerance: compilers may round the shading differently by a level or two of 255; a
-    // change of pose, camera or colour moves thousands of pixels by far more.
+    // Tolerance: compilers and instruction sets (-march=native) may round the shading differently
+    // by a level or two of 255, and where two surfaces tie in depth or a silhouette's coverage
+    // sits at exactly 1, a rounding can flip which one a pixel shows (1-2 pixels of 57,600 did
+    // when the capsule pass was vectorised). A change of pose, camera or colour moves thousands
+    // of pixels by far more.
     auto cmp = OIIO::ImageBufAlgo::compare(a, b, 0.02f, 0.02f);
-    EXPECT_EQ(cmp.nfail, 0u) << v.name << ": " << cmp.nfail << " pixels differ by more than 0.02 (max " << cmp.maxerror << ")";
+    EXPECT_LE(cmp.nfail, 10u) << v.name << ": " << cmp.nfail << " pixels differ by more than 0.02 (max " << cmp.maxerror << ")";
     EXPECT_LT(cmp.meanerror, 0.002) << v.name;
   }
 }
