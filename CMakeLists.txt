@@ -61,6 +61,7 @@ file(GLOB_RECURSE DG_SOURCES CONFIGURE_DEPENDS
   compute/*.cpp host/*.cpp render/*.cpp assets/*.cpp)
 list(REMOVE_ITEM DG_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/main.cpp)
 list(REMOVE_ITEM DG_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/compute/vulkan/vkfft_spectrogram.cpp)
+list(FILTER DG_SOURCES EXCLUDE REGEX "/render/oiio_module/")
 
 # VkFFT is one huge header: it lives alone in its own translation unit, without our warnings.
 add_library(dancegraph_vkfft OBJECT compute/vulkan/vkfft_spectrogram.cpp)
@@ -73,6 +74,15 @@ set_target_properties(dancegraph_vkfft PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # and errno (nothing in it reads either).
 set_source_files_properties(render/rasterizer.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
+# OpenImageIO, with the ~260 shared libraries Debian builds it with, is loaded only when an image
+# is written: a module beside the program (render/oiio_module/), so that start-up stays fast.
+add_library(dancegraph_oiio MODULE render/oiio_module/oiio_writer.cpp)
+target_include_directories(dancegraph_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(dancegraph_oiio PRIVATE ${DG_WARNINGS})
+target_link_libraries(dancegraph_oiio PRIVATE PkgConfig::OIIO)
+set_target_properties(dancegraph_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  OUTPUT_NAME dancegraph_oiio)
+
 add_library(dancegraph_lib STATIC ${DG_SOURCES} $<TARGET_OBJECTS:dancegraph_vkfft>)
 target_include_directories(dancegraph_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(dancegraph_lib PRIVATE ${DG_WARNINGS})
@@ -81,8 +91,11 @@ target_include_directories(dancegraph_lib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/sh
 target_link_libraries(dancegraph_lib PUBLIC
   Vulkan::Vulkan glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits
   Eigen3::Eigen glm::glm nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Threads::Threads
-  PkgConfig::OIIO PkgConfig::FFMPEG)
+  PkgConfig::FFMPEG ${CMAKE_DL_LIBS})
 target_compile_definitions(dancegraph_lib PUBLIC GLM_FORCE_XYZW_ONLY)
+target_compile_definitions(dancegraph_lib PRIVATE DG_OIIO_MODULE_NAME="$<TARGET_FILE_NAME:dancegraph_oiio>"
+  DG_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:dancegraph_oiio>")
+add_dependencies(dancegraph_lib dancegraph_oiio)
 
 add_executable(dancegraph host/cli/main.cpp)
 target_compile_options(dancegraph PRIVATE ${DG_WARNINGS})

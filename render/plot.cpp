@@ -1,15 +1,48 @@
 #include "render/plot.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <utility>
 
 #include "compute/error.h"
 #include "host/util/atomic_file.h"
+#include "render/oiio_module/oiio_writer.h"
 
 namespace dg {
+
+namespace {
+
+// The OpenImageIO writer lives in a module loaded on first use (see oiio_writer.cpp for why):
+// next to the executable, else where this build tree put it.
+DgOiioWriteRgb8 oiio_writer() {
+  static const auto loaded = []() -> std::pair<DgOiioWriteRgb8, std::string> {
+    std::vector<std::string> candidates;
+    std::error_code ec;
+    const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (!ec) candidates.push_back((exe.parent_path() / DG_OIIO_MODULE_NAME).string());
+    candidates.push_back(DG_OIIO_MODULE_BUILD_PATH);
+    std::string errors;
+    for (const auto& c : candidates) {
+      if (!std::filesystem::exists(c, ec)) continue;
+      void* h = ::dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
+      if (!h) {
+        errors += std::string("; ") + ::dlerror();
+        continue;
+      }
+      if (auto f = reinterpret_cast<DgOiioWriteRgb8>(::dlsym(h, "dg_oiio_write_rgb8"))) return {f, ""};
+      errors += "; " + c + " has no dg_oiio_write_rgb8";
+    }
+    return {nullptr, std::string("cannot write images: the OpenImageIO writer module ") + DG_OIIO_MODULE_NAME +
+                         " is neither next to the program nor at " + DG_OIIO_MODULE_BUILD_PATH + errors};
+  }();
+  if (!loaded.first) throw Error(ErrorKind::Output, loaded.second);
+  return loaded.first;
+}
+
+}  // namespace
 
 void write_image(const std::string& path, int width, int height, const unsigned char* rgb) {
   // OpenImageIO picks the format from the extension, so the temporary keeps it.
@@ -17,16 +50,12 @@ void write_image(const std::string& path, int width, int height, const unsigned 
   std::error_code ec0;
   if (std::filesystem::exists(p, ec0) && !std::filesystem::is_regular_file(p, ec0))
     throw output_error(path + ": exists and is not a regular file");
+  const DgOiioWriteRgb8 write = oiio_writer();
   const std::string tmp = (p.parent_path() / (".tmp-" + p.filename().string())).string();
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) throw output_error(path + ": no image writer for this file type");
-  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-  if (!out->open(tmp, spec)) throw output_error(path + ": cannot write (" + out->geterror() + ")");
-  const bool ok = out->write_image(OIIO::TypeDesc::UINT8, rgb);
-  out->close();
-  if (!ok) {
-    std::filesystem::remove(tmp);
-    throw output_error(path + ": write failed");
+  char error[512] = "";
+  if (!write(path.c_str(), tmp.c_str(), width, height, rgb, error, sizeof error)) {
+    std::filesystem::remove(tmp, ec0);
+    throw output_error(path + ": " + error);
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);

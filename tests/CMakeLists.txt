@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 file(GLOB DG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(dancegraph_tests ${DG_TEST_SOURCES} test_support.cpp test_signals.cpp)
 target_compile_options(dancegraph_tests PRIVATE ${DG_WARNINGS})
-target_link_libraries(dancegraph_tests PRIVATE dancegraph_lib GTest::gtest GTest::gtest_main)
+target_link_libraries(dancegraph_tests PRIVATE dancegraph_lib PkgConfig::OIIO GTest::gtest GTest::gtest_main)
 target_include_directories(dancegraph_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(dancegraph_tests PRIVATE
   DG_SOURCE_DIR="${CMAKE_SOURCE_DIR}" DG_BINARY="$<TARGET_FILE:dancegraph>")
