@@ -6,6 +6,7 @@
 
 #include "compute/error.h"
 #include "host/io/audio.h"
+#include "host/util/large_pages.h"
 #include "host/util/signal.h"
 
 namespace dg {
@@ -108,7 +109,7 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   // Power spectrogram and onset components on the backend.
   const int64_t T = compute::spectrogram_frames(x.size(), p.nfft, p.hop);
   const int F = p.nfft / 2 + 1;
-  std::vector<float> power(T * F);
+  std::vector<float> power = large_vector<float>(static_cast<size_t>(T) * F);
   {
     compute::SpectrogramInput in{x, p.nfft, p.hop, T};
     compute::SpectrogramOutput out{power};
@@ -116,10 +117,10 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   }
   // Onsets on log-compressed power: Eq. 3's comparisons are unchanged (log is monotonic), and
   // the increases no longer depend on the loudness of the instrument that makes them.
-  std::vector<float> logp(power.size());
+  std::vector<float> logp = large_vector<float>(power.size());
   for (size_t i = 0; i < power.size(); ++i) logp[i] = std::log1p(power[i]);
   mf.onset.assign(T, 0.0f);
-  std::vector<float> d(static_cast<size_t>(T) * F);
+  std::vector<float> d = large_vector<float>(static_cast<size_t>(T) * F);
   {
     compute::OnsetInput in{logp, T, F};
     compute::OnsetOutput out{d, mf.onset};
