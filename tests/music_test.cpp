@@ -240,8 +240,9 @@ TEST(Music, AnnotatedSongsBeatTheEssentiaPeer) {
   ASSERT_GT(n, 20);
   const double mean = sum / n;
   std::cout << "mean F-measure over " << n << " annotated songs: " << mean << "\n";
-  // The peer measured on these files (essentia.js BeatTrackerMultiFeature) scores 0.77.
-  EXPECT_GE(mean, 0.77);
+  // The peer measured on these files (essentia.js BeatTrackerMultiFeature) scores 0.77; the
+  // project's target is 0.80 (measured: 0.811).
+  EXPECT_GE(mean, 0.80);
 }
 
 }  // namespace

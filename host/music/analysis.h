@@ -16,8 +16,10 @@ struct MusicParams {
   int hop = 128;                // STFT hop
   double tempo_min = 55;        // BPM
   double tempo_max = 215;       // BPM
-  double tempo_prior = 115;     // BPM: centre of the log-normal tempo prior (octave errors)
-  double tempo_prior_width = 0.9;  // octaves
+  // The log-normal tempo prior of Ellis (2007), with its published centre and width (librosa's
+  // start_bpm = 120, std_bpm = 1 octave).
+  double tempo_prior = 120;     // BPM: centre of the log-normal tempo prior (octave errors)
+  double tempo_prior_width = 1.0;  // octaves
   double tempo_window = 8;      // s: window of the local tempo estimate (tempo changes)
   double tightness = 100;       // how strongly beat intervals stay near the local period
   double chord_max_hz = 500;    // Eq. 5-6 band upper edge
