@@ -1,6 +1,9 @@
 #include "host/graph/motion_graph.h"
 
 #include <omp.h>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <atomic>
@@ -9,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -287,19 +291,30 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   const int keep = 4 * p.max_out;
   std::vector<Candidate> slots(static_cast<size_t>(n) * keep);
   std::vector<uint16_t> filled(n, 0);
+  std::vector<uint16_t> worst_slot(n, 0);  // of a full row: its worst candidate, the one to beat
   std::vector<std::mutex> block_lock(static_cast<size_t>(nb));
   auto better = [](const Candidate& a, const Candidate& b) { return a.s != b.s ? a.s > b.s : a.to < b.to; };
+  auto find_worst = [&](const Candidate* row) {
+    int worst = 0;
+    for (int i = 1; i < keep; ++i)
+      if (better(row[worst], row[i])) worst = i;
+    return static_cast<uint16_t>(worst);
+  };
+  // The kept set is the best `keep` under a total order, whatever the insertion order. Once a
+  // row is full most candidates lose to its worst at once (near-duplicate libraries send dozens
+  // per row); only a replacement rescans the row.
   auto insert = [&](const Candidate& c) {
     Candidate* row = &slots[static_cast<size_t>(c.from) * keep];
     uint16_t& k = filled[c.from];
     if (k < keep) {
       row[k++] = c;
+      if (k == keep) worst_slot[c.from] = find_worst(row);
       return;
     }
-    int worst = 0;
-    for (int i = 1; i < keep; ++i)
-      if (better(row[worst], row[i])) worst = i;
-    if (better(c, row[worst])) row[worst] = c;
+    Candidate& worst = row[worst_slot[c.from]];
+    if (!better(c, worst)) return;
+    worst = c;
+    worst_slot[c.from] = find_worst(row);
   };
   auto flush = [&](std::vector<Candidate>& local, int64_t r, int64_t c) {
     {
@@ -317,7 +332,9 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   const bool parallel_tiles = !backend.is_vulkan();
   auto last_report = Clock::now();
   auto run_tile = [&](int64_t r, int64_t c, std::vector<float>& s, std::vector<Candidate>& local, double& local_best) {
+#if !(defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__))
     thread_local std::vector<uint8_t> mask;
+#endif
     const int64_t r0 = r * B, r1 = std::min(n, r0 + B), c0 = c * B, c1 = std::min(n, c0 + B);
     const int64_t hr0 = std::max<int64_t>(0, r0 - 1), hr1 = std::min(n, r1 + 1);
     const int64_t hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
@@ -341,32 +358,63 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       const float* up = row - cols;
       const float* dn = row + cols;
       const bool up_ok = i > 0 && clip_of[i - 1] == clip_of[i], dn_ok = i + 1 < n && clip_of[i + 1] == clip_of[i];
+      // A local maximum over the 8 neighbours within the two clips: strict against earlier
+      // neighbours, non-strict against later ones (one maximum per plateau). The neighbours in
+      // the same row come first: along a ridge they reject most pairs.
+      auto full_test = [&](int64_t j) {
+        const float v = row[j];
+        if (v < p.threshold) return;
+        const bool l_ok = j > 0 && clip_end[j - 1] == clip_end[j], r_ok = j + 1 < n && j + 1 < clip_end[j];
+        if ((l_ok && row[j - 1] >= v) || (r_ok && row[j + 1] > v)) return;
+        if (up_ok && (up[j] >= v || (l_ok && up[j - 1] >= v) || (r_ok && up[j + 1] >= v))) return;
+        if (dn_ok && (dn[j] > v || (l_ok && dn[j - 1] > v) || (r_ok && dn[j + 1] > v))) return;
+        local.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j), v});
+      };
+      const float th = static_cast<float>(p.threshold);
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
+      // One pass over the row, 16 pairs at a time: the row maximum, and a bit mask of the pairs
+      // above the threshold that beat their row neighbours (at clip boundaries, where those
+      // neighbours belong to another clip, by the threshold alone); only set bits get the full
+      // test. j0 > i >= 0 and the one-column halo keep row[j - 1] in the tile; row[j + 1] is
+      // loaded only where it exists (j + 1 < hc1).
+      __m512 vmax = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
+      const __m512 vth = _mm512_set1_ps(th);
+      for (int64_t j = j0; j < c1; j += 16) {
+        const int64_t cnt = std::min<int64_t>(16, c1 - j);
+        const __mmask16 lane = static_cast<__mmask16>(cnt == 16 ? 0xFFFF : (1u << cnt) - 1);
+        const int64_t cnt_r = std::min<int64_t>(16, hc1 - (j + 1));
+        const __mmask16 lane_r = static_cast<__mmask16>(cnt_r >= 16 ? 0xFFFF : (1u << cnt_r) - 1);
+        const __m512 v = _mm512_maskz_loadu_ps(lane, row + j);
+        const __m512 l = _mm512_maskz_loadu_ps(lane, row + j - 1);
+        const __m512 rr = _mm512_maskz_loadu_ps(lane_r, row + j + 1);
+        vmax = _mm512_mask_max_ps(vmax, lane, vmax, v);
+        const __m128i inner_bytes = _mm_maskz_loadu_epi8(lane, interior.data() + j);
+        const __mmask16 inner = _mm_test_epi8_mask(inner_bytes, inner_bytes);
+        const __mmask16 beats_row = _mm512_cmp_ps_mask(v, l, _CMP_GT_OQ) & _mm512_cmp_ps_mask(v, rr, _CMP_GE_OQ);
+        unsigned bits = lane & _mm512_cmp_ps_mask(v, vth, _CMP_GE_OQ) & (beats_row | static_cast<__mmask16>(~inner));
+        while (bits) {
+          full_test(j + __builtin_ctz(bits));
+          bits &= bits - 1;
+        }
+      }
+      const float m = _mm512_reduce_max_ps(vmax);
+      if (m > local_best) local_best = m;
+#else
       const float m = Eigen::Map<const Eigen::ArrayXf>(row + j0, c1 - j0).maxCoeff();
       if (m > local_best) local_best = m;
       if (m < p.threshold) continue;
       // A vectorised pre-pass marks the pairs above the threshold that beat their row neighbours
       // (ignoring clip boundaries); the boundary columns are then marked by the threshold alone,
-      // and only marked pairs get the full test below.
+      // and only marked pairs get the full test.
       mask.assign(c1 - j0, 0);
-      const float th = static_cast<float>(p.threshold);
       for (int64_t j = j0; j < c1; ++j) {
         const float v = row[j];
         const uint8_t beats_row = (v > row[j - interior[j]]) & (v >= row[j + interior[j]]);
         mask[j - j0] = (v >= th) & (beats_row | (interior[j] ^ 1));
       }
-      for (int64_t j = j0; j < c1; ++j) {
-        if (!mask[j - j0]) continue;
-        const float v = row[j];
-        if (v < p.threshold) continue;
-        // A local maximum over the 8 neighbours within the two clips: strict against earlier
-        // neighbours, non-strict against later ones (one maximum per plateau). The neighbours in
-        // the same row come first: along a ridge they reject most pairs.
-        const bool l_ok = j > 0 && clip_end[j - 1] == clip_end[j], r_ok = j + 1 < n && j + 1 < clip_end[j];
-        if ((l_ok && row[j - 1] >= v) || (r_ok && row[j + 1] > v)) continue;
-        if (up_ok && (up[j] >= v || (l_ok && up[j - 1] >= v) || (r_ok && up[j + 1] >= v))) continue;
-        if (dn_ok && (dn[j] > v || (l_ok && dn[j - 1] > v) || (r_ok && dn[j + 1] > v))) continue;
-        local.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j), v});
-      }
+      for (int64_t j = j0; j < c1; ++j)
+        if (mask[j - j0]) full_test(j);
+#endif
     }
     flush(local, r, c);
     const int64_t d = ++done;
