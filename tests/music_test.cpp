@@ -269,5 +269,24 @@ TEST(Audio, FuzzFindingsAreRefusedQuickly) {
   }
   EXPECT_GE(n, 1);
 }
+
+// Regression: a fuzzed 2 kB MPEG-1 layer I stream whose decoded frames change format mid-way;
+// swr, set up for the first, read a channel plane the frame did not have (SEGV in libswresample).
+TEST(Audio, FuzzCrashesDecodeOrFailCleanly) {
+  namespace fs = std::filesystem;
+  int n = 0;
+  for (auto& e : fs::directory_iterator(std::string(DG_SOURCE_DIR) + "/tests/regress")) {
+    if (e.path().filename().string().rfind("crash_audio_", 0) != 0) continue;
+    ++n;
+    try {
+      Audio a = decode_audio(e.path().string(), 22050, 1);
+      EXPECT_EQ(a.channels, 1);
+      for (float v : a.samples) ASSERT_TRUE(std::isfinite(v));
+    } catch (const Error& err) {
+      EXPECT_EQ(err.kind(), ErrorKind::Input) << err.what();
+    }
+  }
+  EXPECT_GE(n, 1);
+}
 }  // namespace
 }  // namespace dg

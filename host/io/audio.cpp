@@ -86,17 +86,28 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   out.channels = channels > 0 ? channels : std::min(2, dec->ch_layout.nb_channels);
   AVChannelLayout out_layout;
   av_channel_layout_default(&out_layout, out.channels);
-  AVChannelLayout in_layout;
-  if (dec->ch_layout.order == AV_CHANNEL_ORDER_UNSPEC)
-    av_channel_layout_default(&in_layout, dec->ch_layout.nb_channels);
-  else
-    av_channel_layout_copy(&in_layout, &dec->ch_layout);
-  SwrContext* swr_raw = nullptr;
-  err = swr_alloc_set_opts2(&swr_raw, &out_layout, AV_SAMPLE_FMT_FLT, out.sample_rate, &in_layout, dec->sample_fmt,
-                            dec->sample_rate, 0, nullptr);
-  av_channel_layout_uninit(&in_layout);
-  std::unique_ptr<SwrContext, SwrCloser> swr(swr_raw);
-  if (err < 0 || swr_init(swr.get()) < 0) throw input_error(path + ": cannot convert this audio format");
+  // The resampler is set up for the stream's declared format, rate and channels, and again
+  // whenever a decoded frame differs from them: a stream may change mid-way (a fuzzed MPEG-1
+  // file switched layouts, and swr read a channel plane the frame did not have).
+  struct SwrInput {
+    int format = -1, rate = 0, channels = 0;
+  } swr_in;
+  std::unique_ptr<SwrContext, SwrCloser> swr;
+  auto make_swr = [&](int format, int rate, const AVChannelLayout& layout) {
+    AVChannelLayout in_layout;
+    if (layout.order == AV_CHANNEL_ORDER_UNSPEC)
+      av_channel_layout_default(&in_layout, layout.nb_channels);
+    else
+      av_channel_layout_copy(&in_layout, &layout);
+    SwrContext* swr_raw = nullptr;
+    const int e = swr_alloc_set_opts2(&swr_raw, &out_layout, AV_SAMPLE_FMT_FLT, out.sample_rate, &in_layout,
+                                      static_cast<AVSampleFormat>(format), rate, 0, nullptr);
+    av_channel_layout_uninit(&in_layout);
+    swr.reset(swr_raw);
+    if (e < 0 || swr_init(swr.get()) < 0) throw input_error(path + ": cannot convert this audio format");
+    swr_in = {format, rate, layout.nb_channels};
+  };
+  make_swr(dec->sample_fmt, dec->sample_rate, dec->ch_layout);
 
   std::unique_ptr<AVFrame, FrameCloser> frame(av_frame_alloc());
   std::unique_ptr<AVPacket, PacketCloser> pkt(av_packet_alloc());
@@ -105,7 +116,7 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   // swr writes into a reused scratch buffer (sized for the largest frame seen), and only what it
   // produced is appended: resizing the output up to swr's bound and back zero-filled every frame.
   std::vector<float> chunk;
-  auto convert = [&](const AVFrame* f) {
+  auto resample = [&](const AVFrame* f) {
     const int in_n = f ? f->nb_samples : 0;
     const int max_out = swr_get_out_samples(swr.get(), in_n);
     if (max_out <= 0) return;
@@ -114,6 +125,20 @@ Audio decode_audio(const std::string& path, int sample_rate, int channels) {
     uint8_t* dst = reinterpret_cast<uint8_t*>(chunk.data());
     const int got = swr_convert(swr.get(), &dst, max_out, f ? const_cast<const uint8_t**>(f->extended_data) : nullptr, in_n);
     if (got > 0) out.samples.insert(out.samples.end(), chunk.begin(), chunk.begin() + static_cast<ptrdiff_t>(got) * out.channels);
+  };
+  auto convert = [&](const AVFrame* f) {
+    if (f && (f->format != swr_in.format || f->sample_rate != swr_in.rate || f->ch_layout.nb_channels != swr_in.channels)) {
+      if (f->sample_rate < 1000 || f->sample_rate > 768000 || f->ch_layout.nb_channels < 1 ||
+          f->ch_layout.nb_channels > 64 || f->format < 0) {
+        if (!broken)
+          out.warnings.push_back(path + ": implausible audio frame at " + std::to_string(decoded_seconds) + " s; skipped");
+        broken = true;
+        return;
+      }
+      resample(nullptr);  // flush what the old resampler holds
+      make_swr(f->format, f->sample_rate, f->ch_layout);
+    }
+    resample(f);
   };
   auto drain = [&]() {
     while (true) {
