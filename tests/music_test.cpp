@@ -250,43 +250,45 @@ TEST(Music, AnnotatedSongsBeatTheEssentiaPeer) {
 
 namespace dg {
 namespace {
+// The files of tests/regress whose names start with prefix (fuzz findings kept as tests).
+std::vector<std::string> regress_files(const std::string& prefix) {
+  std::vector<std::string> files;
+  for (auto& e : std::filesystem::directory_iterator(std::string(DG_SOURCE_DIR) + "/tests/regress"))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) files.push_back(e.path().string());
+  return files;
+}
+
 // Regression: inputs the audio fuzzer found (tests/regress/audio_slow_*.wav): ~110-byte WAVs whose
 // header claims 268 MHz (FFmpeg spent 25 s and 2 GB probing them before we refused), and a 479-byte
 // WAV at 1 Hz that resampled to 24 minutes of garbage.
 TEST(Audio, FuzzFindingsAreRefusedQuickly) {
-  namespace fs = std::filesystem;
-  int n = 0;
-  for (auto& e : fs::directory_iterator(std::string(DG_SOURCE_DIR) + "/tests/regress")) {
-    if (e.path().filename().string().rfind("audio_", 0) != 0) continue;
-    ++n;
+  const auto files = regress_files("audio_");
+  for (const auto& file : files) {
     try {
-      decode_audio(e.path().string(), 22050, 1);
-      ADD_FAILURE() << e.path() << " decoded";
+      decode_audio(file, 22050, 1);
+      ADD_FAILURE() << file << " decoded";
     } catch (const Error& err) {
       EXPECT_EQ(err.kind(), ErrorKind::Input);
       EXPECT_NE(std::string(err.what()).find("implausible"), std::string::npos) << err.what();
     }
   }
-  EXPECT_GE(n, 1);
+  EXPECT_GE(files.size(), 1u);
 }
 
 // Regression: a fuzzed 2 kB MPEG-1 layer I stream whose decoded frames change format mid-way;
 // swr, set up for the first, read a channel plane the frame did not have (SEGV in libswresample).
 TEST(Audio, FuzzCrashesDecodeOrFailCleanly) {
-  namespace fs = std::filesystem;
-  int n = 0;
-  for (auto& e : fs::directory_iterator(std::string(DG_SOURCE_DIR) + "/tests/regress")) {
-    if (e.path().filename().string().rfind("crash_audio_", 0) != 0) continue;
-    ++n;
+  const auto files = regress_files("crash_audio_");
+  for (const auto& file : files) {
     try {
-      Audio a = decode_audio(e.path().string(), 22050, 1);
+      Audio a = decode_audio(file, 22050, 1);
       EXPECT_EQ(a.channels, 1);
       for (float v : a.samples) ASSERT_TRUE(std::isfinite(v));
     } catch (const Error& err) {
       EXPECT_EQ(err.kind(), ErrorKind::Input) << err.what();
     }
   }
-  EXPECT_GE(n, 1);
+  EXPECT_GE(files.size(), 1u);
 }
 }  // namespace
 }  // namespace dg
