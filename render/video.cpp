@@ -18,6 +18,21 @@ extern "C" {
 
 namespace dg {
 
+namespace {
+
+// libx264 (Debian's r3095) with its AVX-512 code is not reproducible in this program: the
+// same YUV frames (hashed on entry to the encoder) gave a different bitstream in about one run
+// in six, one GOP at a time, with the Vulkan backend on a loaded machine. The output changed
+// with the heap's layout (a fixed malloc mmap threshold hid it), not with our frames or their
+// padding, which points at code reading memory it did not write. Limited to AVX2 the same
+// test gave 0 differences in 44 runs. x264 turns AVX-512 on when all five of these exist.
+bool x264_would_use_avx512() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd") &&
+         __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+}
+
+}  // namespace
+
 struct VideoWriter::Impl {
   std::string path, temp;
   VideoOptions opt;
@@ -122,6 +137,7 @@ VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, const A
   m.venc->gop_size = static_cast<int>(o.fps * 2);
   if (m.fmt->oformat->flags & AVFMT_GLOBALHEADER) m.venc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
   av_opt_set(m.venc->priv_data, "preset", o.preset.c_str(), 0);
+  if (x264_would_use_avx512()) av_opt_set(m.venc->priv_data, "x264-params", "asm=AVX2", 0);
   av_opt_set(m.venc->priv_data, "crf", std::to_string(o.crf).c_str(), 0);
   if ((r = avcodec_open2(m.venc, vc, nullptr)) < 0) m.fail("cannot open the H.264 encoder", r);
   m.vst = avformat_new_stream(m.fmt, nullptr);
