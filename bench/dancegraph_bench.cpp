@@ -244,29 +244,46 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile) {
   MotionGraph g = build_motion_graph(std::move(lib), gp, mp, *cpu, {});
   const double t_build = std::chrono::duration<double>(Clock::now() - t0).count();
   const long rss = peak_rss_kb();
-  // The peer: a bare sgemm over the same tile shapes (one tile per thread, upper triangle).
+  // The peer: bare OpenBLAS sgemm over the same tile shapes, timed on a sample of tiles and
+  // scaled up, run two ways (OpenBLAS threading one tile at a time; one single-threaded tile
+  // per thread, as the pass runs them); the faster is the peer.
   const int64_t n = g.library.frames();
-  const int64_t B = gp.tile, nb = (n + B - 1) / B;
+  const int64_t B = gp.tile_side(false), nb = (n + B - 1) / B;
   const auto desc = pose_descriptors(g.library, gp.alpha);
   const int64_t tiles = nb * (nb + 1) / 2;
-  const int64_t sample = std::min<int64_t>(tiles, 64);  // time a sample of tiles, scale up
-  std::vector<float> s((B + 2) * (B + 2));
-  t0 = Clock::now();
-  for (int64_t t = 0; t < sample; ++t) {
+  const int64_t sample = std::min<int64_t>(tiles, 256);
+  auto sgemm_tile = [&](int64_t t, std::vector<float>& s) {
     const int64_t r = (t * 7919) % nb, c = (t * 104729) % nb;
     const int64_t rows = std::min<int64_t>(B + 2, n - r * B), cols = std::min<int64_t>(B + 2, n - c * B);
-    if (rows <= 0 || cols <= 0) continue;
+    if (rows <= 0 || cols <= 0) return;
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, rows, cols, kDescriptorDim, 1.0f, desc.data() + r * B * kDescriptorDim,
                 kDescriptorDim, desc.data() + c * B * kDescriptorDim, kDescriptorDim, 0.0f, s.data(), cols);
+  };
+  std::vector<float> s((B + 2) * (B + 2));
+  t0 = Clock::now();
+  for (int64_t t = 0; t < sample; ++t) sgemm_tile(t, s);
+  const double t_threaded = std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample;
+  const int blas_threads = openblas_get_num_threads();
+  openblas_set_num_threads(1);
+  t0 = Clock::now();
+#pragma omp parallel
+  {
+    std::vector<float> st((B + 2) * (B + 2));
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t t = 0; t < sample; ++t) sgemm_tile(t, st);
   }
-  const double t_sgemm = std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample;
+  const double t_per_thread = std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample;
+  openblas_set_num_threads(blas_threads);
+  const double t_sgemm = std::min(t_threaded, t_per_thread);
   std::printf("== graph of %lld frames (%zu clips)\n", (long long)n, g.library.clips.size());
   std::printf("build %.2f s (similarity %.2f s at %.1f GFLOP/s, transitions %.2f s, pruning %.2f s); peak memory %.0f MiB "
               "(%.0f MiB before the build); candidates %lld, kept %lld, component %lld frames\n",
               t_build, g.stats.seconds_similarity, g.stats.gflops, g.stats.seconds_transitions, g.stats.seconds_prune,
               rss / 1024.0, rss_before / 1024.0, (long long)g.stats.candidates, (long long)g.stats.kept,
               (long long)g.stats.component_frames);
-  std::printf("similarity + extraction %.2f s vs bare OpenBLAS sgemm of the same tiles %.2f s: throughput ratio %.2f\n",
+  std::printf("bare OpenBLAS sgemm of the same tiles: %.2f s threaded one tile at a time, %.2f s one tile per thread\n",
+              t_threaded, t_per_thread);
+  std::printf("similarity + extraction %.2f s vs the faster sgemm %.2f s: throughput ratio %.2f\n",
               g.stats.seconds_similarity, t_sgemm, t_sgemm / g.stats.seconds_similarity);
 }
 

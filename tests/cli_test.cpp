@@ -65,6 +65,7 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --preset warp", 2, "x264 preset");
   expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --color-body pink", 2, "is not a colour");
   expect("graph " + d() + "/clips", 2, "-o LIB.dgraph is required");
+  expect("graph " + d() + "/clips -o " + d() + "/t.dgraph --tile 10", 2, "--tile: 10 is out of range", d() + "/t.dgraph");
   expect("devices --help", 0, "usage: dancegraph devices");
   expect("--help", 0, "exit codes");
 }

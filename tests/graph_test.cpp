@@ -6,6 +6,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <random>
 #include <set>
 
 #include "assets/demo_motion.h"
@@ -23,6 +25,24 @@ MotionLibrary demo_library() {
   return lib;
 }
 
+// The demo clips and a copy of each with 5 mm of noise per joint: near-duplicates give frames
+// many more local maxima than a per-frame cap keeps, as large real libraries do.
+MotionLibrary demo_library_with_noisy_copy() {
+  MotionLibrary lib = demo_library();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0, 0.005);
+  const size_t originals = lib.clips.size();
+  for (size_t i = 0; i < originals; ++i) {
+    MotionClip c = lib.clips[i];
+    for (auto& pose : c.poses)
+      for (auto& j : pose) j += glm::dvec3(noise(rng), noise(rng), noise(rng));
+    derive_from_poses(c, MotionParams{});
+    lib.clips.push_back(std::move(c));
+  }
+  lib.index();
+  return lib;
+}
+
 std::set<std::pair<uint32_t, uint32_t>> pairs(const std::vector<Candidate>& c) {
   std::set<std::pair<uint32_t, uint32_t>> s;
   for (auto& x : c) s.insert({x.from, x.to});
@@ -32,11 +52,12 @@ std::set<std::pair<uint32_t, uint32_t>> pairs(const std::vector<Candidate>& c) {
 // Brute force in double precision over the whole matrix. Float GEMMs of different blockings
 // round differently (about 1e-6 of |x||y|), so a pair within 1e-4 of the threshold or of a
 // neighbour's value may flip between them; only such pairs may differ.
-TEST(Graph, TiledExtractionMatchesBruteForceAcrossTileBorders) {
-  MotionLibrary lib = demo_library();
-  GraphParams p;
-  p.max_out = 1000;  // no per-frame cap, so the sets are comparable
-  auto cpu = compute::make_cpu_backend();
+struct BruteForceMaxima {
+  std::map<std::pair<uint32_t, uint32_t>, double> maxima;  // with their similarity
+  std::map<std::pair<uint32_t, uint32_t>, double> borderline;
+};
+
+BruteForceMaxima brute_force_maxima(const MotionLibrary& lib, const GraphParams& p) {
   const int64_t n = lib.frames();
   const auto d = pose_descriptors(lib, p.alpha);
   std::vector<double> S(n * n);
@@ -50,7 +71,7 @@ TEST(Graph, TiledExtractionMatchesBruteForceAcrossTileBorders) {
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip[lib.offset[c] + f] = static_cast<int>(c);
   const int64_t gap = 30;
-  std::set<std::pair<uint32_t, uint32_t>> brute, borderline;
+  BruteForceMaxima out;
   for (int64_t i = 0; i < n; ++i)
     for (int64_t j = 0; j < n; ++j) {
       if (i == j || (clip[i] == clip[j] && std::llabs(i - j) < gap)) continue;
@@ -66,17 +87,65 @@ TEST(Graph, TiledExtractionMatchesBruteForceAcrossTileBorders) {
           if (w > v) mx = false;
           if (std::abs(w - v) < 1e-4) close = true;
         }
-      if (close) borderline.insert({static_cast<uint32_t>(i), static_cast<uint32_t>(j)});
-      else if (mx) brute.insert({static_cast<uint32_t>(i), static_cast<uint32_t>(j)});
+      if (close) out.borderline[{static_cast<uint32_t>(i), static_cast<uint32_t>(j)}] = v;
+      else if (mx) out.maxima[{static_cast<uint32_t>(i), static_cast<uint32_t>(j)}] = v;
     }
-  ASSERT_GT(brute.size(), 100u);
+  return out;
+}
+
+TEST(Graph, TiledExtractionMatchesBruteForceAcrossTileBorders) {
+  MotionLibrary lib = demo_library();
+  GraphParams p;
+  p.max_out = 1000;  // no per-frame cap, so the sets are comparable
+  auto cpu = compute::make_cpu_backend();
+  const BruteForceMaxima bf = brute_force_maxima(lib, p);
+  ASSERT_GT(bf.maxima.size(), 100u);
   for (int tile : {64, 100, 1024, 4096}) {
     p.tile = tile;
     auto got = pairs(similarity_candidates(lib, p, 30, *cpu));
     int differ = 0;
-    for (auto& x : got) differ += !brute.count(x) && !borderline.count(x);
-    for (auto& x : brute) differ += !got.count(x);
+    for (auto& x : got) differ += !bf.maxima.count(x) && !bf.borderline.count(x);
+    for (auto& x : bf.maxima) differ += !got.count(x.first);
     EXPECT_EQ(differ, 0) << "tile " << tile;
+  }
+}
+
+// With a small per-frame cap the rows fill early and the pass filters pairs by each full row's
+// worst kept similarity before queueing them: every frame must still keep exactly its best
+// candidates (most similar first, ties to the lower target), whatever the tiling.
+TEST(Graph, PerFrameCapKeepsEachFramesBestWhateverTheTiling) {
+  MotionLibrary lib = demo_library_with_noisy_copy();
+  GraphParams p;
+  p.max_out = 1;  // the pass keeps 4 * max_out per frame
+  const size_t keep = 4;
+  auto cpu = compute::make_cpu_backend();
+  const BruteForceMaxima bf = brute_force_maxima(lib, p);
+  // Per source frame: its maxima sorted best first. A frame is not compared where rounding
+  // could decide its kept set: the keep-th and the next within 1e-3, or a borderline pair
+  // (one that may or may not be a maximum) within 1e-3 of the keep-th or above it.
+  std::map<uint32_t, std::vector<std::pair<double, uint32_t>>> rows;
+  for (auto& [pr, v] : bf.maxima) rows[pr.first].push_back({v, pr.second});
+  std::map<uint32_t, double> best_borderline;
+  for (auto& [pr, v] : bf.borderline) best_borderline[pr.first] = std::max(best_borderline.count(pr.first) ? best_borderline[pr.first] : -1e30, v);
+  std::map<uint32_t, std::set<uint32_t>> expected;
+  int full_rows = 0;
+  for (auto& [from, list] : rows) {
+    std::sort(list.begin(), list.end(), [](auto& a, auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+    if (list.size() <= keep) continue;
+    const double kth = list[keep - 1].first;
+    if (kth - list[keep].first < 1e-3) continue;
+    if (best_borderline.count(from) && best_borderline[from] > kth - 1e-3) continue;
+    ++full_rows;
+    for (size_t k = 0; k < keep; ++k) expected[from].insert(list[k].second);
+  }
+  ASSERT_GT(full_rows, 100) << "too few frames have more candidates than the cap for this test to mean anything";
+  for (int tile : {64, 100, 1024}) {
+    p.tile = tile;
+    std::map<uint32_t, std::set<uint32_t>> got;
+    for (auto& c : similarity_candidates(lib, p, 30, *cpu)) got[c.from].insert(c.to);
+    int differ = 0;
+    for (auto& [from, want] : expected) differ += got[from] != want;
+    EXPECT_EQ(differ, 0) << "tile " << tile << ": frames whose kept candidates differ from the brute-force best " << keep;
   }
 }
 

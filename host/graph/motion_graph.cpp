@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <memory>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -30,7 +31,7 @@ void GraphParams::describe(ParamTable& t) {
   t.add("max-transition", "s", 0.05, 10.0, &max_transition, "longest transition motion");
   t.add("min-transition", "s", 0.0, 5.0, &min_transition, "shortest transition motion");
   t.add("omega-percentile", "%", 50.0, 100.0, &omega_percentile, "percentile of link angular speed taken as the maximum");
-  t.add("tile", "frames", 64, 8192, &tile, "similarity tile side");
+  t.add("tile", "frames", 0, 8192, &tile, "similarity tile side (0: 768 on the CPU, 1024 on Vulkan)");
 }
 
 void MotionLibrary::index() {
@@ -279,7 +280,7 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   // 1 where both neighbours of a frame lie in its clip (the row pre-pass may compare with them).
   std::vector<uint8_t> interior(n, 0);
   for (int64_t f = 1; f + 1 < n; ++f) interior[f] = clip_end[f - 1] == clip_end[f] && f + 1 < clip_end[f];
-  const int64_t B = p.tile;
+  const int64_t B = p.tile_side(backend.is_vulkan());
   const int64_t nb = (n + B - 1) / B;
   std::vector<std::pair<int64_t, int64_t>> tiles;
   for (int64_t r = 0; r < nb; ++r)
@@ -292,6 +293,11 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   std::vector<Candidate> slots(static_cast<size_t>(n) * keep);
   std::vector<uint16_t> filled(n, 0);
   std::vector<uint16_t> worst_slot(n, 0);  // of a full row: its worst candidate, the one to beat
+  // The similarity of each full row's worst candidate, for the tiles to filter with before
+  // anything is queued: it only rises, so a pair strictly below both of its rows' bars can
+  // never be kept. Near-duplicate libraries otherwise queue eight local maxima per kept one.
+  const auto bar = std::make_unique<std::atomic<float>[]>(static_cast<size_t>(n));
+  for (int64_t f = 0; f < n; ++f) bar[f].store(-std::numeric_limits<float>::infinity(), std::memory_order_relaxed);
   std::vector<std::mutex> block_lock(static_cast<size_t>(nb));
   auto better = [](const Candidate& a, const Candidate& b) { return a.s != b.s ? a.s > b.s : a.to < b.to; };
   auto find_worst = [&](const Candidate* row) {
@@ -308,13 +314,17 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     uint16_t& k = filled[c.from];
     if (k < keep) {
       row[k++] = c;
-      if (k == keep) worst_slot[c.from] = find_worst(row);
+      if (k == keep) {
+        worst_slot[c.from] = find_worst(row);
+        bar[c.from].store(row[worst_slot[c.from]].s, std::memory_order_relaxed);
+      }
       return;
     }
     Candidate& worst = row[worst_slot[c.from]];
     if (!better(c, worst)) return;
     worst = c;
     worst_slot[c.from] = find_worst(row);
+    bar[c.from].store(row[worst_slot[c.from]].s, std::memory_order_relaxed);
   };
   auto flush = [&](std::vector<Candidate>& local, int64_t r, int64_t c) {
     {
@@ -336,6 +346,13 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     thread_local std::vector<uint8_t> mask;
 #endif
     const int64_t r0 = r * B, r1 = std::min(n, r0 + B), c0 = c * B, c1 = std::min(n, c0 + B);
+    // The bars of the tile's rows and columns as they stand now (a stale bar filters less,
+    // never wrongly), indexed by frame.
+    thread_local std::vector<float> bar_snapshot;
+    bar_snapshot.resize(static_cast<size_t>((r1 - r0) + (c1 - c0)));
+    for (int64_t f = r0; f < r1; ++f) bar_snapshot[f - r0] = bar[f].load(std::memory_order_relaxed);
+    for (int64_t f = c0; f < c1; ++f) bar_snapshot[(r1 - r0) + (f - c0)] = bar[f].load(std::memory_order_relaxed);
+    const float* const col_bar = bar_snapshot.data() + (r1 - r0) - c0;
     const int64_t hr0 = std::max<int64_t>(0, r0 - 1), hr1 = std::min(n, r1 + 1);
     const int64_t hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
     const int64_t rows = hr1 - hr0, cols = hc1 - hc0;
@@ -371,6 +388,7 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
         local.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j), v});
       };
       const float th = static_cast<float>(p.threshold);
+      const float row_bar = bar_snapshot[i - r0];
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
       // One pass over the row, 16 pairs at a time: the row maximum, and a bit mask of the pairs
       // above the threshold that beat their row neighbours (at clip boundaries, where those
@@ -378,7 +396,7 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       // test. j0 > i >= 0 and the one-column halo keep row[j - 1] in the tile; row[j + 1] is
       // loaded only where it exists (j + 1 < hc1).
       __m512 vmax = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
-      const __m512 vth = _mm512_set1_ps(th);
+      const __m512 vth = _mm512_set1_ps(th), vrow_bar = _mm512_set1_ps(row_bar);
       for (int64_t j = j0; j < c1; j += 16) {
         const int64_t cnt = std::min<int64_t>(16, c1 - j);
         const __mmask16 lane = static_cast<__mmask16>(cnt == 16 ? 0xFFFF : (1u << cnt) - 1);
@@ -391,7 +409,10 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
         const __m128i inner_bytes = _mm_maskz_loadu_epi8(lane, interior.data() + j);
         const __mmask16 inner = _mm_test_epi8_mask(inner_bytes, inner_bytes);
         const __mmask16 beats_row = _mm512_cmp_ps_mask(v, l, _CMP_GT_OQ) & _mm512_cmp_ps_mask(v, rr, _CMP_GE_OQ);
-        unsigned bits = lane & _mm512_cmp_ps_mask(v, vth, _CMP_GE_OQ) & (beats_row | static_cast<__mmask16>(~inner));
+        // Above the threshold, and not below both rows' bars.
+        const __m512 cb = _mm512_maskz_loadu_ps(lane, col_bar + j);
+        const __mmask16 may_keep = _mm512_cmp_ps_mask(v, vrow_bar, _CMP_GE_OQ) | _mm512_cmp_ps_mask(v, cb, _CMP_GE_OQ);
+        unsigned bits = lane & _mm512_cmp_ps_mask(v, vth, _CMP_GE_OQ) & may_keep & (beats_row | static_cast<__mmask16>(~inner));
         while (bits) {
           full_test(j + __builtin_ctz(bits));
           bits &= bits - 1;
@@ -410,7 +431,7 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       for (int64_t j = j0; j < c1; ++j) {
         const float v = row[j];
         const uint8_t beats_row = (v > row[j - interior[j]]) & (v >= row[j + interior[j]]);
-        mask[j - j0] = (v >= th) & (beats_row | (interior[j] ^ 1));
+        mask[j - j0] = (v >= th) & ((v >= row_bar) | (v >= col_bar[j])) & (beats_row | (interior[j] ^ 1));
       }
       for (int64_t j = j0; j < c1; ++j)
         if (mask[j - j0]) full_test(j);
@@ -462,6 +483,7 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   g.stats.backend = backend.name();
   if (n < 2) throw input_error("the motion library has fewer than two frames");
   if (p.min_transition > p.max_transition) throw usage_error("--min-transition must not exceed --max-transition");
+  if (p.tile != 0 && p.tile < 64) throw usage_error("--tile: " + std::to_string(p.tile) + " is out of range (0 for the backend's choice, or 64..8192)");
   g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
 
   auto t0 = Clock::now();
