@@ -196,7 +196,12 @@ TEST(Video, InterruptedRunLeavesNoPartialFile) {
   int pid = 0;
   ASSERT_EQ(fscanf(f, "%d", &pid), 1);
   pclose(f);
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // inside rendering
+  // Interrupt once the video's temporary file exists (inside rendering), however fast the
+  // machine: a fixed delay could outlast the whole run.
+  const std::string video_temp = dir + "/.tmp-" + std::to_string(pid) + "-demo.mp4";  // VideoWriter's name for it
+  auto has_temp = [&] { return std::filesystem::exists(video_temp); };
+  for (int i = 0; i < 6000 && !has_temp() && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(has_temp()) << "the demo never started writing its video";
   kill(pid, SIGINT);
   for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_FALSE(std::filesystem::exists(dir + "/demo.mp4"));
