@@ -1,6 +1,6 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
-// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N]
+// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N]
 #include <cblas.h>
 #include <fftw3.h>
 
@@ -200,7 +200,7 @@ long peak_rss_kb() {
 // clips of `clips_dir` with small perturbations (5 mm of noise per joint), built on the CPU
 // backend. Prints build time, peak memory, and the similarity pass against a bare OpenBLAS
 // sgemm over the same tiles.
-void bench_graph(const std::string& clips_dir, int64_t frames, int tile) {
+void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int reps) {
   using namespace dg;
   MotionParams mp;
   std::vector<MotionClip> real;
@@ -246,7 +246,9 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile) {
   const long rss = peak_rss_kb();
   // The peer: bare OpenBLAS sgemm over the same tile shapes, timed on a sample of tiles and
   // scaled up, run two ways (OpenBLAS threading one tile at a time; one single-threaded tile
-  // per thread, as the pass runs them); the faster is the peer.
+  // per thread, as the pass runs them); the faster is the peer. This machine's speed drifts by
+  // 10-20% over seconds, so the pass and the peers are timed in turn `reps` times and each
+  // keeps its best.
   const int64_t n = g.library.frames();
   const int64_t B = gp.tile_side(false), nb = (n + B - 1) / B;
   const auto desc = pose_descriptors(g.library, gp.alpha);
@@ -259,21 +261,29 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile) {
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, rows, cols, kDescriptorDim, 1.0f, desc.data() + r * B * kDescriptorDim,
                 kDescriptorDim, desc.data() + c * B * kDescriptorDim, kDescriptorDim, 0.0f, s.data(), cols);
   };
-  std::vector<float> s((B + 2) * (B + 2));
-  t0 = Clock::now();
-  for (int64_t t = 0; t < sample; ++t) sgemm_tile(t, s);
-  const double t_threaded = std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample;
   const int blas_threads = openblas_get_num_threads();
-  openblas_set_num_threads(1);
-  t0 = Clock::now();
+  double t_pass = g.stats.seconds_similarity, t_threaded = 1e30, t_per_thread = 1e30;
+  std::vector<float> s((B + 2) * (B + 2));
+  for (int rep = 0; rep < reps; ++rep) {
+    if (rep > 0) {
+      t0 = Clock::now();
+      similarity_candidates(g.library, gp, mp.fps, *cpu);
+      t_pass = std::min(t_pass, std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    t0 = Clock::now();
+    for (int64_t t = 0; t < sample; ++t) sgemm_tile(t, s);
+    t_threaded = std::min(t_threaded, std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample);
+    openblas_set_num_threads(1);
+    t0 = Clock::now();
 #pragma omp parallel
-  {
-    std::vector<float> st((B + 2) * (B + 2));
+    {
+      std::vector<float> st((B + 2) * (B + 2));
 #pragma omp for schedule(dynamic, 1)
-    for (int64_t t = 0; t < sample; ++t) sgemm_tile(t, st);
+      for (int64_t t = 0; t < sample; ++t) sgemm_tile(t, st);
+    }
+    t_per_thread = std::min(t_per_thread, std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample);
+    openblas_set_num_threads(blas_threads);
   }
-  const double t_per_thread = std::chrono::duration<double>(Clock::now() - t0).count() * tiles / sample;
-  openblas_set_num_threads(blas_threads);
   const double t_sgemm = std::min(t_threaded, t_per_thread);
   std::printf("== graph of %lld frames (%zu clips)\n", (long long)n, g.library.clips.size());
   std::printf("build %.2f s (similarity %.2f s at %.1f GFLOP/s, transitions %.2f s, pruning %.2f s); peak memory %.0f MiB "
@@ -281,10 +291,11 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile) {
               t_build, g.stats.seconds_similarity, g.stats.gflops, g.stats.seconds_transitions, g.stats.seconds_prune,
               rss / 1024.0, rss_before / 1024.0, (long long)g.stats.candidates, (long long)g.stats.kept,
               (long long)g.stats.component_frames);
-  std::printf("bare OpenBLAS sgemm of the same tiles: %.2f s threaded one tile at a time, %.2f s one tile per thread\n",
-              t_threaded, t_per_thread);
-  std::printf("similarity + extraction %.2f s vs the faster sgemm %.2f s: throughput ratio %.2f\n",
-              g.stats.seconds_similarity, t_sgemm, t_sgemm / g.stats.seconds_similarity);
+  std::printf("best of %d: similarity + extraction %.2f s; bare OpenBLAS sgemm of the same tiles %.2f s threaded one tile "
+              "at a time, %.2f s one tile per thread\n",
+              reps, t_pass, t_threaded, t_per_thread);
+  std::printf("similarity + extraction %.2f s vs the faster sgemm %.2f s: throughput ratio %.2f\n", t_pass, t_sgemm,
+              t_sgemm / t_pass);
 }
 
 // End to end: a 60 s song (a real song looped to 60 s) danced by the cmu_05_dance_cc library to
@@ -332,7 +343,7 @@ int main(int argc, char** argv) {
   int64_t n = 16384, vulkan_n = 4096, graph_frames = 50000;
   std::string clips = "../shared/data/bvh/cmu_05_dance_cc";
   std::string song = "../shared/data/audio_beats/gtzan/pop.00001.wav";
-  int tile = 0;
+  int tile = 0, reps = 3;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--n" && i + 1 < argc) n = std::atoll(argv[++i]);
@@ -341,16 +352,17 @@ int main(int argc, char** argv) {
     else if (a == "--clips" && i + 1 < argc) clips = argv[++i];
     else if (a == "--song" && i + 1 < argc) song = argv[++i];
     else if (a == "--tile" && i + 1 < argc) tile = std::atoi(argv[++i]);
+    else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
     else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N]\n");
       return 2;
     }
   }
   if (what == "all" || what == "similarity") bench_similarity(n, vulkan_n, 96);
   if (what == "all" || what == "spectrogram") bench_spectrogram(60);
   if (what == "all" || what == "render") bench_render();
-  if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile);
+  if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile, std::max(1, reps));
   if (what == "all" || what == "e2e") bench_e2e(song, clips);
   return 0;
 }

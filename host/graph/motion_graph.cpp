@@ -320,6 +320,10 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       }
       return;
     }
+    // Most candidates lose to the row's worst on similarity alone: the bar (dense, in cache)
+    // answers without touching the row's slots.
+    const float row_bar = bar[c.from].load(std::memory_order_relaxed);
+    if (c.s < row_bar) return;
     Candidate& worst = row[worst_slot[c.from]];
     if (!better(c, worst)) return;
     worst = c;
@@ -341,18 +345,9 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   double best_sim = -1e30;
   const bool parallel_tiles = !backend.is_vulkan();
   auto last_report = Clock::now();
-  auto run_tile = [&](int64_t r, int64_t c, std::vector<float>& s, std::vector<Candidate>& local, double& local_best) {
-#if !(defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__))
-    thread_local std::vector<uint8_t> mask;
-#endif
+  // A tile's similarities, with its one-frame halo, into s.
+  auto compute_tile = [&](int64_t r, int64_t c, std::vector<float>& s) {
     const int64_t r0 = r * B, r1 = std::min(n, r0 + B), c0 = c * B, c1 = std::min(n, c0 + B);
-    // The bars of the tile's rows and columns as they stand now (a stale bar filters less,
-    // never wrongly), indexed by frame.
-    thread_local std::vector<float> bar_snapshot;
-    bar_snapshot.resize(static_cast<size_t>((r1 - r0) + (c1 - c0)));
-    for (int64_t f = r0; f < r1; ++f) bar_snapshot[f - r0] = bar[f].load(std::memory_order_relaxed);
-    for (int64_t f = c0; f < c1; ++f) bar_snapshot[(r1 - r0) + (f - c0)] = bar[f].load(std::memory_order_relaxed);
-    const float* const col_bar = bar_snapshot.data() + (r1 - r0) - c0;
     const int64_t hr0 = std::max<int64_t>(0, r0 - 1), hr1 = std::min(n, r1 + 1);
     const int64_t hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
     const int64_t rows = hr1 - hr0, cols = hc1 - hc0;
@@ -365,7 +360,28 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     double f = flops.load();
     while (!flops.compare_exchange_weak(f, f + 2.0 * rows * cols * kDescriptorDim)) {
     }
-    for (int64_t i = r0; i < r1; ++i) {
+  };
+  // The candidates of the tile's rows [i_begin, i_end) from its similarities s, into the slots.
+  auto scan_tile = [&](int64_t r, int64_t c, const std::vector<float>& s, int64_t i_begin, int64_t i_end,
+                       std::vector<Candidate>& local, double& local_best) {
+#if !(defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__))
+    thread_local std::vector<uint8_t> mask;
+#endif
+    const int64_t c0 = c * B, c1 = std::min(n, c0 + B);
+    const int64_t hr0 = std::max<int64_t>(0, r * B - 1), hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
+    const int64_t cols = hc1 - hc0;
+    // What a pair must reach to be queued, per row and per column: the threshold, or a full
+    // row's bar as it stands now (a stale bar filters less, never wrongly). A pair is queued
+    // when it reaches the lower of its row's and its column's, i.e. it could enter either row.
+    const float th = static_cast<float>(p.threshold);
+    thread_local std::vector<float> need_snapshot;
+    need_snapshot.resize(static_cast<size_t>((i_end - i_begin) + (c1 - c0)));
+    for (int64_t f = i_begin; f < i_end; ++f) need_snapshot[f - i_begin] = std::max(th, bar[f].load(std::memory_order_relaxed));
+    for (int64_t f = c0; f < c1; ++f)
+      need_snapshot[(i_end - i_begin) + (f - c0)] = std::max(th, bar[f].load(std::memory_order_relaxed));
+    const float* const col_need = need_snapshot.data() + (i_end - i_begin) - c0;
+    const uint8_t* const inner_of = interior.data();  // plain pointers: the queue's stores cannot alias them
+    for (int64_t i = i_begin; i < i_end; ++i) {
       // Eligible partners j > i form one contiguous range: past the diagonal and past the
       // min-gap band of i's own clip. A vectorised maximum over it rejects most rows outright.
       int64_t j0 = std::max(c0, i + 1);
@@ -387,32 +403,32 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
         if (dn_ok && (dn[j] > v || (l_ok && dn[j - 1] > v) || (r_ok && dn[j + 1] > v))) return;
         local.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j), v});
       };
-      const float th = static_cast<float>(p.threshold);
-      const float row_bar = bar_snapshot[i - r0];
+      const float row_need = need_snapshot[i - i_begin];
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
       // One pass over the row, 16 pairs at a time: the row maximum, and a bit mask of the pairs
-      // above the threshold that beat their row neighbours (at clip boundaries, where those
-      // neighbours belong to another clip, by the threshold alone); only set bits get the full
-      // test. j0 > i >= 0 and the one-column halo keep row[j - 1] in the tile; row[j + 1] is
-      // loaded only where it exists (j + 1 < hc1).
+      // that reach what they need (the threshold, or a full row's bar). Only where some do are
+      // they tested against their row neighbours (at clip boundaries, where those neighbours
+      // belong to another clip, they pass), and only the bits left get the full test.
+      // j0 > i >= 0 and the one-column halo keep row[j - 1] in the tile; row[j + 1] is loaded
+      // only where it exists (j + 1 < hc1).
       __m512 vmax = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
-      const __m512 vth = _mm512_set1_ps(th), vrow_bar = _mm512_set1_ps(row_bar);
+      const __m512 vrow_need = _mm512_set1_ps(row_need);
       for (int64_t j = j0; j < c1; j += 16) {
         const int64_t cnt = std::min<int64_t>(16, c1 - j);
         const __mmask16 lane = static_cast<__mmask16>(cnt == 16 ? 0xFFFF : (1u << cnt) - 1);
+        const __m512 v = _mm512_maskz_loadu_ps(lane, row + j);
+        vmax = _mm512_mask_max_ps(vmax, lane, vmax, v);
+        const __m512 need = _mm512_min_ps(vrow_need, _mm512_maskz_loadu_ps(lane, col_need + j));
+        unsigned bits = _mm512_mask_cmp_ps_mask(lane, v, need, _CMP_GE_OQ);
+        if (!bits) continue;  // most spans of most rows
         const int64_t cnt_r = std::min<int64_t>(16, hc1 - (j + 1));
         const __mmask16 lane_r = static_cast<__mmask16>(cnt_r >= 16 ? 0xFFFF : (1u << cnt_r) - 1);
-        const __m512 v = _mm512_maskz_loadu_ps(lane, row + j);
         const __m512 l = _mm512_maskz_loadu_ps(lane, row + j - 1);
         const __m512 rr = _mm512_maskz_loadu_ps(lane_r, row + j + 1);
-        vmax = _mm512_mask_max_ps(vmax, lane, vmax, v);
-        const __m128i inner_bytes = _mm_maskz_loadu_epi8(lane, interior.data() + j);
+        const __m128i inner_bytes = _mm_maskz_loadu_epi8(lane, inner_of + j);
         const __mmask16 inner = _mm_test_epi8_mask(inner_bytes, inner_bytes);
         const __mmask16 beats_row = _mm512_cmp_ps_mask(v, l, _CMP_GT_OQ) & _mm512_cmp_ps_mask(v, rr, _CMP_GE_OQ);
-        // Above the threshold, and not below both rows' bars.
-        const __m512 cb = _mm512_maskz_loadu_ps(lane, col_bar + j);
-        const __mmask16 may_keep = _mm512_cmp_ps_mask(v, vrow_bar, _CMP_GE_OQ) | _mm512_cmp_ps_mask(v, cb, _CMP_GE_OQ);
-        unsigned bits = lane & _mm512_cmp_ps_mask(v, vth, _CMP_GE_OQ) & may_keep & (beats_row | static_cast<__mmask16>(~inner));
+        bits &= beats_row | static_cast<__mmask16>(~inner);
         while (bits) {
           full_test(j + __builtin_ctz(bits));
           bits &= bits - 1;
@@ -430,14 +446,16 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       mask.assign(c1 - j0, 0);
       for (int64_t j = j0; j < c1; ++j) {
         const float v = row[j];
-        const uint8_t beats_row = (v > row[j - interior[j]]) & (v >= row[j + interior[j]]);
-        mask[j - j0] = (v >= th) & ((v >= row_bar) | (v >= col_bar[j])) & (beats_row | (interior[j] ^ 1));
+        const uint8_t beats_row = (v > row[j - inner_of[j]]) & (v >= row[j + inner_of[j]]);
+        mask[j - j0] = (v >= std::min(row_need, col_need[j])) & (beats_row | (inner_of[j] ^ 1));
       }
       for (int64_t j = j0; j < c1; ++j)
         if (mask[j - j0]) full_test(j);
 #endif
     }
     flush(local, r, c);
+  };
+  auto tile_done = [&] {
     const int64_t d = ++done;
     if (progress && omp_get_thread_num() == 0 && since(last_report) > 1.0) {
       last_report = Clock::now();
@@ -445,22 +463,43 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     }
   };
   if (parallel_tiles) {
+    // CPU: one tile per thread, computed and scanned while it is in that core's cache.
 #pragma omp parallel
     {
       std::vector<float> s;
       std::vector<Candidate> local;
       double local_best = -1e30;
 #pragma omp for schedule(dynamic, 1)
-      for (size_t t = 0; t < tiles.size(); ++t) run_tile(tiles[t].first, tiles[t].second, s, local, local_best);
+      for (size_t t = 0; t < tiles.size(); ++t) {
+        const auto [r, c] = tiles[t];
+        compute_tile(r, c, s);
+        scan_tile(r, c, s, r * B, std::min(n, (r + 1) * B), local, local_best);
+        tile_done();
+      }
       std::lock_guard<std::mutex> lock(merge);
       best_sim = std::max(best_sim, local_best);
     }
   } else {
+    // Vulkan: the device computes one tile at a time; every core scans a share of its rows
+    // (one thread alone would bound the build on a fast GPU).
     std::vector<float> s;
-    std::vector<Candidate> local;
-    double local_best = -1e30;
-    for (auto& t : tiles) run_tile(t.first, t.second, s, local, local_best);
-    best_sim = local_best;
+    constexpr int64_t kRowChunk = 64;
+    for (auto [r, c] : tiles) {
+      compute_tile(r, c, s);
+      const int64_t r0 = r * B, r1 = std::min(n, r0 + B);
+      const int64_t chunks = (r1 - r0 + kRowChunk - 1) / kRowChunk;
+#pragma omp parallel
+      {
+        std::vector<Candidate> local;
+        double local_best = -1e30;
+#pragma omp for schedule(dynamic, 1)
+        for (int64_t k = 0; k < chunks; ++k)
+          scan_tile(r, c, s, r0 + k * kRowChunk, std::min(r1, r0 + (k + 1) * kRowChunk), local, local_best);
+        std::lock_guard<std::mutex> lock(merge);
+        best_sim = std::max(best_sim, local_best);
+      }
+      tile_done();
+    }
   }
   if (progress) progress("similarity", 1.0);
   std::vector<Candidate> all;
