@@ -471,7 +471,7 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       double local_best = -1e30;
 #pragma omp for schedule(dynamic, 1)
       for (size_t t = 0; t < tiles.size(); ++t) {
-        const auto [r, c] = tiles[t];
+        const int64_t r = tiles[t].first, c = tiles[t].second;
         compute_tile(r, c, s);
         scan_tile(r, c, s, r * B, std::min(n, (r + 1) * B), local, local_best);
         tile_done();
@@ -484,7 +484,8 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     // (one thread alone would bound the build on a fast GPU).
     std::vector<float> s;
     constexpr int64_t kRowChunk = 64;
-    for (auto [r, c] : tiles) {
+    for (const auto& tile : tiles) {
+      const int64_t r = tile.first, c = tile.second;  // plain variables: OpenMP regions cannot capture bindings
       compute_tile(r, c, s);
       const int64_t r0 = r * B, r1 = std::min(n, r0 + B);
       const int64_t chunks = (r1 - r0 + kRowChunk - 1) / kRowChunk;
