@@ -126,7 +126,10 @@ TEST(Graph, PerFrameCapKeepsEachFramesBestWhateverTheTiling) {
   std::map<uint32_t, std::vector<std::pair<double, uint32_t>>> rows;
   for (auto& [pr, v] : bf.maxima) rows[pr.first].push_back({v, pr.second});
   std::map<uint32_t, double> best_borderline;
-  for (auto& [pr, v] : bf.borderline) best_borderline[pr.first] = std::max(best_borderline.count(pr.first) ? best_borderline[pr.first] : -1e30, v);
+  for (auto& [pr, v] : bf.borderline) {
+    auto [it, fresh] = best_borderline.try_emplace(pr.first, v);
+    if (!fresh) it->second = std::max(it->second, v);
+  }
   std::map<uint32_t, std::set<uint32_t>> expected;
   int full_rows = 0;
   for (auto& [from, list] : rows) {

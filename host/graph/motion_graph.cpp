@@ -7,13 +7,13 @@
 
 #include <algorithm>
 #include <atomic>
-#include <memory>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -306,6 +306,11 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       if (better(row[worst], row[i])) worst = i;
     return static_cast<uint16_t>(worst);
   };
+  // A full row's worst slot, and its similarity as the row's bar.
+  auto track_worst = [&](uint32_t from, const Candidate* row) {
+    worst_slot[from] = find_worst(row);
+    bar[from].store(row[worst_slot[from]].s, std::memory_order_relaxed);
+  };
   // The kept set is the best `keep` under a total order, whatever the insertion order. Once a
   // row is full most candidates lose to its worst at once (near-duplicate libraries send dozens
   // per row); only a replacement rescans the row.
@@ -314,10 +319,7 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     uint16_t& k = filled[c.from];
     if (k < keep) {
       row[k++] = c;
-      if (k == keep) {
-        worst_slot[c.from] = find_worst(row);
-        bar[c.from].store(row[worst_slot[c.from]].s, std::memory_order_relaxed);
-      }
+      if (k == keep) track_worst(c.from, row);
       return;
     }
     // Most candidates lose to the row's worst on similarity alone: the bar (dense, in cache)
@@ -327,8 +329,7 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     Candidate& worst = row[worst_slot[c.from]];
     if (!better(c, worst)) return;
     worst = c;
-    worst_slot[c.from] = find_worst(row);
-    bar[c.from].store(row[worst_slot[c.from]].s, std::memory_order_relaxed);
+    track_worst(c.from, row);
   };
   auto flush = [&](std::vector<Candidate>& local, int64_t r, int64_t c) {
     {
@@ -345,15 +346,25 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
   double best_sim = -1e30;
   const bool parallel_tiles = !backend.is_vulkan();
   auto last_report = Clock::now();
-  // A tile's similarities, with its one-frame halo, into s.
+  // Tile (r, c): rows [r0, r1) and columns [c0, c1), computed with a one-frame halo
+  // [hr0, hr1) x [hc0, hc1).
+  struct TileBounds {
+    int64_t r0, r1, c0, c1, hr0, hr1, hc0, hc1;
+  };
+  auto bounds = [&](int64_t r, int64_t c) {
+    TileBounds t;
+    t.r0 = r * B, t.r1 = std::min(n, t.r0 + B), t.c0 = c * B, t.c1 = std::min(n, t.c0 + B);
+    t.hr0 = std::max<int64_t>(0, t.r0 - 1), t.hr1 = std::min(n, t.r1 + 1);
+    t.hc0 = std::max<int64_t>(0, t.c0 - 1), t.hc1 = std::min(n, t.c1 + 1);
+    return t;
+  };
+  // A tile's similarities, with its halo, into s.
   auto compute_tile = [&](int64_t r, int64_t c, std::vector<float>& s) {
-    const int64_t r0 = r * B, r1 = std::min(n, r0 + B), c0 = c * B, c1 = std::min(n, c0 + B);
-    const int64_t hr0 = std::max<int64_t>(0, r0 - 1), hr1 = std::min(n, r1 + 1);
-    const int64_t hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
-    const int64_t rows = hr1 - hr0, cols = hc1 - hc0;
+    const TileBounds t = bounds(r, c);
+    const int64_t rows = t.hr1 - t.hr0, cols = t.hc1 - t.hc0;
     s.resize(rows * cols);
-    compute::SimilarityInput in{std::span<const float>(desc.data() + hr0 * kDescriptorDim, rows * kDescriptorDim), rows,
-                                std::span<const float>(desc.data() + hc0 * kDescriptorDim, cols * kDescriptorDim), cols,
+    compute::SimilarityInput in{std::span<const float>(desc.data() + t.hr0 * kDescriptorDim, rows * kDescriptorDim), rows,
+                                std::span<const float>(desc.data() + t.hc0 * kDescriptorDim, cols * kDescriptorDim), cols,
                                 kDescriptorDim};
     compute::SimilarityOutput out{s};
     backend.similarity(in, out);
@@ -367,9 +378,8 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
 #if !(defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__))
     thread_local std::vector<uint8_t> mask;
 #endif
-    const int64_t c0 = c * B, c1 = std::min(n, c0 + B);
-    const int64_t hr0 = std::max<int64_t>(0, r * B - 1), hc0 = std::max<int64_t>(0, c0 - 1), hc1 = std::min(n, c1 + 1);
-    const int64_t cols = hc1 - hc0;
+    const TileBounds t = bounds(r, c);
+    const int64_t c0 = t.c0, c1 = t.c1, hr0 = t.hr0, hc0 = t.hc0, hc1 = t.hc1, cols = hc1 - hc0;
     // What a pair must reach to be queued, per row and per column: the threshold, or a full
     // row's bar as it stands now (a stale bar filters less, never wrongly). A pair is queued
     // when it reaches the lower of its row's and its column's, i.e. it could enter either row.
@@ -440,9 +450,9 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       const float m = Eigen::Map<const Eigen::ArrayXf>(row + j0, c1 - j0).maxCoeff();
       if (m > local_best) local_best = m;
       if (m < p.threshold) continue;
-      // A vectorised pre-pass marks the pairs above the threshold that beat their row neighbours
-      // (ignoring clip boundaries); the boundary columns are then marked by the threshold alone,
-      // and only marked pairs get the full test.
+      // A vectorised pre-pass marks the pairs that reach what they need and beat their row
+      // neighbours (at clip boundaries by what they need alone); only marked pairs get the
+      // full test.
       mask.assign(c1 - j0, 0);
       for (int64_t j = j0; j < c1; ++j) {
         const float v = row[j];
@@ -473,7 +483,8 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
       for (size_t t = 0; t < tiles.size(); ++t) {
         const int64_t r = tiles[t].first, c = tiles[t].second;
         compute_tile(r, c, s);
-        scan_tile(r, c, s, r * B, std::min(n, (r + 1) * B), local, local_best);
+        const TileBounds b = bounds(r, c);
+        scan_tile(r, c, s, b.r0, b.r1, local, local_best);
         tile_done();
       }
       std::lock_guard<std::mutex> lock(merge);
@@ -487,7 +498,8 @@ std::vector<Candidate> similarity_candidates(const MotionLibrary& lib, const Gra
     for (const auto& tile : tiles) {
       const int64_t r = tile.first, c = tile.second;  // plain variables: OpenMP regions cannot capture bindings
       compute_tile(r, c, s);
-      const int64_t r0 = r * B, r1 = std::min(n, r0 + B);
+      const TileBounds b = bounds(r, c);
+      const int64_t r0 = b.r0, r1 = b.r1;
       const int64_t chunks = (r1 - r0 + kRowChunk - 1) / kRowChunk;
 #pragma omp parallel
       {

@@ -25,9 +25,9 @@ struct GraphParams {
   double omega_percentile = 99.5;  // percentile of link angular speeds taken as "the maximum"
   int tile = 0;               // frames per similarity tile side; 0: the backend's (tile_side)
   void describe(ParamTable& t);
-  // The tile side used on a backend: `tile` when set, else 768 on the CPU (measured fastest
-  // with 512, 20% ahead of 1024, whose 4 MB tiles leave the cache before they are scanned) and
-  // 1024 on Vulkan (fewer, larger dispatches).
+  // The tile side used on a backend: `tile` when set, else 768 on the CPU (as fast as 512 and
+  // about 20% ahead of 1024, whose 4 MB tiles leave the cache before they are scanned) and 1024
+  // on Vulkan (fewer, larger dispatches).
   int tile_side(bool vulkan) const { return tile > 0 ? tile : vulkan ? 1024 : 768; }
 };
 
