@@ -20,11 +20,20 @@ void MusicParams::describe(ParamTable& t) {
   t.add("tempo-prior", "BPM", 30.0, 300.0, &tempo_prior, "centre of the tempo prior that resolves octave errors");
   t.add("tempo-prior-width", "octaves", 0.1, 5.0, &tempo_prior_width, "width of the tempo prior");
   t.add("tempo-window", "s", 2.0, 60.0, &tempo_window, "window of the local tempo estimate");
+  t.add("local-tempo-min", "", 0.5, 1.0, &local_tempo_min, "local period search: lowest multiple of the global period");
+  t.add("local-tempo-max", "", 1.0, 2.0, &local_tempo_max, "local period search: highest multiple of the global period");
+  t.add("local-tempo-lag-span", "", 1.0, 3.0, &local_tempo_lag_span,
+        "local autocorrelation reaches 3 x this x the global period (room above local-tempo-max)");
   t.add("tightness", "", 1.0, 10000.0, &tightness, "how strongly beat intervals keep to the local period");
   t.add("chord-max-hz", "Hz", 100.0, 2000.0, &chord_max_hz, "upper edge of the chord-change band (Eq. 5-6)");
   t.add("melody-min-hz", "Hz", 50.0, 4000.0, &melody_min_hz, "lower edge of the melody band (Eq. 7)");
   t.add("melody-max-hz", "Hz", 100.0, 8000.0, &melody_max_hz, "upper edge of the melody band (Eq. 7)");
   t.add("intensity-smooth", "s", 0.0, 10.0, &intensity_smooth, "Gaussian smoothing of ASC_intensity");
+  t.add("intensity-range-db", "dB", 10.0, 200.0, &intensity_range_db,
+        "ASC_intensity is floored this far below its maximum (silence does not dominate the scale)");
+  t.add("lowest-band-hz", "Hz", 20.0, 500.0, &lowest_band_hz, "upper edge of the novelty's lowest octave band (kick, bass)");
+  t.add("novelty-mean-window", "s", 0.05, 2.0, &novelty_mean_window,
+        "half-width of the moving mean the beat novelty is taken above");
   t.add("beat-floor", "", 0.0, 1.0, &beat_floor, "ASC_beat of a beat without chord change");
   t.add("min-duration", "s", 0.5, 60.0, &min_duration, "shortest song analysed");
 }
@@ -77,9 +86,31 @@ double pick_period(const std::vector<double>& r, double lo, double hi, double pr
 
 }  // namespace
 
-MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
-                            const std::string& name) {
+namespace {
+
+// The analysis as named stages over one context (ACL's style): initialize_context, then spectral,
+// intensity, tempo, beats and bars in turn, each reading what the earlier ones left.
+struct MusicContext {
+  const MusicParams& p;
+  compute::Backend& backend;
+  const std::string& name;
   MusicFeatures mf;
+  std::vector<float> x;             // the song, peak-normalised
+  int64_t T = 0;                    // onset frames
+  int F = 0;                        // spectrum bins
+  double bin_hz = 0;
+  std::vector<float> power;         // T x F
+  std::vector<float> band_novelty;  // D(t) and the per-octave novelty, equal parts
+  std::vector<float> nov;           // beat-tracking novelty (unit standard deviation)
+  double period = 0;                // global beat period, frames
+  std::vector<double> local_period; // per frame
+  std::vector<int64_t> beat_frames;
+};
+
+MusicContext initialize_context(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
+                                const std::string& name) {
+  MusicContext c{p, backend, name, {}, {}, 0, 0, 0, {}, {}, {}, 0, {}, {}};
+  MusicFeatures& mf = c.mf;
   mf.duration = double(input.size()) / p.sample_rate;
   if (p.tempo_min >= p.tempo_max) throw usage_error("--tempo-min must be below --tempo-max");
   if (p.melody_min_hz >= p.melody_max_hz) throw usage_error("--melody-min-hz must be below --melody-max-hz");
@@ -102,138 +133,162 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
     mf.warnings.push_back(name + ": the song is silent (RMS " + std::to_string(20 * std::log10(rms + 1e-12)) +
                           " dBFS): no beats");
   }
-  std::vector<float> x(input);
+  c.x = input;
   if (peak > 0)
-    for (float& v : x) v = static_cast<float>(v / peak);
+    for (float& v : c.x) v = static_cast<float>(v / peak);
+  return c;
+}
 
-  // Power spectrogram and onset components on the backend.
-  const int64_t T = compute::spectrogram_frames(x.size(), p.nfft, p.hop);
-  const int F = p.nfft / 2 + 1;
-  std::vector<float> power = large_vector<float>(static_cast<size_t>(T) * F);
+// Beat-tracking novelty: the d(t,f) of Eq. 3 averaged within octave bands, then summed over
+// bands. D(t) itself sums bins, so broadband noise (snares, hats: hundreds of bins) would
+// outweigh a kick drum or bass note (a few low bins); per-octave weighting hears both.
+std::vector<float> octave_band_novelty(const std::vector<float>& d, const std::vector<float>& onset, int64_t T, int F,
+                                       const MusicParams& p) {
+  std::vector<float> band_novelty(T, 0.0f);
+  const double bin_hz0 = double(p.sample_rate) / p.nfft;
+  std::vector<int> edges = {1};
+  for (double f = p.lowest_band_hz; f < p.sample_rate / 2.0; f *= 2) edges.push_back(std::min(F, int(f / bin_hz0) + 1));
+  edges.push_back(F);
+  for (int64_t t = 0; t < T; ++t) {
+    const float* row = d.data() + t * F;
+    double s = 0;
+    for (size_t b = 0; b + 1 < edges.size(); ++b) {
+      if (edges[b + 1] <= edges[b]) continue;
+      double m = 0;
+      for (int k = edges[b]; k < edges[b + 1]; ++k) m += row[k];
+      s += m / (edges[b + 1] - edges[b]);
+    }
+    band_novelty[t] = static_cast<float>(s);
+  }
+  // Equal parts of the paper's D(t) and the per-octave novelty, each scaled to unit mean.
+  double md = 0, mb = 0;
+  for (int64_t t = 0; t < T; ++t) md += onset[t], mb += band_novelty[t];
+  md = md > 0 ? T / md : 0;
+  mb = mb > 0 ? T / mb : 0;
+  for (int64_t t = 0; t < T; ++t) band_novelty[t] = static_cast<float>(band_novelty[t] * mb + onset[t] * md);
+  return band_novelty;
+}
+
+// Power spectrogram and onset components (Eq. 3-4) on the backend, and the band novelty.
+void spectral_stage(MusicContext& c) {
+  const MusicParams& p = c.p;
+  c.T = compute::spectrogram_frames(c.x.size(), p.nfft, p.hop);
+  c.F = p.nfft / 2 + 1;
+  c.bin_hz = double(p.sample_rate) / p.nfft;
+  c.power = large_vector<float>(static_cast<size_t>(c.T) * c.F);
   {
-    compute::SpectrogramInput in{x, p.nfft, p.hop, T};
-    compute::SpectrogramOutput out{power};
-    backend.spectrogram(in, out);
+    compute::SpectrogramInput in{c.x, p.nfft, p.hop, c.T};
+    compute::SpectrogramOutput out{c.power};
+    c.backend.spectrogram(in, out);
   }
   // Onsets on log-compressed power: Eq. 3's comparisons are unchanged (log is monotonic), and
   // the increases no longer depend on the loudness of the instrument that makes them.
-  std::vector<float> logp = large_vector<float>(power.size());
-  for (size_t i = 0; i < power.size(); ++i) logp[i] = std::log1p(power[i]);
-  mf.onset.assign(T, 0.0f);
-  std::vector<float> d = large_vector<float>(static_cast<size_t>(T) * F);
+  std::vector<float> logp = large_vector<float>(c.power.size());
+  for (size_t i = 0; i < c.power.size(); ++i) logp[i] = std::log1p(c.power[i]);
+  c.mf.onset.assign(c.T, 0.0f);
+  std::vector<float> d = large_vector<float>(static_cast<size_t>(c.T) * c.F);
   {
-    compute::OnsetInput in{logp, T, F};
-    compute::OnsetOutput out{d, mf.onset};
-    backend.onset(in, out);
+    compute::OnsetInput in{logp, c.T, c.F};
+    compute::OnsetOutput out{d, c.mf.onset};
+    c.backend.onset(in, out);
   }
-  // Beat-tracking novelty: the d(t,f) of Eq. 3 averaged within octave bands, then summed over
-  // bands. D(t) itself sums bins, so broadband noise (snares, hats: hundreds of bins) would
-  // outweigh a kick drum or bass note (a few low bins); per-octave weighting hears both.
-  std::vector<float> band_novelty(T, 0.0f);
-  {
-    const double bin_hz0 = double(p.sample_rate) / p.nfft;
-    std::vector<int> edges = {1};
-    for (double f = 60; f < p.sample_rate / 2.0; f *= 2) edges.push_back(std::min(F, int(f / bin_hz0) + 1));
-    edges.push_back(F);
-    for (int64_t t = 0; t < T; ++t) {
-      const float* row = d.data() + t * F;
-      double s = 0;
-      for (size_t b = 0; b + 1 < edges.size(); ++b) {
-        if (edges[b + 1] <= edges[b]) continue;
-        double m = 0;
-        for (int k = edges[b]; k < edges[b + 1]; ++k) m += row[k];
-        s += m / (edges[b + 1] - edges[b]);
-      }
-      band_novelty[t] = static_cast<float>(s);
-    }
-    // Equal parts of the paper's D(t) and the per-octave novelty, each scaled to unit mean.
-    double md = 0, mb = 0;
-    for (int64_t t = 0; t < T; ++t) md += mf.onset[t], mb += band_novelty[t];
-    md = md > 0 ? T / md : 0;
-    mb = mb > 0 ? T / mb : 0;
-    for (int64_t t = 0; t < T; ++t) band_novelty[t] = static_cast<float>(band_novelty[t] * mb + mf.onset[t] * md);
-  }
+  c.band_novelty = octave_band_novelty(d, c.mf.onset, c.T, c.F, p);
+}
 
-  // Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
-  const double bin_hz = double(p.sample_rate) / p.nfft;
-  const int mel_lo = std::max(1, int(std::ceil(p.melody_min_hz / bin_hz)));
-  const int mel_hi = std::min(F - 2, int(std::floor(p.melody_max_hz / bin_hz)));
-  mf.intensity.assign(T, 0.0f);
-  for (int64_t t = 0; t < T; ++t) {
-    const float* row = power.data() + t * F;
+// Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
+void intensity_stage(MusicContext& c) {
+  const MusicParams& p = c.p;
+  const int mel_lo = std::max(1, int(std::ceil(p.melody_min_hz / c.bin_hz)));
+  const int mel_hi = std::min(c.F - 2, int(std::floor(p.melody_max_hz / c.bin_hz)));
+  std::vector<float>& intensity = c.mf.intensity;
+  intensity.assign(c.T, 0.0f);
+  for (int64_t t = 0; t < c.T; ++t) {
+    const float* row = c.power.data() + t * c.F;
     double s = 0;
     for (int k = mel_lo; k <= mel_hi; ++k)
       if (row[k] > row[k - 1] && row[k] >= row[k + 1]) s += row[k];
-    mf.intensity[t] = static_cast<float>(10.0 * std::log10(s + 1e-6));
+    intensity[t] = static_cast<float>(10.0 * std::log10(s + 1e-6));
   }
-  {
-    const float top = *std::max_element(mf.intensity.begin(), mf.intensity.end());
-    for (float& v : mf.intensity) v = std::max(v, top - 80.0f);
-    gaussian_smooth(mf.intensity, p.intensity_smooth * mf.frame_rate);
-  }
-  if (mf.silent) return mf;
+  const float top = *std::max_element(intensity.begin(), intensity.end());
+  for (float& v : intensity) v = std::max(v, top - static_cast<float>(p.intensity_range_db));
+  gaussian_smooth(intensity, p.intensity_smooth * c.mf.frame_rate);
+}
 
-  // Novelty: D(t) minus its local mean, half-wave rectified, unit standard deviation.
+// Novelty: D(t) minus its local mean, half-wave rectified, unit standard deviation.
+std::vector<float> beat_novelty(const std::vector<float>& band_novelty, double frame_rate, const MusicParams& p) {
+  const int64_t T = static_cast<int64_t>(band_novelty.size());
   std::vector<float> nov = band_novelty;
-  gaussian_smooth(nov, 0.01 * mf.frame_rate);
-  {
-    std::vector<float> local = nov;
-    moving_average(local, static_cast<int>(0.25 * mf.frame_rate));
-    for (int64_t t = 0; t < T; ++t) nov[t] = std::max(0.0f, nov[t] - local[t]);
-    double m = 0, s2 = 0;
-    for (float v : nov) m += v;
-    m /= std::max<int64_t>(1, T);
-    for (float v : nov) s2 += (v - m) * (v - m);
-    const double sd = std::sqrt(s2 / std::max<int64_t>(1, T));
-    if (sd > 0)
-      for (float& v : nov) v = static_cast<float>(v / sd);
-  }
+  gaussian_smooth(nov, 0.01 * frame_rate);
+  std::vector<float> local = nov;
+  moving_average(local, static_cast<int>(p.novelty_mean_window * frame_rate));
+  for (int64_t t = 0; t < T; ++t) nov[t] = std::max(0.0f, nov[t] - local[t]);
+  double m = 0, s2 = 0;
+  for (float v : nov) m += v;
+  m /= std::max<int64_t>(1, T);
+  for (float v : nov) s2 += (v - m) * (v - m);
+  const double sd = std::sqrt(s2 / std::max<int64_t>(1, T));
+  if (sd > 0)
+    for (float& v : nov) v = static_cast<float>(v / sd);
+  return nov;
+}
 
-  // Beat interval from the autocorrelation of the novelty (Sec. III-A, Assumption 2).
-  const double lo = 60.0 / p.tempo_max * mf.frame_rate, hi = 60.0 / p.tempo_min * mf.frame_rate;
-  const double prior = 60.0 / p.tempo_prior * mf.frame_rate;
-  const int max_lag = static_cast<int>(std::min<double>(3 * hi + 2, T - 1));
-  auto r = autocorrelation(nov, 0, T, max_lag);
-  const double period = pick_period(r, lo, hi, prior, p.tempo_prior_width);
-  mf.tempo_bpm = 60.0 * mf.frame_rate / period;
-
-  // Local period over sliding windows, searched near the global one (tempo drift and changes).
+// Local period over sliding windows, searched near the global one (tempo drift and changes).
+std::vector<double> local_periods(const std::vector<float>& nov, double period, double frame_rate, const MusicParams& p) {
+  const int64_t T = static_cast<int64_t>(nov.size());
   std::vector<double> local_period(T, period);
-  {
-    const int win = static_cast<int>(p.tempo_window * mf.frame_rate);
-    const int step = static_cast<int>(mf.frame_rate);
-    if (win < T) {
-      std::vector<std::pair<double, double>> knots;  // (centre frame, period)
-      for (int64_t s = 0; s + win <= T; s += step) {
-        auto lr = autocorrelation(nov, s, s + win, static_cast<int>(std::min<double>(3 * period * 1.3 + 2, win - 1)));
-        knots.push_back({s + win / 2.0, pick_period(lr, period * 0.8, period * 1.25, period, 0.1)});
-      }
-      // Median of three against single-window outliers.
-      std::vector<std::pair<double, double>> med = knots;
-      for (size_t i = 1; i + 1 < knots.size(); ++i) {
-        double a[3] = {knots[i - 1].second, knots[i].second, knots[i + 1].second};
-        std::sort(a, a + 3);
-        med[i].second = a[1];
-      }
-      for (int64_t t = 0; t < T; ++t) {
-        if (med.empty()) break;
-        if (t <= med.front().first) local_period[t] = med.front().second;
-        else if (t >= med.back().first) local_period[t] = med.back().second;
-        else {
-          size_t j = static_cast<size_t>((t - med.front().first) / step);
-          j = std::min(j, med.size() - 2);
-          while (j + 1 < med.size() && med[j + 1].first < t) ++j;
-          const double w = (t - med[j].first) / (med[j + 1].first - med[j].first);
-          local_period[t] = med[j].second * (1 - w) + med[j + 1].second * w;
-        }
-      }
+  const int win = static_cast<int>(p.tempo_window * frame_rate);
+  const int step = static_cast<int>(frame_rate);
+  if (win >= T) return local_period;
+  std::vector<std::pair<double, double>> knots;  // (centre frame, period)
+  for (int64_t s = 0; s + win <= T; s += step) {
+    auto lr = autocorrelation(nov, s, s + win,
+                              static_cast<int>(std::min<double>(3 * period * p.local_tempo_lag_span + 2, win - 1)));
+    knots.push_back({s + win / 2.0, pick_period(lr, period * p.local_tempo_min, period * p.local_tempo_max, period, 0.1)});
+  }
+  // Median of three against single-window outliers.
+  std::vector<std::pair<double, double>> med = knots;
+  for (size_t i = 1; i + 1 < knots.size(); ++i) {
+    double a[3] = {knots[i - 1].second, knots[i].second, knots[i + 1].second};
+    std::sort(a, a + 3);
+    med[i].second = a[1];
+  }
+  for (int64_t t = 0; t < T; ++t) {
+    if (med.empty()) break;
+    if (t <= med.front().first) local_period[t] = med.front().second;
+    else if (t >= med.back().first) local_period[t] = med.back().second;
+    else {
+      size_t j = static_cast<size_t>((t - med.front().first) / step);
+      j = std::min(j, med.size() - 2);
+      while (j + 1 < med.size() && med[j + 1].first < t) ++j;
+      const double w = (t - med[j].first) / (med[j + 1].first - med[j].first);
+      local_period[t] = med[j].second * (1 - w) + med[j + 1].second * w;
     }
   }
+  return local_period;
+}
 
-  // Beat phase and refinement: each beat sits at a local maximum of the novelty near where the
-  // previous beat and the local period predict it, chosen jointly over the song by dynamic
-  // programming (the pulse-train cross-correlation of the paper, made to follow tempo drift).
-  std::vector<double> score(T), best(T);
+// Beat interval from the autocorrelation of the novelty (Sec. III-A, Assumption 2), then the
+// local period around it.
+void tempo_stage(MusicContext& c) {
+  const MusicParams& p = c.p;
+  const double fr = c.mf.frame_rate;
+  c.nov = beat_novelty(c.band_novelty, fr, p);
+  const double lo = 60.0 / p.tempo_max * fr, hi = 60.0 / p.tempo_min * fr;
+  const double prior = 60.0 / p.tempo_prior * fr;
+  const int max_lag = static_cast<int>(std::min<double>(3 * hi + 2, c.T - 1));
+  auto r = autocorrelation(c.nov, 0, c.T, max_lag);
+  c.period = pick_period(r, lo, hi, prior, p.tempo_prior_width);
+  c.mf.tempo_bpm = 60.0 * fr / c.period;
+  c.local_period = local_periods(c.nov, c.period, fr, p);
+}
+
+// Beat phase and refinement: each beat sits at a local maximum of the novelty near where the
+// previous beat and the local period predict it, chosen jointly over the song by dynamic
+// programming (the pulse-train cross-correlation of the paper, made to follow tempo drift).
+std::vector<int64_t> track_beat_frames(const std::vector<float>& nov, const std::vector<double>& local_period,
+                                       double tightness) {
+  const int64_t T = static_cast<int64_t>(nov.size());
+  std::vector<double> score(T);
   std::vector<int64_t> back(T, -1);
   for (int64_t t = 0; t < T; ++t) {
     const double P = local_period[t];
@@ -243,7 +298,7 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
     int64_t bi = -1;
     for (int64_t u = std::max<int64_t>(0, from); u <= to; ++u) {
       const double lr = std::log((t - u) / P);
-      const double v = score[u] - p.tightness * lr * lr;
+      const double v = score[u] - tightness * lr * lr;
       if (bi < 0 || v > bv) {
         bv = v;
         bi = u;
@@ -254,57 +309,67 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   }
   // The last beat: the best-scoring local maximum within the last period.
   int64_t end = -1;
-  {
-    const int64_t from = std::max<int64_t>(1, T - 1 - static_cast<int64_t>(std::round(local_period[T - 1])));
-    for (int64_t t = from; t < T - 1; ++t)
-      if (score[t] >= score[t - 1] && score[t] >= score[t + 1] && (end < 0 || score[t] > score[end])) end = t;
-    if (end < 0) end = T - 1;
-  }
+  const int64_t from = std::max<int64_t>(1, T - 1 - static_cast<int64_t>(std::round(local_period[T - 1])));
+  for (int64_t t = from; t < T - 1; ++t)
+    if (score[t] >= score[t - 1] && score[t] >= score[t + 1] && (end < 0 || score[t] > score[end])) end = t;
+  if (end < 0) end = T - 1;
   std::vector<int64_t> beat_frames;
   for (int64_t t = end; t >= 0; t = back[t]) beat_frames.push_back(t);
   std::reverse(beat_frames.begin(), beat_frames.end());
-  // Trim beats in leading and trailing silence: beats whose novelty neighbourhood is far below
-  // the typical beat's.
-  if (!beat_frames.empty()) {
-    auto strength = [&](int64_t f) {
-      float m = 0;
-      for (int64_t u = std::max<int64_t>(0, f - 3); u <= std::min<int64_t>(T - 1, f + 3); ++u) m = std::max(m, nov[u]);
-      return m;
-    };
-    std::vector<float> s;
-    for (auto f : beat_frames) s.push_back(strength(f));
-    std::vector<float> sorted = s;
-    std::sort(sorted.begin(), sorted.end());
-    const float thr = 0.1f * sorted[sorted.size() / 2];
-    size_t a = 0, b = beat_frames.size();
-    while (a < b && s[a] < thr) ++a;
-    while (b > a && s[b - 1] < thr) --b;
-    beat_frames = std::vector<int64_t>(beat_frames.begin() + a, beat_frames.begin() + b);
-  }
-  std::vector<double> novd(nov.begin(), nov.end());
-  for (auto f : beat_frames) {
-    const double ft = parabolic_peak(novd, static_cast<int>(f));
-    const double t = onset_frame_time(ft, p);
-    if (t >= 0 && t <= mf.duration) mf.beats.push_back(t);
-  }
-  if (mf.beats.size() < 2) {
-    mf.warnings.push_back(name + ": no steady beat found");
-    return mf;
-  }
+  return beat_frames;
+}
 
-  // Chord change at each beat (Eq. 5-6): histogram of spectral peaks below chord-max-hz over each
-  // inter-beat strip, its peaks P_peak, and the summed positive change P_diff.
-  const int chord_hi = std::min(F - 2, int(std::floor(p.chord_max_hz / bin_hz)));
+// Beats in leading and trailing silence: those whose novelty neighbourhood is far below the
+// typical beat's.
+void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<float>& nov) {
+  if (beat_frames.empty()) return;
+  const int64_t T = static_cast<int64_t>(nov.size());
+  auto strength = [&](int64_t f) {
+    float m = 0;
+    for (int64_t u = std::max<int64_t>(0, f - 3); u <= std::min<int64_t>(T - 1, f + 3); ++u) m = std::max(m, nov[u]);
+    return m;
+  };
+  std::vector<float> s;
+  for (auto f : beat_frames) s.push_back(strength(f));
+  std::vector<float> sorted = s;
+  std::sort(sorted.begin(), sorted.end());
+  const float thr = 0.1f * sorted[sorted.size() / 2];
+  size_t a = 0, b = beat_frames.size();
+  while (a < b && s[a] < thr) ++a;
+  while (b > a && s[b - 1] < thr) --b;
+  beat_frames = std::vector<int64_t>(beat_frames.begin() + a, beat_frames.begin() + b);
+}
+
+void beats_stage(MusicContext& c) {
+  c.beat_frames = track_beat_frames(c.nov, c.local_period, c.p.tightness);
+  trim_silent_beats(c.beat_frames, c.nov);
+  std::vector<double> novd(c.nov.begin(), c.nov.end());
+  for (auto f : c.beat_frames) {
+    const double ft = parabolic_peak(novd, static_cast<int>(f));
+    const double t = onset_frame_time(ft, c.p);
+    if (t >= 0 && t <= c.mf.duration) c.mf.beats.push_back(t);
+  }
+  if (c.mf.beats.size() < 2) c.mf.warnings.push_back(c.name + ": no steady beat found");
+}
+
+// Chord change at each beat (Eq. 5-6): histogram of spectral peaks below chord-max-hz over each
+// inter-beat strip, its peaks P_peak, and the summed positive change P_diff.
+std::vector<double> chord_changes(const MusicContext& c) {
+  const MusicParams& p = c.p;
+  const std::vector<double>& beats = c.mf.beats;
+  const int64_t T = c.T;
+  const int F = c.F;
+  const int chord_hi = std::min(F - 2, int(std::floor(p.chord_max_hz / c.bin_hz)));
   auto frame_of = [&](double time) {
     return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
   };
-  std::vector<std::vector<double>> ppeak(mf.beats.size(), std::vector<double>(chord_hi + 1, 0.0));
-  for (size_t b = 0; b < mf.beats.size(); ++b) {
-    const int64_t f0 = frame_of(mf.beats[b]);
-    const int64_t f1 = b + 1 < mf.beats.size() ? frame_of(mf.beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(mf.beats[b - 1])));
+  std::vector<std::vector<double>> ppeak(beats.size(), std::vector<double>(chord_hi + 1, 0.0));
+  for (size_t b = 0; b < beats.size(); ++b) {
+    const int64_t f0 = frame_of(beats[b]);
+    const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
     std::vector<double> hist(chord_hi + 2, 0.0);
     for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t) {
-      const float* row = power.data() + t * F;
+      const float* row = c.power.data() + t * F;
       for (int k = 1; k <= chord_hi; ++k)
         if (row[k] > row[k - 1] && row[k] >= row[k + 1]) hist[k] += row[k];
     }
@@ -313,54 +378,71 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
     for (int k = 1; k <= chord_hi; ++k)
       if (hist[k] >= hist[k - 1] && hist[k] >= hist[k + 1]) ppeak[b][k] = hist[k] / total;
   }
-  mf.chord_change.assign(mf.beats.size(), 0.0);
-  for (size_t b = 1; b < mf.beats.size(); ++b) {
+  std::vector<double> change(beats.size(), 0.0);
+  for (size_t b = 1; b < beats.size(); ++b) {
     double s = 0;
     for (int k = 0; k <= chord_hi; ++k) s += std::max(0.0, ppeak[b][k] - ppeak[b - 1][k]);
-    mf.chord_change[b] = s;
+    change[b] = s;
   }
-  if (mf.beats.size() > 1) mf.chord_change[0] = mf.chord_change[1];
+  if (beats.size() > 1) change[0] = change[1];
+  return change;
+}
 
-  // Bar structure (Assumption 3): the meter and phase whose beats carry the most chord change.
-  {
-    const size_t n = mf.beats.size();
-    double mean = 0, var = 0;
-    for (double v : mf.chord_change) mean += v;
-    mean /= n;
-    for (double v : mf.chord_change) var += (v - mean) * (v - mean);
-    const double sd = std::sqrt(var / n) + 1e-12;
-    double best_score = -1e300;
-    int best_m = 4, best_phase = 0;
-    for (int m : {4, 3}) {
-      for (int ph = 0; ph < m; ++ph) {
-        double a = 0, c = 0;
-        int na = 0, nc = 0;
-        for (size_t i = 1; i < n; ++i) {
-          if (static_cast<int>(i % m) == ph) a += mf.chord_change[i], ++na;
-          else c += mf.chord_change[i], ++nc;
-        }
-        if (!na || !nc) continue;
-        // Standardised contrast, scaled by sqrt(bars) so the two meters compare fairly.
-        const double sc = (a / na - c / nc) / sd * std::sqrt(double(na));
-        if (sc > best_score + 1e-9) {
-          best_score = sc;
-          best_m = m;
-          best_phase = ph;
-        }
+// Bar structure (Assumption 3): the meter and phase whose beats carry the most chord change.
+void bars_stage(MusicContext& c) {
+  MusicFeatures& mf = c.mf;
+  mf.chord_change = chord_changes(c);
+  const size_t n = mf.beats.size();
+  double mean = 0, var = 0;
+  for (double v : mf.chord_change) mean += v;
+  mean /= n;
+  for (double v : mf.chord_change) var += (v - mean) * (v - mean);
+  const double sd = std::sqrt(var / n) + 1e-12;
+  double best_score = -1e300;
+  int best_m = 4, best_phase = 0;
+  for (int m : {4, 3}) {
+    for (int ph = 0; ph < m; ++ph) {
+      double a = 0, o = 0;
+      int na = 0, no = 0;
+      for (size_t i = 1; i < n; ++i) {
+        if (static_cast<int>(i % m) == ph) a += mf.chord_change[i], ++na;
+        else o += mf.chord_change[i], ++no;
+      }
+      if (!na || !no) continue;
+      // Standardised contrast, scaled by sqrt(bars) so the two meters compare fairly.
+      const double sc = (a / na - o / no) / sd * std::sqrt(double(na));
+      if (sc > best_score + 1e-9) {
+        best_score = sc;
+        best_m = m;
+        best_phase = ph;
       }
     }
-    mf.meter = best_m;
-    mf.beat_in_bar.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      mf.beat_in_bar[i] = static_cast<int>(((static_cast<int>(i) - best_phase) % best_m + best_m) % best_m) + 1;
-      if (mf.beat_in_bar[i] == 1) mf.downbeats.push_back(mf.beats[i]);
-    }
-    mf.asc_beat.resize(n);
-    const double m = mean > 0 ? mean : 1;
-    for (size_t i = 0; i < n; ++i)
-      mf.asc_beat[i] = std::min(4.0, p.beat_floor + (1 - p.beat_floor) * mf.chord_change[i] / m);
   }
-  return mf;
+  mf.meter = best_m;
+  mf.beat_in_bar.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    mf.beat_in_bar[i] = static_cast<int>(((static_cast<int>(i) - best_phase) % best_m + best_m) % best_m) + 1;
+    if (mf.beat_in_bar[i] == 1) mf.downbeats.push_back(mf.beats[i]);
+  }
+  mf.asc_beat.resize(n);
+  const double m = mean > 0 ? mean : 1;
+  const double floor = c.p.beat_floor;
+  for (size_t i = 0; i < n; ++i) mf.asc_beat[i] = std::min(4.0, floor + (1 - floor) * mf.chord_change[i] / m);
+}
+
+}  // namespace
+
+MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
+                            const std::string& name) {
+  MusicContext c = initialize_context(input, p, backend, name);
+  spectral_stage(c);
+  intensity_stage(c);
+  if (c.mf.silent) return std::move(c.mf);
+  tempo_stage(c);
+  beats_stage(c);
+  if (c.mf.beats.size() < 2) return std::move(c.mf);
+  bars_stage(c);
+  return std::move(c.mf);
 }
 
 MusicFeatures analyze_music_file(const std::string& path, const MusicParams& params, compute::Backend& backend) {

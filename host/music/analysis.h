@@ -21,11 +21,17 @@ struct MusicParams {
   double tempo_prior = 120;     // BPM: centre of the log-normal tempo prior (octave errors)
   double tempo_prior_width = 1.0;  // octaves
   double tempo_window = 8;      // s: window of the local tempo estimate (tempo changes)
+  double local_tempo_min = 0.8;   // the local period is searched in [min, max] x the global one
+  double local_tempo_max = 1.25;
+  double local_tempo_lag_span = 1.3;  // autocorrelation lags of a local window: up to 3 x span x period
   double tightness = 100;       // how strongly beat intervals stay near the local period
   double chord_max_hz = 500;    // Eq. 5-6 band upper edge
   double melody_min_hz = 250;   // Eq. 7 band
   double melody_max_hz = 1000;
   double intensity_smooth = 0.5;  // s
+  double intensity_range_db = 80; // dB: ASC_intensity is floored this far below its maximum
+  double lowest_band_hz = 60;     // Hz: upper edge of the lowest octave band of the novelty
+  double novelty_mean_window = 0.25;  // s: half-width of the local mean removed from the novelty
   double beat_floor = 0.5;      // ASC_beat at a beat without chord change (mean over beats is 1)
   double min_duration = 2;      // s: shorter songs are refused
   void describe(ParamTable& t);
