@@ -1,7 +1,6 @@
 #include "host/synth/synthesis.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <glm/gtc/quaternion.hpp>
 #include <map>
@@ -9,6 +8,7 @@
 #include <random>
 
 #include "compute/error.h"
+#include "host/util/stopwatch.h"
 
 namespace dg {
 
@@ -66,288 +66,376 @@ void transition_features(const MotionGraph& g, const Transition& t, std::vector<
   }
 }
 
-Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const SynthParams& p, compute::Backend& backend) {
-  auto t_start = std::chrono::steady_clock::now();
-  Choreography ch;
-  ch.fps = g.motion_params.fps;
-  const double fps = ch.fps;
-  const int64_t total = std::max<int64_t>(1, std::llround(music.duration * fps));
-  const int W = std::max(1, static_cast<int>(std::lround(p.window * fps)));
-  if (music.duration < p.window)
-    ch.warnings.push_back("the song (" + format_number(music.duration) + " s) is shorter than the window (" +
-                          format_number(p.window) + " s): one window covers it");
-  ch.asc_beat = music.beat_on_grid(fps, total);
-  ch.asc_intensity = music.intensity_on_grid(fps, total);
-  if (music.beats.empty())
-    ch.warnings.push_back("the music has no beats: the dance follows intensity alone");
-  const bool no_beats = music.beats.empty();
+namespace {
 
-  // Feature timeline: every library frame, then (per step) the transitions the paths use.
-  const int64_t N = g.library.frames();
-  std::vector<float> stop(N), inten(N);
-  for (size_t c = 0; c < g.library.clips.size(); ++c)
-    for (size_t f = 0; f < g.library.clips[c].size(); ++f) {
-      stop[g.library.offset[c] + f] = static_cast<float>(g.library.clips[c].mc_stop[f]);
-      inten[g.library.offset[c] + f] = static_cast<float>(g.library.clips[c].mc_intensity[f]);
-    }
-  // Normalise intensities (z-scores) so that Eq. 12 is a correlation whatever the units.
-  double inten_mean = 0, inten_sd = 1;
-  {
+// The feature timeline the path scorer reads: MC_stop and MC_intensity (z-scored over the
+// component) of every library frame, then, per step, the transitions that step's paths use.
+// Transition features are computed once and cached raw.
+class FeatureTimeline {
+ public:
+  explicit FeatureTimeline(const MotionGraph& g) : g_(g), library_frames_(g.library.frames()) {
+    stop.resize(library_frames_);
+    intensity.resize(library_frames_);
+    const MotionLibrary& lib = g.library;
+    for (size_t c = 0; c < lib.clips.size(); ++c)
+      for (size_t f = 0; f < lib.clips[c].size(); ++f) {
+        stop[lib.offset[c] + f] = static_cast<float>(lib.clips[c].mc_stop[f]);
+        intensity[lib.offset[c] + f] = static_cast<float>(lib.clips[c].mc_intensity[f]);
+      }
+    // Normalise intensities (z-scores) so that Eq. 12 is a correlation whatever the units.
     std::vector<float> comp;
-    for (int64_t f = 0; f < N; ++f)
-      if (g.in_component[f]) comp.push_back(inten[f]);
-    inten_mean = mean_of(comp);
-    inten_sd = std::max(1e-9, sd_of(comp, inten_mean));
-    for (auto& v : inten) v = static_cast<float>((v - inten_mean) / inten_sd);
-    ch.asc_intensity_z = ch.asc_intensity;
-    const double mm = mean_of(ch.asc_intensity), ss = std::max(1e-9, sd_of(ch.asc_intensity, mm));
-    for (auto& v : ch.asc_intensity_z) v = static_cast<float>((v - mm) / ss);
+    for (int64_t f = 0; f < library_frames_; ++f)
+      if (g.in_component[f]) comp.push_back(intensity[f]);
+    mean_ = mean_of(comp);
+    sd_ = std::max(1e-9, sd_of(comp, mean_));
+    for (auto& v : intensity) v = static_cast<float>((v - mean_) / sd_);
   }
+  // Back to the library frames alone, for the next step's transitions.
+  void begin_step() {
+    stop.resize(library_frames_);
+    intensity.resize(library_frames_);
+    step_offset_.clear();
+  }
+  // The timeline offset of transition t's steps, appending them on first use in this step.
+  int32_t transition_offset(int32_t t) {
+    if (auto found = step_offset_.find(t); found != step_offset_.end()) return found->second;
+    const auto& cached = transition(t);
+    const int32_t off = static_cast<int32_t>(stop.size());
+    stop.insert(stop.end(), cached.first.begin(), cached.first.end());
+    for (float v : cached.second) intensity.push_back(static_cast<float>(v));
+    step_offset_[t] = off;
+    return off;
+  }
+  // Appended transition intensities are raw; normalise them like the clip frames.
+  void finish_step() {
+    for (size_t i = library_frames_; i < intensity.size(); ++i)
+      intensity[i] = static_cast<float>((intensity[i] - mean_) / sd_);
+  }
+  // (MC_stop, raw MC_intensity) at steps 1..T-1 of transition t.
+  const std::pair<std::vector<float>, std::vector<float>>& transition(int32_t t) {
+    auto& cached = cache_[t];
+    if (cached.first.empty()) transition_features(g_, g_.transitions[t], cached.first, cached.second);
+    return cached;
+  }
+  double z(double raw) const { return (raw - mean_) / sd_; }
 
-  std::mt19937_64 rng(static_cast<uint64_t>(p.seed) * 0x9E3779B97F4A7C15ull + 1);
-  // Start frame.
+  std::vector<float> stop, intensity;
+
+ private:
+  const MotionGraph& g_;
+  int64_t library_frames_;
+  double mean_ = 0, sd_ = 1;
+  std::map<int32_t, std::pair<std::vector<float>, std::vector<float>>> cache_;
+  std::map<int32_t, int32_t> step_offset_;
+};
+
+using Path = std::vector<PathItem>;
+
+struct SynthContext {
+  const MotionGraph& g;
+  const MusicFeatures& music;
+  const SynthParams& p;
+  compute::Backend& backend;
+  Choreography ch;
+  FeatureTimeline timeline;
+  std::mt19937_64 rng;
+  int64_t total = 0;   // output frames
+  int window = 0;      // W, frames
+  int min_seg = 0;     // frames
+  int64_t cur = 0;     // last committed clip frame
+  int since = 1 << 20; // clip frames committed since the last transition
+};
+
+// The output grid, the music features on it, the warnings, and the start frame.
+void initialize_context(SynthContext& c) {
+  Choreography& ch = c.ch;
+  const SynthParams& p = c.p;
+  ch.fps = c.g.motion_params.fps;
+  const double fps = ch.fps;
+  c.total = std::max<int64_t>(1, std::llround(c.music.duration * fps));
+  c.window = std::max(1, static_cast<int>(std::lround(p.window * fps)));
+  c.min_seg = static_cast<int>(std::lround(p.min_segment * fps));
+  if (c.music.duration < p.window)
+    ch.warnings.push_back("the song (" + format_number(c.music.duration) + " s) is shorter than the window (" +
+                          format_number(p.window) + " s): one window covers it");
+  ch.asc_beat = c.music.beat_on_grid(fps, c.total);
+  ch.asc_intensity = c.music.intensity_on_grid(fps, c.total);
+  if (c.music.beats.empty()) ch.warnings.push_back("the music has no beats: the dance follows intensity alone");
+  ch.asc_intensity_z = ch.asc_intensity;
+  const double mm = mean_of(ch.asc_intensity), ss = std::max(1e-9, sd_of(ch.asc_intensity, mm));
+  for (auto& v : ch.asc_intensity_z) v = static_cast<float>((v - mm) / ss);
+
+  const int64_t N = c.g.library.frames();
   std::vector<int64_t> comp_frames;
   for (int64_t f = 0; f < N; ++f)
-    if (g.in_component[f]) comp_frames.push_back(f);
-  if (static_cast<int64_t>(comp_frames.size()) < total)
-    ch.warnings.push_back("the motion graph (" + format_number(comp_frames.size() / fps) + " s of motion) is shorter than the song (" +
-                          format_number(music.duration) + " s): the dance loops through it");
-  int64_t cur;
+    if (c.g.in_component[f]) comp_frames.push_back(f);
+  if (static_cast<int64_t>(comp_frames.size()) < c.total)
+    ch.warnings.push_back("the motion graph (" + format_number(comp_frames.size() / fps) +
+                          " s of motion) is shorter than the song (" + format_number(c.music.duration) +
+                          " s): the dance loops through it");
   if (p.start >= 0) {
-    if (p.start >= N || !g.in_component[p.start])
+    if (p.start >= N || !c.g.in_component[p.start])
       throw usage_error("--start " + std::to_string(p.start) + " is not a frame of the motion graph's component (0.." +
                         std::to_string(N - 1) + ")");
-    cur = p.start;
+    c.cur = p.start;
   } else {
-    cur = comp_frames[std::uniform_int_distribution<size_t>(0, comp_frames.size() - 1)(rng)];
+    c.cur = comp_frames[std::uniform_int_distribution<size_t>(0, comp_frames.size() - 1)(c.rng)];
   }
-  ch.items.push_back({cur, -1, 0});
-  int since = 1 << 20;
-  const int min_seg = static_cast<int>(std::lround(p.min_segment * fps));
-  std::map<int32_t, std::pair<std::vector<float>, std::vector<float>>> tr_cache;
+  ch.items.push_back({c.cur, -1, 0});
+}
 
-  while (static_cast<int64_t>(ch.items.size()) < total) {
-    const int64_t pos = static_cast<int64_t>(ch.items.size());  // next output frame
-    const int Weff = static_cast<int>(std::min<int64_t>(W, total - pos));
-    // Enumerate paths level by level (by number of transitions).
-    std::vector<Partial> frontier(1);
-    frontier[0].last = cur;
-    frontier[0].since = since;
-    std::vector<std::vector<PathItem>> complete;
-    bool truncated = false;
-    size_t budget = static_cast<size_t>(p.max_paths);
-    for (int level = 0; level <= p.max_transitions && !frontier.empty(); ++level) {
-      std::vector<Partial> next;
-      std::vector<std::vector<PathItem>> done_here;
-      for (const Partial& P : frontier) {
-        // Walk along the clip from P.last; at each frame u, optionally leave by a transition.
-        int64_t u = P.last;
-        int played = 0;  // clip frames after P.last
-        while (true) {
-          const int len_here = P.length + played;
-          // Leaving early is allowed where the clip ends (a dead end) and nothing else leads on.
-          const bool dead_end = g.next_in_clip(u) < 0;
-          if (level < p.max_transitions && (P.since + played >= min_seg || dead_end) && len_here < Weff) {
-            auto [tb, te] = g.out(u);
-            for (const Transition* t = tb; t != te; ++t) {
-              Partial Q;
-              Q.items = P.items;
-              if (played > 0) Q.items.push_back({P.last + 1, played, false});
-              const int32_t ti = static_cast<int32_t>(t - g.transitions.data());
-              Q.items.push_back({ti, t->duration - 1, true});
-              Q.items.push_back({t->to, 1, false});
-              Q.length = len_here + t->duration;
-              Q.last = t->to;
-              Q.transitions = P.transitions + 1;
-              Q.since = 1;
-              if (Q.length >= Weff) done_here.push_back(std::move(Q.items));
-              else next.push_back(std::move(Q));
-            }
-          }
-          if (len_here >= Weff) {
-            std::vector<PathItem> items = P.items;
-            if (played > 0) items.push_back({P.last + 1, played, false});
-            done_here.push_back(std::move(items));
-            break;
-          }
-          const int64_t nx = g.next_in_clip(u);
-          if (nx < 0) break;  // dead end: only transitions lead on
-          u = nx;
-          ++played;
-        }
-      }
-      // The bound: sample (deterministically from the seed) when a level overflows it.
-      const size_t produced = done_here.size() + next.size();
-      if (produced > budget) {
-        truncated = true;
-        std::vector<size_t> idx(produced);
-        std::iota(idx.begin(), idx.end(), 0);
-        std::shuffle(idx.begin(), idx.end(), rng);
-        idx.resize(budget);
-        std::sort(idx.begin(), idx.end());
-        std::vector<std::vector<PathItem>> d2;
-        std::vector<Partial> n2;
-        for (size_t i : idx) {
-          if (i < done_here.size()) d2.push_back(std::move(done_here[i]));
-          else n2.push_back(std::move(next[i - done_here.size()]));
-        }
-        done_here.swap(d2);
-        next.swap(n2);
-      }
-      budget -= std::min(budget, done_here.size());
-      for (auto& d : done_here) complete.push_back(std::move(d));
-      frontier.swap(next);
-      if (budget == 0) {
-        truncated = truncated || !frontier.empty();
-        break;
-      }
-    }
-    if (complete.empty()) {
-      // No path fills the window within the bounds: walk greedily (continue, else the first
-      // transition); the component guarantees a way on.
-      ch.warnings.push_back("step at " + format_number(pos / fps) + " s: no path within the bounds; walked on greedily");
-      std::vector<PathItem> items;
-      int64_t u = cur;
-      int len = 0;
-      while (len < Weff) {
-        const int64_t nx = g.next_in_clip(u);
-        if (nx >= 0) {
-          items.push_back({nx, 1, false});
-          u = nx;
-          ++len;
-        } else {
-          auto [tb, te] = g.out(u);
-          if (tb == te) throw input_error("the motion graph has a dead end at frame " + std::to_string(u));
-          items.push_back({static_cast<int64_t>(tb - g.transitions.data()), tb->duration - 1, true});
-          items.push_back({tb->to, 1, false});
-          u = tb->to;
-          len += tb->duration;
-        }
-      }
-      complete.push_back(items);
-    }
+struct Enumeration {
+  std::vector<Path> paths;
+  bool truncated = false;  // the bound cut paths
+};
 
-    // Score all paths in one batch on the backend (Eq. 11 and the Eq. 12 sum).
-    const int paths = static_cast<int>(complete.size());
-    int max_seg = 1;
-    for (auto& c : complete) max_seg = std::max<int>(max_seg, c.size());
-    // The timeline: the library's frames, then this step's transitions (appended anew each step).
-    stop.resize(N);
-    inten.resize(N);
-    std::vector<float>& tl_stop = stop;
-    std::vector<float>& tl_inten = inten;
-    std::map<int32_t, int32_t> tr_offset;
-    std::vector<int32_t> seg_off(static_cast<size_t>(paths) * max_seg, 0), seg_len(seg_off.size(), 0);
-    for (int pi = 0; pi < paths; ++pi) {
-      for (size_t j = 0; j < complete[pi].size(); ++j) {
-        const PathItem& it = complete[pi][j];
-        int32_t off;
-        if (it.transition) {
-          auto found = tr_offset.find(static_cast<int32_t>(it.start));
-          if (found == tr_offset.end()) {
-            auto& cache = tr_cache[static_cast<int32_t>(it.start)];
-            if (cache.first.empty()) {
-              transition_features(g, g.transitions[it.start], cache.first, cache.second);
-            }
-            off = static_cast<int32_t>(tl_stop.size());
-            tl_stop.insert(tl_stop.end(), cache.first.begin(), cache.first.end());
-            for (float v : cache.second) tl_inten.push_back(static_cast<float>(v));
-            tr_offset[static_cast<int32_t>(it.start)] = off;
-          } else {
-            off = found->second;
-          }
-        } else {
-          off = static_cast<int32_t>(it.start);
-        }
-        seg_off[static_cast<size_t>(pi) * max_seg + j] = off;
-        seg_len[static_cast<size_t>(pi) * max_seg + j] = it.len;
+// The paths that extend `P` at this level: walk along the clip from P.last and, at each frame,
+// optionally leave by a transition. Complete paths go to `done`, shorter ones to `next`.
+void extend_partial(const SynthContext& c, const Partial& P, int level, int Weff, std::vector<Path>& done,
+                    std::vector<Partial>& next) {
+  const MotionGraph& g = c.g;
+  int64_t u = P.last;
+  int played = 0;  // clip frames after P.last
+  while (true) {
+    const int len_here = P.length + played;
+    // Leaving early is allowed where the clip ends (a dead end) and nothing else leads on.
+    const bool dead_end = g.next_in_clip(u) < 0;
+    if (level < c.p.max_transitions && (P.since + played >= c.min_seg || dead_end) && len_here < Weff) {
+      auto [tb, te] = g.out(u);
+      for (const Transition* t = tb; t != te; ++t) {
+        Partial Q;
+        Q.items = P.items;
+        if (played > 0) Q.items.push_back({P.last + 1, played, false});
+        const int32_t ti = static_cast<int32_t>(t - g.transitions.data());
+        Q.items.push_back({ti, t->duration - 1, true});
+        Q.items.push_back({t->to, 1, false});
+        Q.length = len_here + t->duration;
+        Q.last = t->to;
+        Q.transitions = P.transitions + 1;
+        Q.since = 1;
+        if (Q.length >= Weff) done.push_back(std::move(Q.items));
+        else next.push_back(std::move(Q));
       }
     }
-    // Transition intensities are cached raw; normalise the appended ones like the clip frames.
-    for (size_t i = N; i < tl_inten.size(); ++i) tl_inten[i] = static_cast<float>((tl_inten[i] - inten_mean) / inten_sd);
-    std::vector<float> mbeat(Weff), minten(Weff);
-    for (int k = 0; k < Weff; ++k) {
-      mbeat[k] = ch.asc_beat[pos + k];
-      minten[k] = ch.asc_intensity_z[pos + k];
+    if (len_here >= Weff) {
+      Path items = P.items;
+      if (played > 0) items.push_back({P.last + 1, played, false});
+      done.push_back(std::move(items));
+      return;
     }
-    std::vector<float> beat_score(paths), inten_score(paths);
-    compute::PathScoreInput in{tl_stop, tl_inten, seg_off, seg_len, paths, max_seg, Weff, mbeat, minten};
-    compute::PathScoreOutput out{beat_score, inten_score};
-    backend.path_score(in, out);
-
-    // Choose: BP = top-k by beat score; then the best intensity correlation among them.
-    std::vector<int> order(paths);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return beat_score[a] > beat_score[b]; });
-    int chosen = order[0];
-    if (p.random_walk) {
-      chosen = std::uniform_int_distribution<int>(0, paths - 1)(rng);
-    } else if (no_beats) {
-      chosen = static_cast<int>(std::max_element(inten_score.begin(), inten_score.end()) - inten_score.begin());
-    } else if (!p.rhythm_only) {
-      const int k = std::min(p.top_k, paths);
-      chosen = order[0];
-      for (int i = 1; i < k; ++i)
-        if (inten_score[order[i]] > inten_score[chosen]) chosen = order[i];
-    }
-    SynthStep st;
-    st.out_frame = pos;
-    st.paths = paths;
-    st.truncated = truncated;
-    st.best_beat = beat_score[order[0]];
-    st.chosen_beat = beat_score[chosen];
-    st.chosen_intensity = inten_score[chosen];
-    ch.any_truncated |= truncated;
-
-    // Commit the first `advance` of the window (never stopping inside a transition).
-    const int commit = std::max(1, static_cast<int>(std::lround(p.advance * Weff)));
-    int committed = 0;
-    bool after_transition = false;  // a transition's destination frame is always committed with it
-    for (const PathItem& it : complete[chosen]) {
-      if (committed >= commit && !it.transition && !after_transition) break;
-      after_transition = it.transition;
-      if (it.transition) {
-        const Transition& t = g.transitions[it.start];
-        for (int k = 1; k < t.duration; ++k) ch.items.push_back({-1, static_cast<int32_t>(it.start), k});
-        committed += t.duration - 1;
-        since = 0;
-      } else {
-        const int take = std::min(it.len, std::max(1, commit - committed));
-        for (int k = 0; k < take; ++k) ch.items.push_back({it.start + k, -1, 0});
-        committed += take;
-        since += take;
-        cur = it.start + take - 1;
-        if (take < it.len) break;
-      }
-    }
-    st.committed = committed;
-    ch.steps.push_back(st);
+    const int64_t nx = g.next_in_clip(u);
+    if (nx < 0) return;  // dead end: only transitions lead on
+    u = nx;
+    ++played;
   }
-  ch.items.resize(total);
+}
 
-  // Motion features along the result.
+// The bound: keep `budget` of a level's paths, sampled deterministically from the seed.
+void sample_level(std::mt19937_64& rng, size_t budget, std::vector<Path>& done, std::vector<Partial>& next) {
+  const size_t produced = done.size() + next.size();
+  std::vector<size_t> idx(produced);
+  std::iota(idx.begin(), idx.end(), 0);
+  std::shuffle(idx.begin(), idx.end(), rng);
+  idx.resize(budget);
+  std::sort(idx.begin(), idx.end());
+  std::vector<Path> d2;
+  std::vector<Partial> n2;
+  for (size_t i : idx) {
+    if (i < done.size()) d2.push_back(std::move(done[i]));
+    else n2.push_back(std::move(next[i - done.size()]));
+  }
+  done.swap(d2);
+  next.swap(n2);
+}
+
+// Every path that fills the window from the current frame, level by level (by number of
+// transitions), within the max-paths bound.
+Enumeration enumerate_paths(SynthContext& c, int Weff) {
+  Enumeration e;
+  std::vector<Partial> frontier(1);
+  frontier[0].last = c.cur;
+  frontier[0].since = c.since;
+  size_t budget = static_cast<size_t>(c.p.max_paths);
+  for (int level = 0; level <= c.p.max_transitions && !frontier.empty(); ++level) {
+    std::vector<Partial> next;
+    std::vector<Path> done_here;
+    for (const Partial& P : frontier) extend_partial(c, P, level, Weff, done_here, next);
+    if (done_here.size() + next.size() > budget) {
+      e.truncated = true;
+      sample_level(c.rng, budget, done_here, next);
+    }
+    budget -= std::min(budget, done_here.size());
+    for (auto& d : done_here) e.paths.push_back(std::move(d));
+    frontier.swap(next);
+    if (budget == 0) {
+      e.truncated = e.truncated || !frontier.empty();
+      break;
+    }
+  }
+  return e;
+}
+
+// When no path fills the window within the bounds: continue along the clip, else take the
+// first transition; the component guarantees a way on.
+Path greedy_path(const MotionGraph& g, int64_t from, int Weff) {
+  Path items;
+  int64_t u = from;
+  int len = 0;
+  while (len < Weff) {
+    const int64_t nx = g.next_in_clip(u);
+    if (nx >= 0) {
+      items.push_back({nx, 1, false});
+      u = nx;
+      ++len;
+    } else {
+      auto [tb, te] = g.out(u);
+      if (tb == te) throw input_error("the motion graph has a dead end at frame " + std::to_string(u));
+      items.push_back({static_cast<int64_t>(tb - g.transitions.data()), tb->duration - 1, true});
+      items.push_back({tb->to, 1, false});
+      u = tb->to;
+      len += tb->duration;
+    }
+  }
+  return items;
+}
+
+struct PathScores {
+  std::vector<float> beat, intensity;
+};
+
+// Packs the paths as segments of the feature timeline and scores them in one batch on the
+// backend (Eq. 11 and the Eq. 12 sum).
+PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t pos, int Weff) {
+  const int n = static_cast<int>(paths.size());
+  int max_seg = 1;
+  for (auto& path : paths) max_seg = std::max<int>(max_seg, path.size());
+  FeatureTimeline& tl = c.timeline;
+  tl.begin_step();
+  std::vector<int32_t> seg_off(static_cast<size_t>(n) * max_seg, 0), seg_len(seg_off.size(), 0);
+  for (int pi = 0; pi < n; ++pi)
+    for (size_t j = 0; j < paths[pi].size(); ++j) {
+      const PathItem& it = paths[pi][j];
+      const size_t at = static_cast<size_t>(pi) * max_seg + j;
+      seg_off[at] = it.transition ? tl.transition_offset(static_cast<int32_t>(it.start)) : static_cast<int32_t>(it.start);
+      seg_len[at] = it.len;
+    }
+  tl.finish_step();
+  std::vector<float> mbeat(Weff), minten(Weff);
+  for (int k = 0; k < Weff; ++k) {
+    mbeat[k] = c.ch.asc_beat[pos + k];
+    minten[k] = c.ch.asc_intensity_z[pos + k];
+  }
+  PathScores s{std::vector<float>(n), std::vector<float>(n)};
+  compute::PathScoreInput in{tl.stop, tl.intensity, seg_off, seg_len, n, max_seg, Weff, mbeat, minten};
+  compute::PathScoreOutput out{s.beat, s.intensity};
+  c.backend.path_score(in, out);
+  return s;
+}
+
+// BP = the top-k paths by beat score; among them, the best intensity match. (Random walk: any
+// path; no beats: intensity alone; rhythm only: the best beat score.)
+int choose_path(SynthContext& c, const PathScores& s, SynthStep& st) {
+  const int n = static_cast<int>(s.beat.size());
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return s.beat[a] > s.beat[b]; });
+  int chosen = order[0];
+  if (c.p.random_walk) {
+    chosen = std::uniform_int_distribution<int>(0, n - 1)(c.rng);
+  } else if (c.music.beats.empty()) {
+    chosen = static_cast<int>(std::max_element(s.intensity.begin(), s.intensity.end()) - s.intensity.begin());
+  } else if (!c.p.rhythm_only) {
+    const int k = std::min(c.p.top_k, n);
+    for (int i = 1; i < k; ++i)
+      if (s.intensity[order[i]] > s.intensity[chosen]) chosen = order[i];
+  }
+  st.best_beat = s.beat[order[0]];
+  st.chosen_beat = s.beat[chosen];
+  st.chosen_intensity = s.intensity[chosen];
+  return chosen;
+}
+
+// Commits the first `advance` of the window (never stopping inside a transition); returns the
+// frames committed.
+int commit_path(SynthContext& c, const Path& path, int Weff) {
+  const int commit = std::max(1, static_cast<int>(std::lround(c.p.advance * Weff)));
+  int committed = 0;
+  bool after_transition = false;  // a transition's destination frame is always committed with it
+  for (const PathItem& it : path) {
+    if (committed >= commit && !it.transition && !after_transition) break;
+    after_transition = it.transition;
+    if (it.transition) {
+      const Transition& t = c.g.transitions[it.start];
+      for (int k = 1; k < t.duration; ++k) c.ch.items.push_back({-1, static_cast<int32_t>(it.start), k});
+      committed += t.duration - 1;
+      c.since = 0;
+    } else {
+      const int take = std::min(it.len, std::max(1, commit - committed));
+      for (int k = 0; k < take; ++k) c.ch.items.push_back({it.start + k, -1, 0});
+      committed += take;
+      c.since += take;
+      c.cur = it.start + take - 1;
+      if (take < it.len) break;
+    }
+  }
+  return committed;
+}
+
+// One step: enumerate, score, choose, commit.
+void synthesis_step(SynthContext& c) {
+  const int64_t pos = static_cast<int64_t>(c.ch.items.size());  // next output frame
+  const int Weff = static_cast<int>(std::min<int64_t>(c.window, c.total - pos));
+  Enumeration e = enumerate_paths(c, Weff);
+  if (e.paths.empty()) {
+    c.ch.warnings.push_back("step at " + format_number(pos / c.ch.fps) + " s: no path within the bounds; walked on greedily");
+    e.paths.push_back(greedy_path(c.g, c.cur, Weff));
+  }
+  const PathScores scores = score_paths(c, e.paths, pos, Weff);
+  SynthStep st;
+  st.out_frame = pos;
+  st.paths = static_cast<int>(e.paths.size());
+  st.truncated = e.truncated;
+  const int chosen = choose_path(c, scores, st);
+  c.ch.any_truncated |= e.truncated;
+  st.committed = commit_path(c, e.paths[chosen], Weff);
+  c.ch.steps.push_back(st);
+}
+
+// MC_stop and MC_intensity (raw and as scored) along the result.
+void features_along_result(SynthContext& c) {
+  Choreography& ch = c.ch;
+  const int64_t total = c.total;
   ch.mc_stop.resize(total);
   ch.mc_intensity.resize(total);
   ch.mc_intensity_z.resize(total);
   for (int64_t i = 0; i < total; ++i) {
     const PlayItem& it = ch.items[i];
     if (it.frame >= 0) {
-      ch.mc_stop[i] = stop[it.frame];
-      ch.mc_intensity_z[i] = inten[it.frame];
-      auto [c, f] = g.library.locate(it.frame);
-      ch.mc_intensity[i] = static_cast<float>(g.library.clips[c].mc_intensity[f]);
+      ch.mc_stop[i] = c.timeline.stop[it.frame];
+      ch.mc_intensity_z[i] = c.timeline.intensity[it.frame];
+      auto [clip, f] = c.g.library.locate(it.frame);
+      ch.mc_intensity[i] = static_cast<float>(c.g.library.clips[clip].mc_intensity[f]);
     } else {
-      auto& cache = tr_cache[it.transition];
-      if (cache.first.empty()) transition_features(g, g.transitions[it.transition], cache.first, cache.second);
-      ch.mc_stop[i] = cache.first[it.step - 1];
-      ch.mc_intensity[i] = cache.second[it.step - 1];
-      ch.mc_intensity_z[i] = ch.mc_intensity[i];  // replaced below
+      const auto& cached = c.timeline.transition(it.transition);
+      ch.mc_stop[i] = cached.first[it.step - 1];
+      ch.mc_intensity[i] = cached.second[it.step - 1];
+      ch.mc_intensity_z[i] = static_cast<float>(c.timeline.z(ch.mc_intensity[i]));
     }
   }
-  for (int64_t i = 0; i < total; ++i)
-    if (ch.items[i].frame < 0) ch.mc_intensity_z[i] = static_cast<float>((ch.mc_intensity[i] - inten_mean) / inten_sd);
-  ch.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  return ch;
+}
+
+}  // namespace
+
+Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const SynthParams& p, compute::Backend& backend) {
+  const Stopwatch watch;
+  SynthContext c{g, music, p, backend, {}, FeatureTimeline(g),
+                 std::mt19937_64(static_cast<uint64_t>(p.seed) * 0x9E3779B97F4A7C15ull + 1)};
+  initialize_context(c);
+  while (static_cast<int64_t>(c.ch.items.size()) < c.total) synthesis_step(c);
+  c.ch.items.resize(c.total);
+  features_along_result(c);
+  c.ch.seconds = watch.seconds();
+  return std::move(c.ch);
 }
 
 // ---- poses -------------------------------------------------------------------------------
@@ -460,7 +548,7 @@ std::vector<OutputFrame> pose_sequence(const MotionGraph& g, const Choreography&
       const double s = double(k) / T;
       const double w = s * s * (3 - 2 * s);
       OutputFrame& o = out[i];
-      const double yaw = hermite(ya, wa, ya + wrap(yb - ya), wb, s, T);
+      const double yaw = hermite(ya, wa, yb, wb, s, T);
       const glm::dquat q = glm::slerp(qa, qb, w);
       o.body.R = yaw_matrix(yaw) * glm::mat3_cast(q);
       for (int a = 0; a < 3; ++a) o.body.t[a] = hermite(pa[a], va[a], pb[a], vb[a], s, T);
