@@ -154,7 +154,7 @@ std::vector<dg::OutputFrame> demo_frames(dg::compute::Backend& cpu, std::vector<
 void bench_render() {
   using namespace dg;
   auto cpu = compute::make_cpu_backend();
-  auto frames = demo_frames(*cpu, nullptr);
+  const auto frames = joint_positions(demo_frames(*cpu, nullptr));
   RenderOptions ro;
   Rasterizer raster(ro);
   const CameraPath cam = plan_camera(frames, ro);

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "host/synth/synthesis.h"
+#include "host/motion/motion.h"
 
 namespace dg {
 
@@ -32,13 +32,14 @@ struct CameraPath {
   double vertical_fov = 0.7;  // radians
 };
 // Positions the camera for every frame so that the dancer is always inside the image.
-CameraPath plan_camera(const std::vector<OutputFrame>& frames, const RenderOptions& options);
+CameraPath plan_camera(const std::vector<Pose>& frames, const RenderOptions& options);
 
 class Rasterizer {
  public:
   explicit Rasterizer(RenderOptions options);
-  // Renders frame i of the dance into rgb (width*height*3 bytes). Thread-safe for distinct buffers.
-  void render(const OutputFrame& frame, const glm::dvec3& eye, const glm::dvec3& target, double fov, double floor_y,
+  // Renders one pose (world joint positions) into rgb (width*height*3 bytes). Thread-safe for
+  // distinct buffers.
+  void render(const Pose& joints, const glm::dvec3& eye, const glm::dvec3& target, double fov, double floor_y,
               unsigned char* rgb) const;
   const RenderOptions& options() const { return opt_; }
 
@@ -46,6 +47,6 @@ class Rasterizer {
   RenderOptions opt_;
 };
 
-double floor_height(const std::vector<OutputFrame>& frames);  // lowest foot point over the dance
+double floor_height(const std::vector<Pose>& frames);  // lowest foot point over the dance
 
 }  // namespace dg

@@ -13,7 +13,7 @@
 
 namespace dg {
 
-RenderStats render_dance(const std::vector<OutputFrame>& frames, const RenderJob& job) {
+RenderStats render_dance(const std::vector<Pose>& frames, const RenderJob& job) {
   using Clock = std::chrono::steady_clock;
   RenderStats st;
   const auto t0 = Clock::now();

@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "host/io/audio.h"
-#include "host/synth/synthesis.h"
 #include "render/rasterizer.h"
 #include "render/video.h"
 
@@ -27,6 +26,7 @@ struct RenderStats {
   int64_t frames = 0;
 };
 
-RenderStats render_dance(const std::vector<OutputFrame>& frames, const RenderJob& job);
+// `frames`: the dance as world joint positions, one pose per video frame.
+RenderStats render_dance(const std::vector<Pose>& frames, const RenderJob& job);
 
 }  // namespace dg

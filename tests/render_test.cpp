@@ -14,6 +14,7 @@
 #include "assets/demo_motion.h"
 #include "compute/error.h"
 #include "host/motion/motion.h"
+#include "host/synth/synthesis.h"
 #include "render/plot.h"
 #include "render/rasterizer.h"
 #include "render/video.h"
@@ -49,7 +50,7 @@ TEST(Render, GoldenImagesOfFixedPoses) {
   const std::string dir = test::temp_dir("golden");
   for (auto& v : views) {
     std::vector<unsigned char> rgb(320 * 180 * 3);
-    r.render(pose, v.eye, target, 0.7, floor_y, rgb.data());
+    r.render(pose.joints, v.eye, target, 0.7, floor_y, rgb.data());
     const std::string golden = std::string(DG_SOURCE_DIR) + "/tests/golden/" + v.name + ".png";
     if (update) {
       write_image(golden, 320, 180, rgb.data());
@@ -144,15 +145,10 @@ TEST(Render, DemoVideoPassesFfprobeAndShowsTheDancer) {
 
 TEST(Render, CameraKeepsEveryJointInFrame) {
   auto lib = assets::make_demo_motion_library();
-  std::vector<OutputFrame> frames;
+  std::vector<Pose> frames;
   for (auto& dc : lib) {
     MotionClip c = make_motion_clip(dc.bvh, dc.name, 0, MotionParams{});
-    for (size_t f = 0; f < c.size(); ++f) {
-      OutputFrame o;
-      o.joints = c.poses[f];
-      o.body = c.frames[f];
-      frames.push_back(o);
-    }
+    frames.insert(frames.end(), c.poses.begin(), c.poses.end());
   }
   RenderOptions ro;
   CameraPath cam = plan_camera(frames, ro);
@@ -160,7 +156,7 @@ TEST(Render, CameraKeepsEveryJointInFrame) {
   for (size_t i = 0; i < frames.size(); ++i) {
     const glm::dvec3 f = glm::normalize(cam.target[i] - cam.eye[i]);
     const glm::dvec3 r = glm::normalize(glm::cross(f, glm::dvec3(0, 1, 0))), u = glm::cross(r, f);
-    for (auto& p : frames[i].joints) {
+    for (auto& p : frames[i]) {
       const glm::dvec3 d = p - cam.eye[i];
       const double z = glm::dot(d, f);
       ASSERT_GT(z, 0);

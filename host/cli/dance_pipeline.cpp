@@ -162,7 +162,7 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
         }
       };
     t = Clock::now();
-    RenderStats rs = render_dance(res.frames, job);
+    RenderStats rs = render_dance(joint_positions(res.frames), job);
     timing["render_encode_s"] = since(t);
     timing["render_only_s"] = rs.render_seconds;
   }

@@ -18,6 +18,14 @@ const std::array<Link, kLinks> kModelLinks = {{
     {kHips, kRThigh}, {kRThigh, kRKnee}, {kRKnee, kRAnkle}, {kRAnkle, kRToe},
 }};
 
+const std::array<float, kLinks> kModelLinkRadius = {
+    0.11f, 0.11f, 0.05f,
+    0.06f, 0.045f, 0.045f,
+    0.06f, 0.045f, 0.045f,
+    0.06f, 0.045f, 0.045f, 0.045f,
+    0.06f, 0.045f, 0.045f, 0.045f,
+};
+
 const std::array<const char*, kModelJoints> kModelJointNames = {
     "hips", "chest", "neck", "head", "left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow",
     "right_wrist", "left_thigh", "left_knee", "left_ankle", "left_toe", "right_thigh", "right_knee", "right_ankle",

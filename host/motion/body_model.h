@@ -21,6 +21,9 @@ enum ModelJoint : int {
 constexpr int kLinks = 17;
 struct Link { ModelJoint from, to; };
 extern const std::array<Link, kLinks> kModelLinks;
+// The radius each link is drawn with (metres): the spine thick, shoulders and pelvis a little
+// thicker than the limbs.
+extern const std::array<float, kLinks> kModelLinkRadius;
 extern const std::array<const char*, kModelJoints> kModelJointNames;
 // The optional clavicle joints drive the shoulder links when a skeleton has them.
 enum ClavicleIndex { kLClavicle = 0, kRClavicle = 1 };

@@ -563,4 +563,11 @@ std::vector<OutputFrame> pose_sequence(const MotionGraph& g, const Choreography&
   return out;
 }
 
+std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames) {
+  std::vector<Pose> out;
+  out.reserve(frames.size());
+  for (auto& f : frames) out.push_back(f.joints);
+  return out;
+}
+
 }  // namespace dg

@@ -68,6 +68,8 @@ Choreography synthesize(const MotionGraph& graph, const MusicFeatures& music, co
 // transition continues where the previous motion ended; transitions by Eq. 10 for the links and
 // the root as the paper says (frontal direction interpolated, destination height and tilt).
 std::vector<OutputFrame> pose_sequence(const MotionGraph& graph, const Choreography& choreo);
+// The world joint positions of each frame (what the renderer draws).
+std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames);
 
 // Features of transition `t` at steps 1..T-1 (blended from both ends).
 void transition_features(const MotionGraph& g, const Transition& t, std::vector<float>& stop, std::vector<float>& inten);
