@@ -20,6 +20,8 @@
 #include "assets/demo_motion.h"
 #include "assets/demo_song.h"
 #include "host/motion/motion.h"
+#include "host/graph/candidates.h"
+#include "host/graph/descriptors.h"
 #include "render/rasterizer.h"
 #include "render/video.h"
 #include <filesystem>
@@ -250,7 +252,7 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
   // 10-20% over seconds, so the pass and the peers are timed in turn `reps` times and each
   // keeps its best.
   const int64_t n = g.library.frames();
-  const int64_t B = gp.tile_side(false), nb = (n + B - 1) / B;
+  const int64_t B = gp.tile_side(cpu->traits()), nb = (n + B - 1) / B;
   const auto desc = pose_descriptors(g.library, gp.alpha);
   const int64_t tiles = nb * (nb + 1) / 2;
   const int64_t sample = std::min<int64_t>(tiles, 256);

@@ -15,12 +15,18 @@ struct KernelTiming {
   double seconds = 0;
 };
 
+// What the domain code may assume of a backend when it plans work.
+struct BackendTraits {
+  int preferred_tile = 768;       // similarity tile side (frames) this backend runs best at
+  bool concurrent_calls = true;   // kernels may be called from several threads at once
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
   virtual std::string name() const = 0;         // "cpu" or "vulkan"
   virtual std::string device_name() const = 0;  // e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
-  virtual bool is_vulkan() const { return false; }
+  virtual BackendTraits traits() const = 0;
 
   // Each throws dg::Error(Usage) when validate() fails and dg::Error(Device) on device failure.
   virtual void similarity(const SimilarityInput& in, SimilarityOutput& out) = 0;

@@ -40,6 +40,9 @@ class CpuBackend final : public Backend {
  public:
   std::string name() const override { return "cpu"; }
   std::string device_name() const override { return "CPU (Eigen GEMM, Eigen FFT)"; }
+  // 768: as fast as 512 and about 20% ahead of 1024, whose 4 MB tiles leave the cache before
+  // they are scanned. Each call is independent: threads may call at once.
+  BackendTraits traits() const override { return {768, true}; }
 
   void similarity(const SimilarityInput& in, SimilarityOutput& out) override {
     check_valid(in, out);

@@ -12,6 +12,9 @@
 
 #include "assets/demo_motion.h"
 #include "compute/error.h"
+#include "host/graph/candidates.h"
+#include "host/graph/descriptors.h"
+#include "host/graph/graph_file.h"
 #include "host/graph/motion_graph.h"
 #include "tests/test_support.h"
 
@@ -43,7 +46,7 @@ MotionLibrary demo_library_with_noisy_copy() {
   return lib;
 }
 
-std::set<std::pair<uint32_t, uint32_t>> pairs(const std::vector<Candidate>& c) {
+std::set<std::pair<uint32_t, uint32_t>> pairs(const std::vector<Transition>& c) {
   std::set<std::pair<uint32_t, uint32_t>> s;
   for (auto& x : c) s.insert({x.from, x.to});
   return s;
@@ -359,6 +362,74 @@ TEST(conformance, GraphCandidatesCpuVsVulkanOnRealClips) {
     if (!sa.count(x) && !borderline(x.first, x.second)) ++differ;
   EXPECT_EQ(differ, 0);
   EXPECT_GT(sa.size(), 50u);
+}
+
+// The AVX-512 row prefilter and its portable twin mark the same columns and find the same
+// maximum on random rows, with random needs, clip boundaries and spans of every length mod 16.
+TEST(Graph, Avx512PrefilterMatchesPortableTwin) {
+  if (!have_avx512_prefilter()) GTEST_SKIP() << "this build does not target AVX-512 (only the portable prefilter exists)";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(10.0f, 20.0f);
+  int cases = 0, marked_total = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int64_t width = 1 + trial % 70, j0 = 1 + trial % 5, c1 = j0 + width, hc1 = c1 + (trial % 2);
+    std::vector<float> row(hc1 + 1), col_need(hc1 + 1);
+    std::vector<uint8_t> interior(hc1 + 1);
+    for (int64_t j = 0; j <= hc1; ++j) {
+      // Plateaus (equal neighbours) test the strict and non-strict sides.
+      row[j] = (trial % 3 == 0 && j > 0 && rng() % 4 == 0) ? row[j - 1] : u(rng);
+      col_need[j] = rng() % 3 ? 16.0f : u(rng);
+      interior[j] = rng() % 8 != 0;
+    }
+    interior[hc1 - 1] = 0;  // the contract: a frame whose right neighbour is past the halo is not interior
+    RowScan s;
+    s.row = row.data();
+    s.j0 = j0, s.c1 = c1, s.hc1 = hc1;
+    s.threshold = 16.0f;
+    s.row_need = trial % 4 ? 16.0f : u(rng);
+    s.col_need = col_need.data();
+    s.interior = interior.data();
+    std::vector<int64_t> a, b;
+    const float ma = prefilter_row_portable(s, a), mb = prefilter_row_avx512(s, b);
+    ASSERT_EQ(ma, mb) << "trial " << trial;
+    // The portable prefilter skips a row whose maximum is below the threshold outright.
+    if (ma >= s.threshold) ASSERT_EQ(a, b) << "trial " << trial;
+    else ASSERT_TRUE(a.empty());
+    ++cases;
+    marked_total += static_cast<int>(a.size());
+  }
+  EXPECT_EQ(cases, 400);
+  EXPECT_GT(marked_total, 500);
+}
+
+// The per-row top-k keeps each row's best under the total order (similarity, then smaller
+// target), whatever the order of insertion, and its bar is the worst kept similarity.
+TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
+  std::mt19937 rng(3);
+  std::vector<Transition> all;
+  for (uint32_t from = 0; from < 20; ++from)
+    for (uint32_t to = 0; to < 30; ++to) all.push_back({from, to, 0, static_cast<float>(rng() % 7)});  // many ties
+  for (int order = 0; order < 3; ++order) {
+    std::shuffle(all.begin(), all.end(), rng);
+    RowTopK top(20, 5);
+    for (auto& t : all) top.insert(t);
+    auto kept = top.collect();
+    ASSERT_EQ(kept.size(), 100u);
+    for (uint32_t from = 0; from < 20; ++from) {
+      std::vector<Transition> want;
+      for (auto& t : all)
+        if (t.from == from) want.push_back(t);
+      std::sort(want.begin(), want.end(), [](const Transition& a, const Transition& b) {
+        return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
+      });
+      std::set<uint32_t> want_to, got_to;
+      for (int k = 0; k < 5; ++k) want_to.insert(want[k].to);
+      for (auto& t : kept)
+        if (t.from == from) got_to.insert(t.to);
+      EXPECT_EQ(got_to, want_to) << "row " << from;
+      EXPECT_EQ(top.bar(from), want[4].similarity);
+    }
+  }
 }
 
 }  // namespace

@@ -70,7 +70,8 @@ class VulkanBackend final : public Backend {
 
   std::string name() const override { return "vulkan"; }
   std::string device_name() const override { return ctx_->info().name; }
-  bool is_vulkan() const override { return true; }
+  // Fewer, larger dispatches; one queue, so one call at a time.
+  BackendTraits traits() const override { return {1024, false}; }
 
   void similarity(const SimilarityInput& in, SimilarityOutput& out) override {
     FpStateGuard fp;

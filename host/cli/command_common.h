@@ -30,8 +30,8 @@ void apply_motion_options(const ArgParser& p, MotionParams& mp);
 
 #include <cstdio>
 #include "host/graph/motion_graph.h"
+#include "host/graph/graph_file.h"
 namespace dg::cli {
-Progress stderr_progress(bool quiet);
 MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp);
 void print_graph_stats(const MotionGraph& g, FILE* out);
 }  // namespace dg::cli

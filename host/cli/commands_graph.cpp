@@ -10,18 +10,6 @@
 
 namespace dg::cli {
 
-Progress stderr_progress(bool quiet) {
-  if (quiet) return {};
-  auto start = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
-  const bool tty = ::isatty(2);
-  return [start, tty](const char* stage, double frac) {
-    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - *start).count();
-    const double eta = frac > 0.01 ? el * (1 - frac) / frac : 0;
-    if (tty) std::fprintf(stderr, "\r%s: %5.1f%%  elapsed %.0f s  ETA %.0f s   %s", stage, 100 * frac, el, eta, frac >= 1 ? "\n" : "");
-    else std::fprintf(stderr, "%s: %.1f%% elapsed %.0f s ETA %.0f s\n", stage, 100 * frac, el, eta);
-  };
-}
-
 MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp) {
   MotionLibrary lib;
   for (auto& f : find_bvh_files(inputs)) {
@@ -65,7 +53,8 @@ int cmd_graph(const std::vector<std::string>& args) {
   auto t0 = std::chrono::steady_clock::now();
   MotionLibrary lib = load_library(p.positional(), mp);
   const double t_load = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  MotionGraph g = build_motion_graph(std::move(lib), gp, mp, *backend, stderr_progress(p.has("quiet")));
+  ProgressReporter progress(p.has("quiet"));
+  MotionGraph g = build_motion_graph(std::move(lib), gp, mp, *backend, progress.fn());
   save_motion_graph(p.get("o"), g);
   std::printf("motion analysis: %.2f s\n", t_load);
   print_graph_stats(g, stdout);

@@ -1,3 +1,4 @@
+#include "host/graph/descriptors.h"
 #include "host/cli/conformance_inputs.h"
 
 #include <filesystem>

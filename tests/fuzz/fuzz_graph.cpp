@@ -8,6 +8,7 @@
 #include <string>
 
 #include "compute/error.h"
+#include "host/graph/graph_file.h"
 #include "host/graph/motion_graph.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

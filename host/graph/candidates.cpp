@@ -1,0 +1,361 @@
+#include "host/graph/candidates.h"
+
+#include <omp.h>
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
+#define DG_AVX512_PREFILTER 1
+#include <immintrin.h>
+#endif
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <Eigen/Core>
+
+#include "compute/error.h"
+#include "host/graph/descriptors.h"
+#include "host/util/interrupt.h"
+
+namespace dg {
+
+// ---- per-row top-k ---------------------------------------------------------------------------
+
+namespace {
+bool better(const Transition& a, const Transition& b) {
+  return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
+}
+}  // namespace
+
+RowTopK::RowTopK(int64_t frames, int keep)
+    : keep_(keep), slots_(static_cast<size_t>(frames) * keep), filled_(frames, 0), worst_slot_(frames, 0),
+      bar_(std::make_unique<std::atomic<float>[]>(static_cast<size_t>(frames))) {
+  for (int64_t f = 0; f < frames; ++f) bar_[f].store(-std::numeric_limits<float>::infinity(), std::memory_order_relaxed);
+}
+
+// A full row's worst slot, and its similarity as the row's bar.
+void RowTopK::track_worst(uint32_t from, const Transition* row) {
+  int worst = 0;
+  for (int i = 1; i < keep_; ++i)
+    if (better(row[worst], row[i])) worst = i;
+  worst_slot_[from] = static_cast<uint16_t>(worst);
+  bar_[from].store(row[worst].similarity, std::memory_order_relaxed);
+}
+
+// Once a row is full most candidates lose to its worst at once (near-duplicate libraries send
+// dozens per row); only a replacement rescans the row.
+void RowTopK::insert(const Transition& c) {
+  Transition* row = &slots_[static_cast<size_t>(c.from) * keep_];
+  uint16_t& k = filled_[c.from];
+  if (k < keep_) {
+    row[k++] = c;
+    if (k == keep_) track_worst(c.from, row);
+    return;
+  }
+  // Most candidates lose on similarity alone: the bar (dense, in cache) answers without
+  // touching the row's slots.
+  if (c.similarity < bar(c.from)) return;
+  Transition& worst = row[worst_slot_[c.from]];
+  if (!better(c, worst)) return;
+  worst = c;
+  track_worst(c.from, row);
+}
+
+std::vector<Transition> RowTopK::collect() const {
+  std::vector<Transition> all;
+  for (size_t f = 0; f < filled_.size(); ++f)
+    all.insert(all.end(), slots_.begin() + f * keep_, slots_.begin() + f * keep_ + filled_[f]);
+  return all;
+}
+
+// ---- row prefilter ---------------------------------------------------------------------------
+
+float prefilter_row_portable(const RowScan& s, std::vector<int64_t>& marked) {
+  const float* row = s.row;
+  const uint8_t* inner = s.interior;
+  const float m = Eigen::Map<const Eigen::ArrayXf>(row + s.j0, s.c1 - s.j0).maxCoeff();
+  if (m < s.threshold) return m;
+  // A vectorised pre-pass marks the pairs that reach what they need and beat their row
+  // neighbours (at clip boundaries by what they need alone).
+  thread_local std::vector<uint8_t> mask;
+  mask.assign(s.c1 - s.j0, 0);
+  for (int64_t j = s.j0; j < s.c1; ++j) {
+    const float v = row[j];
+    const uint8_t beats_row = (v > row[j - inner[j]]) & (v >= row[j + inner[j]]);
+    mask[j - s.j0] = (v >= std::min(s.row_need, s.col_need[j])) & (beats_row | (inner[j] ^ 1));
+  }
+  for (int64_t j = s.j0; j < s.c1; ++j)
+    if (mask[j - s.j0]) marked.push_back(j);
+  return m;
+}
+
+#if defined(DG_AVX512_PREFILTER)
+// One pass over the row, 16 pairs at a time: the row maximum, and a bit mask of the pairs that
+// reach what they need. Only where some do are they tested against their row neighbours.
+// j0 >= 1 and the one-column halo keep row[j - 1] in the tile; row[j + 1] is loaded only where
+// it exists (j + 1 < hc1).
+float prefilter_row_avx512(const RowScan& s, std::vector<int64_t>& marked) {
+  const float* row = s.row;
+  __m512 vmax = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
+  const __m512 vrow_need = _mm512_set1_ps(s.row_need);
+  for (int64_t j = s.j0; j < s.c1; j += 16) {
+    const int64_t cnt = std::min<int64_t>(16, s.c1 - j);
+    const __mmask16 lane = static_cast<__mmask16>(cnt == 16 ? 0xFFFF : (1u << cnt) - 1);
+    const __m512 v = _mm512_maskz_loadu_ps(lane, row + j);
+    vmax = _mm512_mask_max_ps(vmax, lane, vmax, v);
+    const __m512 need = _mm512_min_ps(vrow_need, _mm512_maskz_loadu_ps(lane, s.col_need + j));
+    unsigned bits = _mm512_mask_cmp_ps_mask(lane, v, need, _CMP_GE_OQ);
+    if (!bits) continue;  // most spans of most rows
+    const int64_t cnt_r = std::min<int64_t>(16, s.hc1 - (j + 1));
+    const __mmask16 lane_r = static_cast<__mmask16>(cnt_r >= 16 ? 0xFFFF : (1u << cnt_r) - 1);
+    const __m512 l = _mm512_maskz_loadu_ps(lane, row + j - 1);
+    const __m512 rr = _mm512_maskz_loadu_ps(lane_r, row + j + 1);
+    const __m128i inner_bytes = _mm_maskz_loadu_epi8(lane, s.interior + j);
+    const __mmask16 inner = _mm_test_epi8_mask(inner_bytes, inner_bytes);
+    const __mmask16 beats_row = _mm512_cmp_ps_mask(v, l, _CMP_GT_OQ) & _mm512_cmp_ps_mask(v, rr, _CMP_GE_OQ);
+    bits &= beats_row | static_cast<__mmask16>(~inner);
+    while (bits) {
+      marked.push_back(j + __builtin_ctz(bits));
+      bits &= bits - 1;
+    }
+  }
+  return _mm512_reduce_max_ps(vmax);
+}
+bool have_avx512_prefilter() { return true; }
+#else
+float prefilter_row_avx512(const RowScan&, std::vector<int64_t>&) {
+  throw std::logic_error("prefilter_row_avx512: this build does not target AVX-512");
+}
+bool have_avx512_prefilter() { return false; }
+#endif
+
+namespace {
+
+float prefilter_row(const RowScan& s, std::vector<int64_t>& marked) {
+#if defined(DG_AVX512_PREFILTER)
+  return prefilter_row_avx512(s, marked);
+#else
+  return prefilter_row_portable(s, marked);
+#endif
+}
+
+// ---- the tiled pass --------------------------------------------------------------------------
+
+// Tile (r, c): rows [r0, r1) and columns [c0, c1), computed with a one-frame halo
+// [hr0, hr1) x [hc0, hc1) so that each pair's eight neighbours are at hand.
+struct TileBounds {
+  int64_t r0, r1, c0, c1, hr0, hr1, hc0, hc1;
+};
+
+struct CandidatePass {
+  CandidatePass(const MotionLibrary& lib, const GraphParams& params, double fps, compute::Backend& backend,
+                const ProgressFn& progress);
+  TileBounds bounds(int64_t r, int64_t c) const;
+  void compute_tile(int64_t r, int64_t c, std::vector<float>& s);
+  void scan_tile(int64_t r, int64_t c, const std::vector<float>& s, int64_t i_begin, int64_t i_end,
+                 std::vector<Transition>& local, double& local_best);
+  void flush(std::vector<Transition>& local, int64_t r, int64_t c);
+  void tile_done();
+  void run_parallel_tiles();
+  void run_serial_tiles();
+  void merge_best(double local_best) {
+    std::lock_guard<std::mutex> lock(merge);
+    best_sim = std::max(best_sim, local_best);
+  }
+
+  const GraphParams& p;
+  compute::Backend& backend;
+  const ProgressFn& progress;
+  int64_t n = 0;
+  std::vector<float> desc;
+  std::vector<int> clip_of;
+  std::vector<int64_t> clip_end;  // one past the last frame of each frame's clip
+  std::vector<uint8_t> interior;  // 1 where both neighbours of a frame lie in its clip
+  int64_t gap = 0, B = 0, nb = 0;
+  std::vector<std::pair<int64_t, int64_t>> tiles;
+  RowTopK top;
+  std::vector<std::mutex> block_lock;  // per tile row block: RowTopK's rows of that block
+  std::atomic<int64_t> done{0};
+  std::atomic<double> flops{0};
+  std::atomic<bool> stop{false};       // interrupted: the remaining tiles are skipped
+  std::mutex merge;
+  double best_sim = -1e30;
+  Stopwatch since_report;
+};
+
+CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params, double fps,
+                             compute::Backend& be, const ProgressFn& pr)
+    : p(params), backend(be), progress(pr), n(lib.frames()), desc(pose_descriptors(lib, params.alpha)),
+      clip_of(lib.clip_of_frames()), clip_end(n), interior(n, 0),
+      top(n, params.candidate_factor * params.max_out) {
+  for (size_t c = 0; c < lib.clips.size(); ++c)
+    for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();
+  for (int64_t f = 1; f + 1 < n; ++f) interior[f] = clip_end[f - 1] == clip_end[f] && f + 1 < clip_end[f];
+  gap = static_cast<int64_t>(std::llround(p.min_gap * fps));
+  B = p.tile_side(backend.traits());
+  nb = (n + B - 1) / B;
+  for (int64_t r = 0; r < nb; ++r)
+    for (int64_t c = r; c < nb; ++c) tiles.push_back({r, c});
+  block_lock = std::vector<std::mutex>(static_cast<size_t>(nb));
+}
+
+TileBounds CandidatePass::bounds(int64_t r, int64_t c) const {
+  TileBounds t;
+  t.r0 = r * B, t.r1 = std::min(n, t.r0 + B), t.c0 = c * B, t.c1 = std::min(n, t.c0 + B);
+  t.hr0 = std::max<int64_t>(0, t.r0 - 1), t.hr1 = std::min(n, t.r1 + 1);
+  t.hc0 = std::max<int64_t>(0, t.c0 - 1), t.hc1 = std::min(n, t.c1 + 1);
+  return t;
+}
+
+// A tile's similarities, with its halo, into s.
+void CandidatePass::compute_tile(int64_t r, int64_t c, std::vector<float>& s) {
+  const TileBounds t = bounds(r, c);
+  const int64_t rows = t.hr1 - t.hr0, cols = t.hc1 - t.hc0;
+  s.resize(rows * cols);
+  compute::SimilarityInput in{std::span<const float>(desc.data() + t.hr0 * kDescriptorDim, rows * kDescriptorDim), rows,
+                              std::span<const float>(desc.data() + t.hc0 * kDescriptorDim, cols * kDescriptorDim), cols,
+                              kDescriptorDim};
+  compute::SimilarityOutput out{s};
+  backend.similarity(in, out);
+  double f = flops.load();
+  while (!flops.compare_exchange_weak(f, f + 2.0 * rows * cols * kDescriptorDim)) {
+  }
+}
+
+// Both directions of the tile's maxima into the rows' top-k, under the locks of their blocks.
+void CandidatePass::flush(std::vector<Transition>& local, int64_t r, int64_t c) {
+  {
+    std::lock_guard<std::mutex> lock(block_lock[r]);
+    for (auto& x : local) top.insert(x);
+  }
+  {
+    std::lock_guard<std::mutex> lock(block_lock[c]);
+    for (auto& x : local) top.insert({x.to, x.from, 0, x.similarity});
+  }
+  local.clear();
+}
+
+// The candidates of the tile's rows [i_begin, i_end) from its similarities s, into the top-k.
+void CandidatePass::scan_tile(int64_t r, int64_t c, const std::vector<float>& s, int64_t i_begin, int64_t i_end,
+                              std::vector<Transition>& local, double& local_best) {
+  const TileBounds t = bounds(r, c);
+  const int64_t c0 = t.c0, c1 = t.c1, hr0 = t.hr0, hc0 = t.hc0, hc1 = t.hc1, cols = hc1 - hc0;
+  // What a pair must reach to be queued, per row and per column: the threshold, or a full row's
+  // bar as it stands now. A pair is queued when it reaches the lower of its row's and its
+  // column's, i.e. it could enter either row.
+  const float th = static_cast<float>(p.threshold);
+  thread_local std::vector<float> need_snapshot;
+  thread_local std::vector<int64_t> marked;
+  need_snapshot.resize(static_cast<size_t>((i_end - i_begin) + (c1 - c0)));
+  for (int64_t f = i_begin; f < i_end; ++f) need_snapshot[f - i_begin] = std::max(th, top.bar(f));
+  for (int64_t f = c0; f < c1; ++f) need_snapshot[(i_end - i_begin) + (f - c0)] = std::max(th, top.bar(f));
+  RowScan scan;
+  scan.c1 = c1;
+  scan.hc1 = hc1;
+  scan.threshold = th;
+  scan.col_need = need_snapshot.data() + (i_end - i_begin) - c0;
+  scan.interior = interior.data();
+  for (int64_t i = i_begin; i < i_end; ++i) {
+    // Eligible partners j > i form one contiguous range: past the diagonal and past the min-gap
+    // band of i's own clip.
+    int64_t j0 = std::max(c0, i + 1);
+    if (clip_end[i] > i + 1) j0 = std::max(j0, std::min(i + std::max<int64_t>(gap, 1), clip_end[i]));
+    if (j0 >= c1) continue;
+    const float* row = s.data() + (i - hr0) * cols - hc0;
+    const float* up = row - cols;
+    const float* dn = row + cols;
+    const bool up_ok = i > 0 && clip_of[i - 1] == clip_of[i], dn_ok = i + 1 < n && clip_of[i + 1] == clip_of[i];
+    scan.row = row;
+    scan.j0 = j0;
+    scan.row_need = need_snapshot[i - i_begin];
+    marked.clear();
+    const float m = prefilter_row(scan, marked);
+    if (m > local_best) local_best = m;
+    // A local maximum over the 8 neighbours within the two clips: strict against earlier
+    // neighbours, non-strict against later ones (one maximum per plateau).
+    for (const int64_t j : marked) {
+      const float v = row[j];
+      if (v < p.threshold) continue;
+      const bool l_ok = j > 0 && clip_end[j - 1] == clip_end[j], r_ok = j + 1 < n && j + 1 < clip_end[j];
+      if ((l_ok && row[j - 1] >= v) || (r_ok && row[j + 1] > v)) continue;
+      if (up_ok && (up[j] >= v || (l_ok && up[j - 1] >= v) || (r_ok && up[j + 1] >= v))) continue;
+      if (dn_ok && (dn[j] > v || (l_ok && dn[j - 1] > v) || (r_ok && dn[j + 1] > v))) continue;
+      local.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j), 0, v});
+    }
+  }
+  flush(local, r, c);
+}
+
+void CandidatePass::tile_done() {
+  const int64_t d = ++done;
+  if (interrupted()) stop = true;
+  if (progress && omp_get_thread_num() == 0 && since_report.seconds() > 1.0) {
+    since_report.restart();
+    progress("similarity", double(d) / tiles.size());
+  }
+}
+
+// One tile per thread, computed and scanned while it is in that core's cache.
+void CandidatePass::run_parallel_tiles() {
+#pragma omp parallel
+  {
+    std::vector<float> s;
+    std::vector<Transition> local;
+    double local_best = -1e30;
+#pragma omp for schedule(dynamic, 1)
+    for (size_t k = 0; k < tiles.size(); ++k) {
+      if (stop) continue;
+      const int64_t r = tiles[k].first, c = tiles[k].second;
+      compute_tile(r, c, s);
+      const TileBounds b = bounds(r, c);
+      scan_tile(r, c, s, b.r0, b.r1, local, local_best);
+      tile_done();
+    }
+    merge_best(local_best);
+  }
+}
+
+// The device computes one tile at a time; every core scans a share of its rows (one thread
+// alone would bound the build on a fast GPU).
+void CandidatePass::run_serial_tiles() {
+  std::vector<float> s;
+  constexpr int64_t kRowChunk = 64;
+  for (const auto& tile : tiles) {
+    if (stop) break;
+    const int64_t r = tile.first, c = tile.second;  // plain variables: OpenMP regions cannot capture bindings
+    compute_tile(r, c, s);
+    const TileBounds b = bounds(r, c);
+    const int64_t r0 = b.r0, r1 = b.r1;
+    const int64_t chunks = (r1 - r0 + kRowChunk - 1) / kRowChunk;
+#pragma omp parallel
+    {
+      std::vector<Transition> local;
+      double local_best = -1e30;
+#pragma omp for schedule(dynamic, 1)
+      for (int64_t k = 0; k < chunks; ++k)
+        scan_tile(r, c, s, r0 + k * kRowChunk, std::min(r1, r0 + (k + 1) * kRowChunk), local, local_best);
+      merge_best(local_best);
+    }
+    tile_done();
+  }
+}
+
+}  // namespace
+
+std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const GraphParams& p, double fps,
+                                              compute::Backend& backend, const ProgressFn& progress,
+                                              CandidateStats* stats) {
+  CandidatePass pass(lib, p, fps, backend, progress);
+  if (backend.traits().concurrent_calls) pass.run_parallel_tiles();
+  else pass.run_serial_tiles();
+  throw_if_interrupted();
+  if (progress) progress("similarity", 1.0);
+  if (stats) {
+    stats->flops = pass.flops.load();
+    stats->best_similarity = pass.best_sim;
+  }
+  return pass.top.collect();
+}
+
+}  // namespace dg

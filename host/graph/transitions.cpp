@@ -1,0 +1,105 @@
+#include "host/graph/transitions.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dg {
+
+namespace {
+double angle(const glm::dvec3& a, const glm::dvec3& b) {
+  return std::acos(std::clamp(glm::dot(a, b) / std::max(1e-12, glm::length(a) * glm::length(b)), -1.0, 1.0));
+}
+}  // namespace
+
+void keep_top_k(std::vector<Transition>& c, int k) {
+  std::sort(c.begin(), c.end(), [](const Transition& a, const Transition& b) {
+    if (a.from != b.from) return a.from < b.from;
+    if (a.similarity != b.similarity) return a.similarity > b.similarity;
+    return a.to < b.to;
+  });
+  size_t w = 0;
+  for (size_t i = 0; i < c.size();) {
+    size_t j = i;
+    while (j < c.size() && c[j].from == c[i].from) ++j;
+    for (size_t u = i; u < std::min(j, i + static_cast<size_t>(k)); ++u) c[w++] = c[u];
+    i = j;
+  }
+  c.resize(w);
+}
+
+std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile) {
+  std::array<double, kLinks> out{};
+  for (int l = 0; l < kLinks; ++l) {
+    std::vector<double> w;
+    for (auto& c : lib.clips)
+      for (size_t f = 0; f + 1 < c.size(); ++f) w.push_back(angle(c.links[f][l], c.links[f + 1][l]) * c.fps);
+    if (w.empty()) continue;
+    const size_t k = std::min(w.size() - 1, static_cast<size_t>(percentile / 100.0 * (w.size() - 1)));
+    std::nth_element(w.begin(), w.begin() + k, w.end());
+    out[l] = std::max(w[k], 0.5);
+  }
+  return out;
+}
+
+std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T) {
+  auto [ca, fa] = lib.locate(a);
+  auto [cb, fb] = lib.locate(b);
+  const MotionClip& A = lib.clips[ca];
+  const MotionClip& B = lib.clips[cb];
+  std::vector<std::array<glm::dvec3, kLinks>> out(T + 1);
+  for (int l = 0; l < kLinks; ++l) {
+    const glm::dvec3 va = A.links[fa][l], vb = B.links[fb][l];
+    const glm::dvec3 da = link_velocity(A, fa, l), db = link_velocity(B, fb, l);
+    // Eq. 10 with f in frames.
+    const double Td = T;
+    const glm::dvec3 ca3 = (Td * (db - da) - 2.0 * (vb - va - da * Td)) / (Td * Td * Td);
+    const glm::dvec3 cb2 = (-Td * (db - da) + 3.0 * (vb - va - da * Td)) / (Td * Td);
+    for (int f = 0; f <= T; ++f) {
+      const double x = f;
+      glm::dvec3 v = x * x * x * ca3 + x * x * cb2 + x * da + va;
+      const double len = glm::length(v);
+      out[f][l] = len > 1e-9 ? v / len : (f * 2 < T ? va : vb);
+    }
+  }
+  return out;
+}
+
+int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const std::array<double, kLinks>& omega_max,
+                        int tmin, int tmax) {
+  const double fps = lib.clips[lib.locate(a).first].fps;
+  auto [ca, fa] = lib.locate(a);
+  auto [cb, fb] = lib.locate(b);
+  // Lower bound: every link must turn through its angular distance at no more than its maximum.
+  double need = tmin;
+  for (int l = 0; l < kLinks; ++l)
+    need = std::max(need, angle(lib.clips[ca].links[fa][l], lib.clips[cb].links[fb][l]) * fps / omega_max[l]);
+  for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T) {
+    auto v = transition_links(lib, a, b, T);
+    bool ok = true;
+    for (int f = 0; f < T && ok; ++f)
+      for (int l = 0; l < kLinks && ok; ++l)
+        if (angle(v[f][l], v[f + 1][l]) * fps > omega_max[l] * 1.0000001) ok = false;
+    if (ok) return T;
+  }
+  return 0;
+}
+
+std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> all,
+                                             const std::array<double, kLinks>& omega_max, int max_out, int tmin,
+                                             int tmax, int64_t* too_fast) {
+  keep_top_k(all, max_out * 2);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (size_t i = 0; i < all.size(); ++i)
+    all[i].duration = static_cast<uint16_t>(transition_duration(lib, all[i].from, all[i].to, omega_max, tmin, tmax));
+  std::vector<Transition> feasible;
+  int64_t slow = 0;
+  for (auto& c : all) {
+    if (c.duration == 0) ++slow;
+    else feasible.push_back(c);
+  }
+  keep_top_k(feasible, max_out);
+  if (too_fast) *too_fast = slow;
+  return feasible;
+}
+
+}  // namespace dg

@@ -1,0 +1,41 @@
+// Transitions of the motion graph: candidate pairs (Eq. 9), the cubic transition motion (Eq. 10)
+// and its duration, the shortest that keeps every link within the data's angular speeds.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "host/motion/library.h"
+
+namespace dg {
+
+// A pair of frames joined by a transition: first a candidate of the similarity pass (duration 0),
+// then, once Eq. 10 gives it a feasible duration, an edge of the graph.
+struct Transition {
+  uint32_t from = 0, to = 0;  // global frame indices
+  uint16_t duration = 0;      // frames of the cubic transition (T of Eq. 10); 0: not yet known
+  float similarity = 0;       // Eq. 9
+};
+
+// Keeps the `k` most similar transitions of each source frame (ties: smaller target first),
+// sorted by source frame.
+void keep_top_k(std::vector<Transition>& t, int k);
+
+// The `percentile` of each link's angular speed over the library (rad/s), at least 0.5 rad/s so
+// that a still library can still move.
+std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile);
+
+// Eq. 10 transition motion: link directions for f = 0..T (renormalised), from frame a to b.
+std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T);
+// The smallest duration in [tmin, tmax] frames whose angular speeds stay within omega_max, or 0.
+int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const std::array<double, kLinks>& omega_max,
+                        int tmin, int tmax);
+
+// The candidates' durations (Eq. 10 and the angular-speed limit): of each source frame's
+// 2 x max_out most similar, the max_out most similar feasible ones. `too_fast` counts the
+// infeasible.
+std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> candidates,
+                                             const std::array<double, kLinks>& omega_max, int max_out, int tmin,
+                                             int tmax, int64_t* too_fast);
+
+}  // namespace dg
