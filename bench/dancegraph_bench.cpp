@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "compute/backend.h"
-#include "compute/error.h"
-#include "host/cli/dance_pipeline.h"
+#include "host/util/error.h"
+#include "host/pipeline/dance_pipeline.h"
 #include "assets/demo_motion.h"
 #include "assets/demo_song.h"
 #include "host/motion/motion.h"
@@ -318,7 +318,7 @@ void bench_e2e(const std::string& song, const std::string& clips_dir) {
   write_wav(wav, looped, a.sample_rate, a.channels);
   auto t0 = Clock::now();
   auto cpu = compute::make_cpu_backend();
-  cli::DanceRequest req;
+  DanceRequest req;
   Audio mono = decode_audio(wav, req.music.sample_rate, 1);
   req.song_name = wav;
   req.analysis_pcm = std::move(mono.samples);
@@ -329,7 +329,7 @@ void bench_e2e(const std::string& song, const std::string& clips_dir) {
   MotionLibrary lib;
   for (auto& f : find_bvh_files({clips_dir})) lib.clips.push_back(load_motion_clip(f, mp));
   req.graph = build_motion_graph(std::move(lib), GraphParams{}, mp, *cpu, {});
-  cli::DanceResult r = cli::run_dance(req, *cpu);
+  DanceResult r = run_dance(req, *cpu);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf("== end to end: 60 s song, %s, 1280x720 at 30 fps\n", clips_dir.c_str());
   std::printf("wall %.1f s for a 60.0 s song: ratio %.2f of the song's duration (render+encode %.1f s)\n", wall, wall / 60.0,

@@ -1,11 +1,8 @@
 #include <cstdio>
-#if defined(__SSE__)
-#include <xmmintrin.h>
-#endif
 
 #include "compute/backend.h"
-#include "compute/error.h"
-#include "compute/vulkan/context.h"
+#include "compute/devices.h"
+#include "host/util/error.h"
 
 namespace dg::compute {
 
@@ -14,6 +11,14 @@ BackendChoice parse_backend_choice(const std::string& s) {
   if (s == "cpu") return BackendChoice::Cpu;
   if (s == "vulkan") return BackendChoice::Vulkan;
   throw usage_error("--backend: '" + s + "' is not one of auto, cpu, vulkan");
+}
+
+int auto_pick(const std::vector<DeviceInfo>& devices) {
+  for (const auto& d : devices)
+    if (d.hardware && d.has_compute_queue && d.type == "discrete GPU") return d.index;
+  for (const auto& d : devices)
+    if (d.hardware && d.has_compute_queue) return d.index;
+  return -1;
 }
 
 std::unique_ptr<Backend> make_backend(const BackendOptions& options) {
@@ -27,13 +32,9 @@ std::unique_ptr<Backend> make_backend(const BackendOptions& options) {
   }
   // auto: Vulkan only on a hardware GPU; a software device (lavapipe) is far slower than the CPU path.
   std::string why;
-#if defined(__SSE__)
-  const unsigned csr = _mm_getcsr();  // see FpStateGuard in vulkan_backend.cpp
-#endif
   try {
-    vk::Instance instance(false);
-    auto devices = instance.devices();
-    int pick = options.device >= 0 ? options.device : vk::Instance::auto_pick(devices);
+    const auto devices = list_devices();
+    const int pick = options.device >= 0 ? options.device : auto_pick(devices);
     if (pick >= 0 && pick < static_cast<int>(devices.size()) && devices[pick].hardware) {
       BackendOptions o = options;
       o.device = pick;
@@ -43,9 +44,6 @@ std::unique_ptr<Backend> make_backend(const BackendOptions& options) {
   } catch (const Error& e) {
     why = e.what();
   }
-#if defined(__SSE__)
-  _mm_setcsr(csr);
-#endif
   if (!options.quiet) std::fprintf(stderr, "dancegraph: backend auto: using the CPU: %s\n", why.c_str());
   return make_cpu_backend();
 }

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "compute/backend.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 
 namespace dg::compute {
 
@@ -31,9 +31,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+// A call that breaks a kernel's contract is a bug of the caller: an internal error.
 template <class In, class Out>
 void check_valid(const In& in, const Out& out) {
-  if (auto e = validate(in, out); !e.empty()) throw usage_error(e);
+  if (auto e = validate(in, out); !e.empty()) throw internal_error(e);
 }
 
 class CpuBackend final : public Backend {

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <utility>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/util/atomic_file.h"
 #include "render/oiio_module/oiio_writer.h"
 

@@ -5,10 +5,19 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/util/signal.h"
 
 namespace dg {
+
+const std::vector<ParamDecl<RenderOptions>>& RenderOptions::params() {
+  static const std::vector<ParamDecl<RenderOptions>> table = {
+      {"width", "px", 64, 7680, &RenderOptions::width, "video width (even: 4:2:0 chroma)", {}, kEven},
+      {"height", "px", 64, 4320, &RenderOptions::height, "video height (even: 4:2:0 chroma)", {}, kEven},
+      {"camera-smooth", "s", 0.0, 10.0, &RenderOptions::camera_smooth, "Gaussian smoothing of the camera path"},
+  };
+  return table;
+}
 
 glm::vec3 parse_color(const std::string& s, const std::string& option) {
   glm::vec3 c;

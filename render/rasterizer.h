@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "host/motion/motion.h"
+#include "host/util/params.h"
 
 namespace dg {
 
@@ -22,6 +23,7 @@ struct RenderOptions {
   glm::vec3 left{0.25f, 0.55f, 0.95f};   // left limbs
   glm::vec3 right{0.95f, 0.30f, 0.35f};  // right limbs
   double camera_smooth = 0.6;  // s: Gaussian smoothing of the camera path
+  static const std::vector<ParamDecl<RenderOptions>>& params();
 };
 
 // "R,G,B" in 0..1 or "#rrggbb"; throws dg::Error(Usage).

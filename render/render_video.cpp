@@ -7,7 +7,7 @@
 #include <mutex>
 #include <thread>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/util/interrupt.h"
 #include "render/plot.h"
 

@@ -13,10 +13,20 @@ extern "C" {
 #include <cstdio>
 #include <filesystem>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/io/av_error.h"
 
 namespace dg {
+
+const std::vector<ParamDecl<VideoOptions>>& VideoOptions::params() {
+  static const std::vector<ParamDecl<VideoOptions>> table = {
+      {"crf", "", 0, 51, &VideoOptions::crf, "H.264 quality (lower is better; 18-23 look clean)"},
+      {"preset", "", 0, 0, &VideoOptions::preset, "x264 preset (slower ones compress better)",
+       {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"}},
+      {"audio-bitrate", "bit/s", 32000, 512000, &VideoOptions::audio_bitrate, "AAC bit rate of the song's audio"},
+  };
+  return table;
+}
 
 namespace {
 

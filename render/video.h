@@ -6,6 +6,7 @@
 #include <string>
 
 #include "host/io/audio.h"
+#include "host/util/params.h"
 
 namespace dg {
 
@@ -15,6 +16,7 @@ struct VideoOptions {
   int crf = 20;
   std::string preset = "veryfast";
   int audio_bitrate = 160000;
+  static const std::vector<ParamDecl<VideoOptions>>& params();
 };
 
 class VideoWriter {

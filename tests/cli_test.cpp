@@ -54,7 +54,7 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   expect("frobnicate", 2, "unknown command 'frobnicate'");
   expect("beats --bogus x.wav", 2, "unknown option '--bogus'");
   expect("beats", 2, "expected one SONG");
-  expect("beats " + d() + "/short.wav --format xml", 2, "--format must be txt or json");
+  expect("beats " + d() + "/short.wav --format xml", 2, "--format: 'xml' is not one of txt, json");
   expect("beats " + d() + "/short.wav --hop 0", 2, "--hop: 0 is out of range");
   expect("beats " + d() + "/short.wav --tempo-min abc", 2, "is not a number");
   expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --window 0 -o " + d() + "/o1.mp4", 2,
@@ -68,6 +68,14 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   expect("graph " + d() + "/clips -o " + d() + "/t.dgraph --tile 10", 2, "--tile: 10 is out of range", d() + "/t.dgraph");
   expect("devices --help", 0, "usage: dancegraph devices");
   expect("--help", 0, "exit codes");
+  // Cross-parameter rules name the parameters; they are checked before any work.
+  expect("beats " + d() + "/short.wav --tempo-min 200 --tempo-max 100", 2, "tempo-min (200) must be below tempo-max (100)");
+  expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --rhythm-only --random-walk", 2,
+         "rhythm-only and random-walk exclude each other");
+  expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --width 101", 2, "--width: 101 must be even");
+  expect("beats " + d() + "/short.wav --nfft 1000", 2, "--nfft: 1000 must be a power of two");
+  expect("dance --help", 0, "  -o OUT.mp4");
+  expect("dance --help", 0, "(default 1; [0, 2147483647])");
 }
 
 TEST_F(Cli, BadInputFilesExitOneAndNameTheFile) {

@@ -4,9 +4,10 @@
 #include <random>
 
 #include "compute/backend.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "compute/vulkan/context.h"
-#include "host/cli/conformance.h"
+#include "compute/conformance.h"
+#include "host/pipeline/conformance_inputs.h"
 #include "tests/test_support.h"
 
 namespace dg {
@@ -16,13 +17,12 @@ TEST(conformance, AllKernelsRandomAndReal) {
   auto vkb = test::vulkan_backend_or_skip();
   if (!vkb) GTEST_SKIP() << "no Vulkan device";
   auto cpu = compute::make_cpu_backend();
-  ConformanceOptions o;
+  compute::ConformanceOptions o;
   o.quick = true;
-  o.data_dir = test::data_dir();
-  auto rows = run_conformance(*cpu, *vkb, o);
+  auto rows = compute::run_conformance(*cpu, *vkb, o, conformance_real_inputs(test::data_dir(), o.quick));
   ASSERT_FALSE(rows.empty());
   for (auto& r : rows) EXPECT_TRUE(r.pass()) << r.kernel << " on " << r.inputs << ": " << r.max_error << " > " << r.tolerance;
-  std::cout << format_conformance(rows);
+  std::cout << compute::format_conformance(rows);
   if (vk::validation_layer_available() && std::getenv("DANCEGRAPH_VALIDATION"))
     std::cout << "validation layer on: " << vk::validation_error_count() << " errors\n";
   EXPECT_EQ(vk::validation_error_count(), 0);
@@ -66,16 +66,24 @@ TEST(conformance, SplitBuffersGiveTheSameResults) {
   for (int64_t t = 0; t < frames; ++t) ASSERT_NEAR(ta[t], tb[t], 1e-5 * (1 + std::abs(ta[t]))) << t;
 }
 
-TEST(conformance, InvalidInputIsAUsageErrorNotACrash) {
-  auto cpu = compute::make_cpu_backend();
+// A call that breaks a kernel's contract is a bug of the caller: an internal error with its own
+// exit code, on both backends, never a crash.
+TEST(conformance, ContractViolationIsAnInternalErrorNotACrash) {
   std::vector<float> x(10), s(4);
   compute::SimilarityInput in{x, 2, x, 2, 8};  // needs 16 floats
   compute::SimilarityOutput out{s};
-  EXPECT_THROW(cpu->similarity(in, out), Error);
-  auto vkb = test::vulkan_backend_or_skip();
-  if (vkb) {
-    EXPECT_THROW(vkb->similarity(in, out), Error);
-  }
+  auto expect_internal = [&](compute::Backend& b) {
+    try {
+      b.similarity(in, out);
+      ADD_FAILURE() << b.name() << ": no error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::Internal) << b.name() << ": " << e.what();
+      EXPECT_EQ(e.exit_code(), 70);
+    }
+  };
+  auto cpu = compute::make_cpu_backend();
+  expect_internal(*cpu);
+  if (auto vkb = test::vulkan_backend_or_skip()) expect_internal(*vkb);
 }
 
 }  // namespace

@@ -11,7 +11,7 @@
 #include <set>
 
 #include "assets/demo_motion.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/graph/candidates.h"
 #include "host/graph/descriptors.h"
 #include "host/graph/graph_file.h"

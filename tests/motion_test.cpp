@@ -6,7 +6,7 @@
 #include <fstream>
 
 #include "assets/demo_motion.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/io/bvh.h"
 #include "host/motion/motion.h"
 #include "tests/test_support.h"

@@ -7,7 +7,7 @@
 #include <fstream>
 
 #include "assets/demo_song.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/io/audio.h"
 #include "host/music/analysis.h"
 #include "tests/test_signals.h"

@@ -12,7 +12,7 @@
 #include <thread>
 
 #include "assets/demo_motion.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/motion/motion.h"
 #include "host/synth/synthesis.h"
 #include "render/plot.h"

@@ -8,7 +8,7 @@
 
 #include "assets/demo_motion.h"
 #include "assets/demo_song.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/graph/graph_file.h"
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <sys/wait.h>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 
 namespace dg::test {
 

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 
 namespace dg::vk {
 
@@ -37,12 +37,12 @@ void check(VkResult r, const char* what) {
   throw device_error(std::string("Vulkan: ") + what + " failed: " + result_name(r) + hint);
 }
 
+namespace {
+
 std::string api_version_string(uint32_t v) {
   return std::to_string(VK_API_VERSION_MAJOR(v)) + "." + std::to_string(VK_API_VERSION_MINOR(v)) + "." +
          std::to_string(VK_API_VERSION_PATCH(v));
 }
-
-namespace {
 
 constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 
@@ -97,7 +97,7 @@ DeviceInfo describe(VkPhysicalDevice pd, int index) {
   d.name = p.deviceName;
   d.type = type_name(p.deviceType);
   d.hardware = p.deviceType == VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU || p.deviceType == VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU;
-  d.api_version = p.apiVersion;
+  d.api_version = api_version_string(p.apiVersion);
   d.subgroup_size = sub.subgroupSize;
   d.max_storage_buffer_range = p.limits.maxStorageBufferRange;
   d.max_shared_memory = p.limits.maxComputeSharedMemorySize;
@@ -168,13 +168,6 @@ std::vector<DeviceInfo> Instance::devices() const {
   return out;
 }
 
-int Instance::auto_pick(const std::vector<DeviceInfo>& devices) {
-  for (const auto& d : devices)
-    if (d.hardware && d.has_compute_queue && d.type == "discrete GPU") return d.index;
-  for (const auto& d : devices)
-    if (d.hardware && d.has_compute_queue) return d.index;
-  return -1;
-}
 
 Context::Context(std::shared_ptr<Instance> instance, int device_index) : instance_(std::move(instance)) {
   auto pds = instance_->physical_devices();

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "compute/devices.h"
+
 namespace dg::vk {
 
 std::string result_name(VkResult r);
@@ -19,23 +21,8 @@ int validation_error_count();
 bool validation_layer_available();
 void check(VkResult r, const char* what);  // throws dg::Error(Device) unless VK_SUCCESS
 
-struct DeviceInfo {
-  int index = 0;
-  std::string name;
-  std::string type;  // "discrete GPU", "integrated GPU", "virtual GPU", "CPU", "other"
-  bool hardware = false;  // discrete or integrated GPU
-  uint32_t api_version = 0;
-  uint32_t subgroup_size = 0;
-  uint64_t max_storage_buffer_range = 0;
-  uint32_t max_shared_memory = 0;
-  uint32_t max_workgroup_invocations = 0;
-  uint32_t max_workgroup_size[3] = {0, 0, 0};
-  uint32_t max_push_constants = 0;
-  float timestamp_period_ns = 0;
-  bool has_compute_queue = false;
-};
+using compute::DeviceInfo;  // compute/devices.h: what the rest of the program may see
 
-std::string api_version_string(uint32_t v);
 
 // Owns the VkInstance (and, when validation is on, the debug messenger).
 class Instance {
@@ -47,9 +34,6 @@ class Instance {
   VkInstance handle() const { return instance_; }
   std::vector<VkPhysicalDevice> physical_devices() const;
   std::vector<DeviceInfo> devices() const;
-  bool validation_enabled() const { return validation_; }
-  // Index of the first hardware GPU with a compute queue, or -1.
-  static int auto_pick(const std::vector<DeviceInfo>& devices);
 
  private:
   VkInstance instance_ = VK_NULL_HANDLE;                  // owned

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "compute/vulkan/vkfft_plan.h"
 
 namespace dg::vk {

@@ -10,8 +10,9 @@
 #include <memory>
 
 #include "compute/backend.h"
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "compute/vulkan/context.h"
+#include "compute/vulkan/fp_state.h"
 #include "compute/vulkan/vkfft_plan.h"
 #include "onset.spv.h"
 #include "path_score.spv.h"
@@ -22,23 +23,11 @@
 namespace dg::compute {
 namespace {
 
-// The software driver (llvmpipe) may switch the calling thread's SSE control register to
-// flush-to-zero / denormals-are-zero. That state leaks into everything the thread computes next
-// (and into threads it starts: the video encoder's), so every entry into the driver restores it.
-class FpStateGuard {
- public:
-#if defined(__SSE__)
-  FpStateGuard() : csr_(_mm_getcsr()) {}
-  ~FpStateGuard() { _mm_setcsr(csr_); }
 
- private:
-  unsigned csr_;
-#endif
-};
-
+// A call that breaks a kernel's contract is a bug of the caller: an internal error.
 template <class In, class Out>
 void check_valid(const In& in, const Out& out) {
-  if (auto e = validate(in, out); !e.empty()) throw usage_error(e);
+  if (auto e = validate(in, out); !e.empty()) throw internal_error(e);
 }
 
 uint32_t groups(uint64_t n, uint32_t per) { return static_cast<uint32_t>((n + per - 1) / per); }
@@ -51,11 +40,11 @@ std::span<const uint32_t> spirv(const uint32_t (&code)[N]) {
 class VulkanBackend final : public Backend {
  public:
   explicit VulkanBackend(const BackendOptions& o) {
-    FpStateGuard fp;
+    vk::FpStateGuard fp;
     instance_ = std::make_shared<vk::Instance>(o.validation);
     int index = o.device;
     if (index < 0) {
-      index = vk::Instance::auto_pick(instance_->devices());
+      index = auto_pick(instance_->devices());
       if (index < 0) index = 0;  // no hardware GPU: the first device (lavapipe here)
     }
     ctx_ = std::make_unique<vk::Context>(instance_, index);
@@ -63,7 +52,7 @@ class VulkanBackend final : public Backend {
     if (o.max_buffer_bytes) limit_ = std::min<uint64_t>(limit_, o.max_buffer_bytes);
   }
   ~VulkanBackend() override {
-    FpStateGuard fp;
+    vk::FpStateGuard fp;
     fft_plans_.clear();
     pipelines_.clear();
   }
@@ -74,7 +63,7 @@ class VulkanBackend final : public Backend {
   BackendTraits traits() const override { return {1024, false}; }
 
   void similarity(const SimilarityInput& in, SimilarityOutput& out) override {
-    FpStateGuard fp;
+    vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.rows_x == 0 || in.rows_y == 0) return;
     auto& pipe = pipeline("similarity", spirv(spv_similarity), 3, 12, {16, 16, 16});
@@ -111,7 +100,7 @@ class VulkanBackend final : public Backend {
   }
 
   void spectrogram(const SpectrogramInput& in, SpectrogramOutput& out) override {
-    FpStateGuard fp;
+    vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.frames == 0) return;
     const uint32_t nfft = in.nfft, bins = nfft / 2 + 1;
@@ -152,7 +141,7 @@ class VulkanBackend final : public Backend {
   }
 
   void onset(const OnsetInput& in, OnsetOutput& out) override {
-    FpStateGuard fp;
+    vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.frames == 0) return;
     auto& pipe = pipeline("onset", spirv(spv_onset), 3, 24, {64});
@@ -184,7 +173,7 @@ class VulkanBackend final : public Backend {
   }
 
   void path_score(const PathScoreInput& in, PathScoreOutput& out) override {
-    FpStateGuard fp;
+    vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.paths == 0) return;
     auto& pipe = pipeline("path_score", spirv(spv_path_score), 6, 12, {64});

@@ -2,34 +2,23 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "compute/error.h"
-#include "host/cli/command_common.h"
+#include "host/util/error.h"
+#include "host/cli/option_groups.h"
+#include "host/cli/subcommands.h"
+#include "host/util/interrupt.h"
 #include "host/motion/motion.h"
 #include "host/util/atomic_file.h"
 
 namespace dg::cli {
 
-void add_motion_options(ArgParser& p, MotionParams& mp, ParamTable& table) {
-  mp.describe(table);
-  p.option("units", "m|cm|mm|inch|cmu", "units of the BVH files (default: detected from the skeleton's height)");
-  p.option("mapping", "FILE", "JSON object mapping model joints to BVH joint names (overrides the automatic mapping)");
-  p.params(table);
-}
-
-void apply_motion_options(const ArgParser& p, MotionParams& mp) {
-  if (auto u = p.maybe("units")) mp.units = *u;
-  if (auto m = p.maybe("mapping")) mp.mapping = read_mapping_file(*m);
-}
-
 int cmd_motion(const std::vector<std::string>& args) {
   MotionParams mp;
-  ParamTable table("motion analysis");
   ArgParser p("motion", "motion CLIP.bvh|DIR... [--json] [-o FILE]",
               "Motion analysis of BVH clips: skeleton, frame rate, duration, the body-model mapping, keyframe\n"
               "times per hand, and with --json the per-frame MC_stop and MC_intensity.");
   p.flag("json", "JSON output with per-frame features");
   p.option("o", "FILE", "write to FILE instead of standard output");
-  add_motion_options(p, mp, table);
+  add_motion_options(p, mp);
   p.parse(args);
   if (p.help_requested()) return std::puts(p.help().c_str()), 0;
   if (p.positional().empty()) throw usage_error("motion: expected at least one BVH file or folder");
@@ -37,6 +26,7 @@ int cmd_motion(const std::vector<std::string>& args) {
   nlohmann::json all = nlohmann::json::array();
   std::string text;
   for (auto& path : find_bvh_files(p.positional())) {
+    throw_if_interrupted();
     MotionClip c = load_motion_clip(path, mp);
     for (auto& w : c.warnings) std::fprintf(stderr, "dancegraph motion: warning: %s\n", w.c_str());
     nlohmann::json j;
@@ -82,7 +72,7 @@ int cmd_motion(const std::vector<std::string>& args) {
       }
     }
   }
-  if (p.has("json")) text = nlohmann::json{{"clips", all}, {"parameters", table.to_json()}}.dump(1) + "\n";
+  if (p.has("json")) text = nlohmann::json{{"clips", all}, {"parameters", bind_params("motion analysis", mp).to_json()}}.dump(1) + "\n";
   if (auto out = p.maybe("o")) write_file_atomic(*out, text);
   else std::fputs(text.c_str(), stdout);
   return 0;

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/cli/commands.h"
 #include "host/util/interrupt.h"
 
@@ -25,7 +25,7 @@ void print_usage(FILE* f) {
                "  conformance  run every kernel on the CPU and a Vulkan device and compare\n"
                "\n"
                "exit codes: 0 success, 1 bad input file, 2 usage error, 3 Vulkan/device error,\n"
-               "            4 output not written, 130 interrupted\n");
+               "            4 output not written, 70 internal error (a bug: please report it), 130 interrupted\n");
 }
 
 }  // namespace
@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
   try {
     return dg::cli::run_command(cmd, args);
   } catch (const dg::Error& e) {
-    std::fprintf(stderr, "dancegraph %s: error: %s\n", cmd.c_str(), e.what());
+    const bool bug = e.kind() == dg::ErrorKind::Internal;
+    std::fprintf(stderr, "dancegraph %s: %s: %s\n", cmd.c_str(), bug ? "internal error" : "error", e.what());
     if (e.kind() == dg::ErrorKind::Usage && !dg::cli::is_command(cmd)) print_usage(stderr);
     return e.exit_code();
   } catch (const std::bad_alloc&) {
@@ -53,6 +54,6 @@ int main(int argc, char** argv) {
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dancegraph %s: internal error: %s\n", cmd.c_str(), e.what());
-    return 1;
+    return static_cast<int>(dg::ErrorKind::Internal);
   }
 }

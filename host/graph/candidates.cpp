@@ -14,7 +14,7 @@
 #include <mutex>
 #include <Eigen/Core>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/graph/descriptors.h"
 #include "host/util/interrupt.h"
 

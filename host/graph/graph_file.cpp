@@ -1,11 +1,12 @@
 #include "host/graph/graph_file.h"
 
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/util/atomic_file.h"
 
 namespace dg {
@@ -47,12 +48,18 @@ struct Reader {
   }
 };
 
+// A number as text that reads back to the same double (the stored parameters are reloaded
+// exactly, not to %g's six digits).
+std::string exact_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
 nlohmann::json params_json(const MotionGraph& g) {
   GraphParams gp = g.params;
   MotionParams mp = g.motion_params;
-  ParamTable a("graph"), b("motion");
-  gp.describe(a);
-  mp.describe(b);
+  const ParamTable a = bind_params("graph", gp), b = bind_params("motion", mp);
   nlohmann::json j;
   for (auto& s : a.specs()) j["graph"][s.name] = a.get(s.name);
   for (auto& s : b.specs()) j["motion"][s.name] = b.get(s.name);
@@ -102,12 +109,10 @@ GraphFileContents parse_motion_graph_file(const std::string& buf, const std::str
   nlohmann::json pj;
   try {
     pj = nlohmann::json::parse(r.str());
-    ParamTable a("graph"), b("motion");
-    out.params.describe(a);
-    out.motion_params.describe(b);
-    for (auto& [k, v] : pj.at("graph").items()) a.set(k, format_number(v.get<double>()));
+    ParamTable a = bind_params("graph", out.params), b = bind_params("motion", out.motion_params);
+    for (auto& [k, v] : pj.at("graph").items()) a.set(k, exact_number(v.get<double>()));
     for (auto& [k, v] : pj.at("motion").items())
-      if (v.is_number()) b.set(k, format_number(v.get<double>()));
+      if (v.is_number()) b.set(k, exact_number(v.get<double>()));
     out.motion_params.units = pj["motion"].value("units", "");
     if (pj["motion"].contains("mapping")) out.motion_params.mapping = pj["motion"]["mapping"].get<std::map<std::string, std::string>>();
   } catch (const Error&) {

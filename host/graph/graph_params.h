@@ -15,7 +15,8 @@ struct GraphParams {
   double omega_percentile = 99.5;  // percentile of link angular speeds taken as "the maximum"
   int tile = 0;               // frames per similarity tile side; 0: the backend's preferred tile
   int candidate_factor = 4;   // candidates kept per frame in the similarity pass, x max_out
-  void describe(ParamTable& t);
+  static const std::vector<ParamDecl<GraphParams>>& params();
+  static const std::vector<ParamRule>& param_rules();
   // The tile side used on a backend: `tile` when set, else the backend's preferred side.
   int tile_side(const compute::BackendTraits& traits) const { return tile > 0 ? tile : traits.preferred_tile; }
 };

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/graph/candidates.h"
 #include "host/graph/components.h"
 #include "host/util/interrupt.h"
@@ -11,17 +11,24 @@
 
 namespace dg {
 
-void GraphParams::describe(ParamTable& t) {
-  t.add("alpha", "s^2", 0.0, 10.0, &alpha, "weight of the link-velocity term of Eq. 9");
-  t.add("threshold", "", -100.0, 1000.0, &threshold, "Eq. 9 similarity a transition must reach (pose term <= 17)");
-  t.add("min-gap", "s", 0.0, 60.0, &min_gap, "pairs closer than this within one clip are not transitions");
-  t.add("max-out", "", 1, 64, &max_out, "transitions kept per source frame");
-  t.add("max-transition", "s", 0.05, 10.0, &max_transition, "longest transition motion");
-  t.add("min-transition", "s", 0.0, 5.0, &min_transition, "shortest transition motion");
-  t.add("omega-percentile", "%", 50.0, 100.0, &omega_percentile, "percentile of link angular speed taken as the maximum");
-  t.add("tile", "frames", 0, 8192, &tile, "similarity tile side (0: the backend's, 768 on the CPU, 1024 on Vulkan)");
-  t.add("candidate-factor", "", 1, 64, &candidate_factor,
-        "candidates each frame keeps in the similarity pass, as a multiple of max-out (room for the infeasible)");
+const std::vector<ParamDecl<GraphParams>>& GraphParams::params() {
+  static const std::vector<ParamDecl<GraphParams>> table = {
+      {"alpha", "s^2", 0.0, 10.0, &GraphParams::alpha, "weight of the link-velocity term of Eq. 9"},
+      {"threshold", "", -100.0, 1000.0, &GraphParams::threshold, "Eq. 9 similarity a transition must reach (pose term <= 17)"},
+      {"min-gap", "s", 0.0, 60.0, &GraphParams::min_gap, "pairs closer than this within one clip are not transitions"},
+      {"max-out", "", 1, 64, &GraphParams::max_out, "transitions kept per source frame"},
+      {"max-transition", "s", 0.05, 10.0, &GraphParams::max_transition, "longest transition motion"},
+      {"min-transition", "s", 0.0, 5.0, &GraphParams::min_transition, "shortest transition motion"},
+      {"omega-percentile", "%", 50.0, 100.0, &GraphParams::omega_percentile, "percentile of link angular speed taken as the maximum"},
+      {"tile", "frames", 64, 8192, &GraphParams::tile, "similarity tile side (0: the backend's, 768 on the CPU, 1024 on Vulkan)", {}, kZeroAllowed},
+      {"candidate-factor", "", 1, 64, &GraphParams::candidate_factor, "candidates each frame keeps in the similarity pass, as a multiple of max-out (room for the infeasible)"},
+  };
+  return table;
+}
+
+const std::vector<ParamRule>& GraphParams::param_rules() {
+  static const std::vector<ParamRule> rules = {{"min-transition", "max-transition", ParamRule::AtMost}};
+  return rules;
 }
 
 int64_t MotionGraph::next_in_clip(int64_t f) const {
@@ -56,8 +63,7 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   g.stats.frames = n;
   g.stats.backend = backend.name();
   if (n < 2) throw input_error("the motion library has fewer than two frames");
-  if (p.min_transition > p.max_transition) throw usage_error("--min-transition must not exceed --max-transition");
-  if (p.tile != 0 && p.tile < 64) throw usage_error("--tile: " + std::to_string(p.tile) + " is out of range (0 for the backend's choice, or 64..8192)");
+  validate_params("motion graph", p);
   g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
 
   Stopwatch watch;

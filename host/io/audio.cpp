@@ -14,7 +14,7 @@ extern "C" {
 #include <filesystem>
 #include <memory>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/io/av_error.h"
 #include "host/util/atomic_file.h"
 

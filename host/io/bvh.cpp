@@ -10,7 +10,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/util/atomic_file.h"
 
 namespace dg {

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 
 namespace dg {
 

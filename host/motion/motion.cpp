@@ -5,17 +5,22 @@
 #include <filesystem>
 #include <fstream>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/util/signal.h"
 
 namespace dg {
 
-void MotionParams::describe(ParamTable& t) {
-  t.add("fps", "Hz", 5.0, 240.0, &fps, "frame rate every clip is resampled to");
-  t.add("hand-smooth", "s", 0.0, 1.0, &hand_smooth, "Gaussian smoothing of the hand speeds");
-  t.add("keyframe-radius", "s", 0.02, 2.0, &keyframe_radius, "a keyframe is the slowest frame within this radius");
-  t.add("sigma1", "s", 0.01, 2.0, &sigma1, "Eq. 1 time tolerance around keyframes");
-  t.add("sigma2", "s", 0.01, 5.0, &sigma2, "Eq. 2 spread of the inter-keyframe maximum speed");
+const std::vector<ParamDecl<MotionParams>>& MotionParams::params() {
+  static const std::vector<ParamDecl<MotionParams>> table = {
+      {"fps", "Hz", 5.0, 240.0, &MotionParams::fps, "frame rate every clip is resampled to"},
+      {"hand-smooth", "s", 0.0, 1.0, &MotionParams::hand_smooth, "Gaussian smoothing of the hand speeds"},
+      {"keyframe-radius", "s", 0.02, 2.0, &MotionParams::keyframe_radius, "a keyframe is the slowest frame within this radius"},
+      {"sigma1", "s", 0.01, 2.0, &MotionParams::sigma1, "Eq. 1 time tolerance around keyframes"},
+      {"sigma2", "s", 0.01, 5.0, &MotionParams::sigma2, "Eq. 2 spread of the inter-keyframe maximum speed"},
+      {"units", "", 0, 0, &MotionParams::units, "units of the BVH files (\"\": detected from the skeleton's height)",
+       {"", "m", "cm", "mm", "inch", "cmu"}},
+  };
+  return table;
 }
 
 uint64_t fnv1a(const void* data, size_t n, uint64_t h) {

@@ -22,7 +22,7 @@ struct MotionParams {
   double sigma2 = 0.5;           // s: Eq. 2 spread of the inter-keyframe maximum speed
   std::string units;             // "" = detect
   std::map<std::string, std::string> mapping;  // user overrides
-  void describe(ParamTable& t);
+  static const std::vector<ParamDecl<MotionParams>>& params();
 };
 
 using Pose = std::array<glm::dvec3, kModelJoints>;  // world positions, metres, Y up

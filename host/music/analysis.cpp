@@ -4,38 +4,43 @@
 #include <cmath>
 #include <numeric>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/io/audio.h"
 #include "host/util/large_pages.h"
 #include "host/util/signal.h"
 
 namespace dg {
 
-void MusicParams::describe(ParamTable& t) {
-  t.add("sample-rate", "Hz", 8000, 48000, &sample_rate, "analysis sample rate");
-  t.add("nfft", "samples", 256, 8192, &nfft, "STFT window length (power of two)");
-  t.add("hop", "samples", 32, 2048, &hop, "STFT hop");
-  t.add("tempo-min", "BPM", 30.0, 300.0, &tempo_min, "slowest tempo considered");
-  t.add("tempo-max", "BPM", 30.0, 400.0, &tempo_max, "fastest tempo considered");
-  t.add("tempo-prior", "BPM", 30.0, 300.0, &tempo_prior, "centre of the tempo prior that resolves octave errors");
-  t.add("tempo-prior-width", "octaves", 0.1, 5.0, &tempo_prior_width, "width of the tempo prior");
-  t.add("tempo-window", "s", 2.0, 60.0, &tempo_window, "window of the local tempo estimate");
-  t.add("local-tempo-min", "", 0.5, 1.0, &local_tempo_min, "local period search: lowest multiple of the global period");
-  t.add("local-tempo-max", "", 1.0, 2.0, &local_tempo_max, "local period search: highest multiple of the global period");
-  t.add("local-tempo-lag-span", "", 1.0, 3.0, &local_tempo_lag_span,
-        "local autocorrelation reaches 3 x this x the global period (room above local-tempo-max)");
-  t.add("tightness", "", 1.0, 10000.0, &tightness, "how strongly beat intervals keep to the local period");
-  t.add("chord-max-hz", "Hz", 100.0, 2000.0, &chord_max_hz, "upper edge of the chord-change band (Eq. 5-6)");
-  t.add("melody-min-hz", "Hz", 50.0, 4000.0, &melody_min_hz, "lower edge of the melody band (Eq. 7)");
-  t.add("melody-max-hz", "Hz", 100.0, 8000.0, &melody_max_hz, "upper edge of the melody band (Eq. 7)");
-  t.add("intensity-smooth", "s", 0.0, 10.0, &intensity_smooth, "Gaussian smoothing of ASC_intensity");
-  t.add("intensity-range-db", "dB", 10.0, 200.0, &intensity_range_db,
-        "ASC_intensity is floored this far below its maximum (silence does not dominate the scale)");
-  t.add("lowest-band-hz", "Hz", 20.0, 500.0, &lowest_band_hz, "upper edge of the novelty's lowest octave band (kick, bass)");
-  t.add("novelty-mean-window", "s", 0.05, 2.0, &novelty_mean_window,
-        "half-width of the moving mean the beat novelty is taken above");
-  t.add("beat-floor", "", 0.0, 1.0, &beat_floor, "ASC_beat of a beat without chord change");
-  t.add("min-duration", "s", 0.5, 60.0, &min_duration, "shortest song analysed");
+const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
+  static const std::vector<ParamDecl<MusicParams>> table = {
+      {"sample-rate", "Hz", 8000, 48000, &MusicParams::sample_rate, "analysis sample rate"},
+      {"nfft", "samples", 256, 8192, &MusicParams::nfft, "STFT window length (power of two)", {}, kPowerOfTwo},
+      {"hop", "samples", 32, 2048, &MusicParams::hop, "STFT hop"},
+      {"tempo-min", "BPM", 30.0, 300.0, &MusicParams::tempo_min, "slowest tempo considered"},
+      {"tempo-max", "BPM", 30.0, 400.0, &MusicParams::tempo_max, "fastest tempo considered"},
+      {"tempo-prior", "BPM", 30.0, 300.0, &MusicParams::tempo_prior, "centre of the tempo prior that resolves octave errors"},
+      {"tempo-prior-width", "octaves", 0.1, 5.0, &MusicParams::tempo_prior_width, "width of the tempo prior"},
+      {"tempo-window", "s", 2.0, 60.0, &MusicParams::tempo_window, "window of the local tempo estimate"},
+      {"local-tempo-min", "", 0.5, 1.0, &MusicParams::local_tempo_min, "local period search: lowest multiple of the global period"},
+      {"local-tempo-max", "", 1.0, 2.0, &MusicParams::local_tempo_max, "local period search: highest multiple of the global period"},
+      {"local-tempo-lag-span", "", 1.0, 3.0, &MusicParams::local_tempo_lag_span, "local autocorrelation reaches 3 x this x the global period (room above local-tempo-max)"},
+      {"tightness", "", 1.0, 10000.0, &MusicParams::tightness, "how strongly beat intervals keep to the local period"},
+      {"chord-max-hz", "Hz", 100.0, 2000.0, &MusicParams::chord_max_hz, "upper edge of the chord-change band (Eq. 5-6)"},
+      {"melody-min-hz", "Hz", 50.0, 4000.0, &MusicParams::melody_min_hz, "lower edge of the melody band (Eq. 7)"},
+      {"melody-max-hz", "Hz", 100.0, 8000.0, &MusicParams::melody_max_hz, "upper edge of the melody band (Eq. 7)"},
+      {"intensity-smooth", "s", 0.0, 10.0, &MusicParams::intensity_smooth, "Gaussian smoothing of ASC_intensity"},
+      {"intensity-range-db", "dB", 10.0, 200.0, &MusicParams::intensity_range_db, "ASC_intensity is floored this far below its maximum (silence does not dominate the scale)"},
+      {"lowest-band-hz", "Hz", 20.0, 500.0, &MusicParams::lowest_band_hz, "upper edge of the novelty's lowest octave band (kick, bass)"},
+      {"novelty-mean-window", "s", 0.05, 2.0, &MusicParams::novelty_mean_window, "half-width of the moving mean the beat novelty is taken above"},
+      {"beat-floor", "", 0.0, 1.0, &MusicParams::beat_floor, "ASC_beat of a beat without chord change"},
+      {"min-duration", "s", 0.5, 60.0, &MusicParams::min_duration, "shortest song analysed"},
+  };
+  return table;
+}
+
+const std::vector<ParamRule>& MusicParams::param_rules() {
+  static const std::vector<ParamRule> rules = {{"tempo-min", "tempo-max"}, {"melody-min-hz", "melody-max-hz"}, {"local-tempo-min", "local-tempo-max"}};
+  return rules;
 }
 
 namespace {
@@ -112,9 +117,7 @@ MusicContext initialize_context(const std::vector<float>& input, const MusicPara
   MusicContext c{p, backend, name, {}, {}, 0, 0, 0, {}, {}, {}, 0, {}, {}};
   MusicFeatures& mf = c.mf;
   mf.duration = double(input.size()) / p.sample_rate;
-  if (p.tempo_min >= p.tempo_max) throw usage_error("--tempo-min must be below --tempo-max");
-  if (p.melody_min_hz >= p.melody_max_hz) throw usage_error("--melody-min-hz must be below --melody-max-hz");
-  if ((p.nfft & (p.nfft - 1)) != 0) throw usage_error("--nfft must be a power of two");
+  validate_params("music analysis", p);
   if (mf.duration < p.min_duration)
     throw input_error(name + ": too short to analyse (" + std::to_string(mf.duration) + " s; at least " +
                       std::to_string(p.min_duration) + " s needed)");

@@ -34,7 +34,8 @@ struct MusicParams {
   double novelty_mean_window = 0.25;  // s: half-width of the local mean removed from the novelty
   double beat_floor = 0.5;      // ASC_beat at a beat without chord change (mean over beats is 1)
   double min_duration = 2;      // s: shorter songs are refused
-  void describe(ParamTable& t);
+  static const std::vector<ParamDecl<MusicParams>>& params();
+  static const std::vector<ParamRule>& param_rules();
 };
 
 struct MusicFeatures {

@@ -7,20 +7,30 @@
 #include <numeric>
 #include <random>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/util/stopwatch.h"
 
 namespace dg {
 
-void SynthParams::describe(ParamTable& t) {
-  t.add("window", "s", 0.5, 20.0, &window, "search range T of Eq. 11-12");
-  t.add("top-k", "", 1, 1000, &top_k, "paths kept by beat score (BP) before the intensity choice");
-  t.add("seed", "", 0, 2147483647, &seed, "random seed (start frame, sampling, random walk)");
-  t.add("max-paths", "", 16, 1000000, &max_paths, "paths enumerated per step (beyond this they are sampled)");
-  t.add("max-transitions", "", 0, 8, &max_transitions, "transitions per path within one window");
-  t.add("min-segment", "s", 0.0, 10.0, &min_segment, "clip motion between two transitions of a path");
-  t.add("advance", "", 0.05, 1.0, &advance, "fraction of the window committed per step");
-  t.add("start", "frame", -1, 2147483647, &start, "global start frame of the library (-1: from the seed)");
+const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
+  static const std::vector<ParamDecl<SynthParams>> table = {
+      {"window", "s", 0.5, 20.0, &SynthParams::window, "search range T of Eq. 11-12"},
+      {"top-k", "", 1, 1000, &SynthParams::top_k, "paths kept by beat score (BP) before the intensity choice"},
+      {"seed", "", 0, 2147483647, &SynthParams::seed, "random seed (start frame, sampling, random walk)"},
+      {"max-paths", "", 16, 1000000, &SynthParams::max_paths, "paths enumerated per step (beyond this they are sampled)"},
+      {"max-transitions", "", 0, 8, &SynthParams::max_transitions, "transitions per path within one window"},
+      {"min-segment", "s", 0.0, 10.0, &SynthParams::min_segment, "clip motion between two transitions of a path"},
+      {"advance", "", 0.05, 1.0, &SynthParams::advance, "fraction of the window committed per step"},
+      {"start", "frame", -1, 2147483647, &SynthParams::start, "global start frame of the library (-1: from the seed)"},
+      {"rhythm-only", "", 0, 0, &SynthParams::rhythm_only, "ignore intensity: choose by the beat score alone (the paper's Fig. 8 comparison)"},
+      {"random-walk", "", 0, 0, &SynthParams::random_walk, "walk the same graph at random (baseline)"},
+  };
+  return table;
+}
+
+const std::vector<ParamRule>& SynthParams::param_rules() {
+  static const std::vector<ParamRule> rules = {{"rhythm-only", "random-walk", ParamRule::Exclusive}};
+  return rules;
 }
 
 namespace {
@@ -150,6 +160,7 @@ struct SynthContext {
 void initialize_context(SynthContext& c) {
   Choreography& ch = c.ch;
   const SynthParams& p = c.p;
+  validate_params("synthesis", p);
   ch.fps = c.g.motion_params.fps;
   const double fps = ch.fps;
   c.total = std::max<int64_t>(1, std::llround(c.music.duration * fps));
@@ -175,7 +186,7 @@ void initialize_context(SynthContext& c) {
                           " s): the dance loops through it");
   if (p.start >= 0) {
     if (p.start >= N || !c.g.in_component[p.start])
-      throw usage_error("--start " + std::to_string(p.start) + " is not a frame of the motion graph's component (0.." +
+      throw usage_error("synthesis parameter start = " + std::to_string(p.start) + " is not a frame of the motion graph's component (0.." +
                         std::to_string(N - 1) + ")");
     c.cur = p.start;
   } else {

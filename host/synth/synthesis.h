@@ -24,7 +24,8 @@ struct SynthParams {
   bool rhythm_only = false;   // ignore intensity (the paper's Fig. 8 comparison)
   bool random_walk = false;   // choose a random path (baseline)
   int start = -1;             // global start frame; -1: chosen from the seed
-  void describe(ParamTable& t);
+  static const std::vector<ParamDecl<SynthParams>>& params();
+  static const std::vector<ParamRule>& param_rules();
 };
 
 // One output frame: a clip frame, or step k (1..T-1) of a transition.

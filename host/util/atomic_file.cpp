@@ -6,7 +6,7 @@
 #include <cstring>
 #include <filesystem>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 
 namespace dg {
 

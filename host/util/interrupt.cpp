@@ -3,7 +3,7 @@
 #include <atomic>
 #include <csignal>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 
 namespace dg {
 namespace {

@@ -14,7 +14,8 @@ void ProgressReporter::report(const char* stage, double fraction) {
   std::lock_guard<std::mutex> lock(mu_);
   const double el = total_.seconds();
   const bool done = fraction >= 1.0;
-  if (!tty_ && !done && el - last_line_ < min_interval_ && last_stage_ == stage) return;
+  // A terminal line is redrawn at most ten times a second; a log gets a line every min_interval.
+  if (!done && last_stage_ == stage && el - last_line_ < (tty_ ? 0.1 : min_interval_)) return;
   last_line_ = el;
   last_stage_ = stage;
   const double eta = fraction > 0.01 ? el * (1 - fraction) / fraction : 0;

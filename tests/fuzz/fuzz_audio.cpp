@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/io/audio.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

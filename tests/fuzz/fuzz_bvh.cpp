@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <string>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/io/bvh.h"
 #include "host/motion/motion.h"
 

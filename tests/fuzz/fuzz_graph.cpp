@@ -7,7 +7,7 @@
 #include <cstring>
 #include <string>
 
-#include "compute/error.h"
+#include "host/util/error.h"
 #include "host/graph/graph_file.h"
 #include "host/graph/motion_graph.h"
 

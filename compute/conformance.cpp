@@ -1,4 +1,4 @@
-#include "host/cli/conformance.h"
+#include "compute/conformance.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,12 +6,9 @@
 #include <filesystem>
 #include <random>
 
-#include "host/cli/conformance_inputs.h"
 
-namespace dg {
+namespace dg::compute {
 namespace {
-
-using compute::Backend;
 
 // |s - s_ref| <= tol * |x_i| |y_j|: float GEMM's rounding error grows like D * eps * |x||y|
 // (Cauchy-Schwarz); D = 128 gives 7.6e-6, so 1e-5 holds for the descriptor sizes we use.
@@ -25,8 +22,8 @@ constexpr double kPathScoreTol = 1e-5;
 double similarity_error(Backend& b, const std::vector<float>& x, int64_t nx, const std::vector<float>& y, int64_t ny,
                         int dim) {
   std::vector<float> s(nx * ny);
-  compute::SimilarityInput in{x, nx, y, ny, dim};
-  compute::SimilarityOutput out{s};
+  SimilarityInput in{x, nx, y, ny, dim};
+  SimilarityOutput out{s};
   b.similarity(in, out);
   std::vector<double> nxr(nx), nyr(ny);
   for (int64_t i = 0; i < nx; ++i) {
@@ -51,11 +48,11 @@ double similarity_error(Backend& b, const std::vector<float>& x, int64_t nx, con
 }
 
 double spectrogram_error(Backend& a, Backend& b, const std::vector<float>& signal, int nfft, int hop) {
-  const int64_t frames = compute::spectrogram_frames(signal.size(), nfft, hop);
+  const int64_t frames = spectrogram_frames(signal.size(), nfft, hop);
   const int bins = nfft / 2 + 1;
   std::vector<float> pa(frames * bins), pb(frames * bins);
-  compute::SpectrogramInput in{signal, nfft, hop, frames};
-  compute::SpectrogramOutput oa{pa}, ob{pb};
+  SpectrogramInput in{signal, nfft, hop, frames};
+  SpectrogramOutput oa{pa}, ob{pb};
   a.spectrogram(in, oa);
   b.spectrogram(in, ob);
   // The scale is the largest total power among the frame and its two neighbours: VkFFT may
@@ -77,8 +74,8 @@ double spectrogram_error(Backend& a, Backend& b, const std::vector<float>& signa
 
 double onset_error(Backend& a, Backend& b, const std::vector<float>& power, int64_t frames, int bins) {
   std::vector<float> da(frames * bins), db(frames * bins), ta(frames), tb(frames);
-  compute::OnsetInput in{power, frames, bins};
-  compute::OnsetOutput oa{da, ta}, ob{db, tb};
+  OnsetInput in{power, frames, bins};
+  OnsetOutput oa{da, ta}, ob{db, tb};
   a.onset(in, oa);
   b.onset(in, ob);
   double worst = 0;
@@ -94,9 +91,9 @@ double onset_error(Backend& a, Backend& b, const std::vector<float>& power, int6
 
 }  // namespace
 
-double path_score_error(Backend& a, Backend& b, const compute::PathScoreInput& in) {
+double path_score_error(Backend& a, Backend& b, const PathScoreInput& in) {
   std::vector<float> ba(in.paths), ia(in.paths), bb(in.paths), ib(in.paths);
-  compute::PathScoreOutput oa{ba, ia}, ob{bb, ib};
+  PathScoreOutput oa{ba, ia}, ob{bb, ib};
   a.path_score(in, oa);
   b.path_score(in, ob);
   double worst = 0;
@@ -116,7 +113,8 @@ double path_score_error(Backend& a, Backend& b, const compute::PathScoreInput& i
   return worst;
 }
 
-std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candidate, const ConformanceOptions& opt) {
+std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candidate, const ConformanceOptions& opt,
+                                            const std::vector<RealInput>& real_inputs) {
   std::vector<ConformanceRow> rows;
   std::mt19937 rng(opt.seed);
   std::normal_distribution<float> normal(0.0f, 1.0f);
@@ -171,24 +169,24 @@ std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candida
         off[i] = start(rng);
         len[i] = seglen(rng);
       }
-      compute::PathScoreInput in{stop, inten, off, len, paths, maxseg, window, beat, mint};
+      PathScoreInput in{stop, inten, off, len, paths, maxseg, window, beat, mint};
       r.max_error = std::max(r.max_error, path_score_error(reference, candidate, in));
       ++r.cases;
     }
     rows.push_back(r);
   }
   // Real inputs: the demo song (always), songs and clips from the shared data when present.
-  for (auto& real : conformance_real_inputs(opt.data_dir, opt.quick)) {
+  for (auto& real : real_inputs) {
     if (!real.signal.empty()) {
       ConformanceRow sp{"spectrogram", real.name, 1, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
       sp.max_error = spectrogram_error(reference, candidate, real.signal, real.nfft, real.hop);
       rows.push_back(sp);
       ConformanceRow on{"onset", real.name, 1, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
       const int bins = real.nfft / 2 + 1;
-      const int64_t frames = compute::spectrogram_frames(real.signal.size(), real.nfft, real.hop);
+      const int64_t frames = spectrogram_frames(real.signal.size(), real.nfft, real.hop);
       std::vector<float> power(frames * bins);
-      compute::SpectrogramInput in{real.signal, real.nfft, real.hop, frames};
-      compute::SpectrogramOutput out{power};
+      SpectrogramInput in{real.signal, real.nfft, real.hop, frames};
+      SpectrogramOutput out{power};
       reference.spectrogram(in, out);
       on.max_error = onset_error(reference, candidate, power, frames, bins);
       rows.push_back(on);
@@ -224,4 +222,4 @@ std::string format_conformance(const std::vector<ConformanceRow>& rows) {
   return out;
 }
 
-}  // namespace dg
+}  // namespace dg::compute

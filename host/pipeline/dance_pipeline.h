@@ -1,6 +1,8 @@
-// The whole pipeline behind `dance` and `demo`: music analysis, motion graph, synthesis, poses,
-// and the outputs (MP4, PNG frames, BVH, JSON report, feature plot), with time per stage.
+// The whole pipeline behind `dance` and `demo` (and the end-to-end benchmark): music analysis,
+// synthesis, poses, and the outputs (MP4, PNG frames, BVH, JSON report, feature plot), with the
+// time per stage. The motion graph comes in built or loaded.
 #pragma once
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -12,7 +14,7 @@
 #include "render/rasterizer.h"
 #include "render/video.h"
 
-namespace dg::cli {
+namespace dg {
 
 struct DanceOutputs {
   std::string mp4, frames_dir, bvh, report, plot;
@@ -45,4 +47,4 @@ struct DanceResult {
 
 DanceResult run_dance(DanceRequest& req, compute::Backend& backend);
 
-}  // namespace dg::cli
+}  // namespace dg

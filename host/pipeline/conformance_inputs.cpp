@@ -1,11 +1,11 @@
-#include "host/graph/descriptors.h"
-#include "host/cli/conformance_inputs.h"
+#include "host/pipeline/conformance_inputs.h"
 
 #include <filesystem>
 
 #include "assets/demo_motion.h"
 #include "assets/demo_song.h"
-#include "compute/error.h"
+#include "host/util/error.h"
+#include "host/graph/descriptors.h"
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"
 #include "host/motion/motion.h"
@@ -14,15 +14,15 @@ namespace dg {
 
 namespace {
 
-RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
+compute::RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
   lib.index();
-  RealInput r;
+  compute::RealInput r;
   r.name = name;
   r.descriptors = pose_descriptors(lib, GraphParams{}.alpha);
   r.descriptor_rows = lib.frames();
   r.descriptor_dim = kDescriptorDim;
   // A batch of real paths: windows of 90 frames over the library's clip features.
-  OwnedPathScoreInput& p = r.paths;
+  compute::OwnedPathScoreInput& p = r.paths;
   for (auto& c : lib.clips)
     for (size_t f = 0; f < c.size(); ++f) {
       p.stop.push_back(static_cast<float>(c.mc_stop[f]));
@@ -45,12 +45,12 @@ RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
 
 }  // namespace
 
-std::vector<RealInput> conformance_real_inputs(const std::string& data_dir, bool quick) {
-  std::vector<RealInput> out;
+std::vector<compute::RealInput> conformance_real_inputs(const std::string& data_dir, bool quick) {
+  std::vector<compute::RealInput> out;
   {
     auto song = assets::make_demo_song();
     // The demo song downmixed and decimated by two (44.1 -> 22.05 kHz), as the analysis sees it.
-    RealInput r;
+    compute::RealInput r;
     r.name = "demo song";
     const size_t n = song.samples.size() / 2;
     for (size_t i = 0; i + 1 < n; i += 2) r.signal.push_back(0.5f * (song.samples[2 * i] + song.samples[2 * i + 2]));
@@ -67,7 +67,7 @@ std::vector<RealInput> conformance_real_inputs(const std::string& data_dir, bool
   namespace fs = std::filesystem;
   const fs::path song = fs::path(data_dir) / "audio_beats/gtzan/pop.00001.wav";
   if (fs::exists(song)) {
-    RealInput r;
+    compute::RealInput r;
     r.name = "gtzan/pop.00001.wav";
     r.signal = decode_audio(song.string(), 22050, 1).samples;
     out.push_back(std::move(r));

@@ -1,0 +1,129 @@
+#include "host/cli/option_groups.h"
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "host/util/error.h"
+
+namespace dg::cli {
+
+std::string default_data_dir() {
+  if (const char* env = std::getenv("DANCEGRAPH_DATA")) return env;
+  for (const char* c : {"../shared/data", "../../shared/data", "../../../shared/data"})
+    if (std::filesystem::exists(std::string(c) + "/README.md")) return c;
+  return {};
+}
+
+// ---- backend -----------------------------------------------------------------------------
+
+const std::vector<ParamDecl<BackendParams>>& BackendParams::params() {
+  static const std::vector<ParamDecl<BackendParams>> table = {
+      {"backend", "", 0, 0, &BackendParams::backend,
+       "compute backend; auto picks Vulkan only on a hardware GPU (a software one is slower than the CPU path)",
+       {"auto", "cpu", "vulkan"}},
+      {"device", "", -1, 64, &BackendParams::device, "Vulkan device index (see dancegraph devices; -1: the best one)"},
+  };
+  return table;
+}
+
+compute::BackendOptions BackendParams::options() const {
+  compute::BackendOptions o;
+  o.choice = compute::parse_backend_choice(backend);
+  o.device = device;
+  return o;
+}
+
+void add_backend_options(ArgParser& p, BackendParams& bp) { p.params(bind_params("compute backend", bp)); }
+
+// ---- motion ------------------------------------------------------------------------------
+
+void add_motion_options(ArgParser& p, MotionParams& mp) {
+  p.option("mapping", "FILE", "JSON object mapping model joints to BVH joint names (overrides the automatic mapping)");
+  p.params(bind_params("motion analysis", mp));
+}
+
+void apply_motion_options(const ArgParser& p, MotionParams& mp) {
+  if (auto m = p.maybe("mapping")) mp.mapping = read_mapping_file(*m);
+}
+
+MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp) {
+  MotionLibrary lib;
+  for (auto& f : find_bvh_files(inputs)) {
+    MotionClip c = load_motion_clip(f, mp);
+    for (auto& w : c.warnings) std::fprintf(stderr, "dancegraph: warning: %s\n", w.c_str());
+    lib.clips.push_back(std::move(c));
+  }
+  lib.index();
+  return lib;
+}
+
+void print_graph_stats(const MotionGraph& g, FILE* out) {
+  const auto& s = g.stats;
+  std::fprintf(out, "motion graph: %zu clips, %lld frames at %.0f fps\n", g.library.clips.size(), (long long)s.frames, g.motion_params.fps);
+  std::fprintf(out, "  candidate transitions (local maxima above %.3g): %lld; too fast for the data's angular speeds: %lld\n",
+               g.params.threshold, (long long)s.candidates, (long long)s.too_fast);
+  std::fprintf(out, "  kept transitions: %lld; largest strongly connected component: %lld frames (dropped %lld frames, %lld transitions)\n",
+               (long long)s.kept, (long long)s.component_frames, (long long)s.dropped_frames, (long long)s.dropped_transitions);
+  std::fprintf(out, "  time: similarity %.2f s (%.1f GFLOP/s on %s), transitions %.2f s, pruning %.2f s\n", s.seconds_similarity,
+               s.gflops, s.backend.c_str(), s.seconds_transitions, s.seconds_prune);
+}
+
+// ---- outputs of dance and demo -------------------------------------------------------------
+
+void add_output_options(ArgParser& p, DanceRequest& req) {
+  p.option("o", "OUT.mp4", "write the music video (H.264 + AAC, MP4)");
+  p.option("bvh", "OUT.bvh", "write the dance as BVH on the library's first skeleton");
+  p.option("report", "OUT.json", "write the JSON report (segments, features, scores, time per stage)");
+  p.option("plot", "OUT.png", "write the feature plot (beat vs keyframe, intensities)");
+  p.option("frames", "DIR", "write the video frames as PNG files");
+  p.option("color-body", "COLOR", "torso and head colour (#rrggbb or r,g,b)");
+  p.option("color-left", "COLOR", "left limbs colour");
+  p.option("color-right", "COLOR", "right limbs colour");
+  p.option("color-floor", "COLOR", "floor colour");
+  p.flag("quiet", "no progress or warnings on stderr");
+  p.flag("no-timing", "leave the time per stage out of the report (which is then byte-identical across runs)");
+  p.params(bind_params("render", req.render));
+  p.params(bind_params("video", req.video));
+}
+
+void apply_output_options(const ArgParser& p, DanceRequest& req) {
+  req.out.mp4 = p.get("o");
+  req.out.bvh = p.get("bvh");
+  req.out.report = p.get("report");
+  req.out.plot = p.get("plot");
+  req.out.frames_dir = p.get("frames");
+  if (auto c = p.maybe("color-body")) req.render.body = parse_color(*c, "color-body");
+  if (auto c = p.maybe("color-left")) req.render.left = parse_color(*c, "color-left");
+  if (auto c = p.maybe("color-right")) req.render.right = parse_color(*c, "color-right");
+  if (auto c = p.maybe("color-floor")) req.render.floor_a = parse_color(*c, "color-floor");
+  req.quiet = p.has("quiet");
+  req.report_timing = !p.has("no-timing");
+  // Refuse before any work when an output folder is missing.
+  for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.report, &req.out.plot}) {
+    if (o->empty()) continue;
+    const auto parent = std::filesystem::path(*o).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+      throw output_error(*o + ": folder " + parent.string() + " does not exist");
+    if (std::filesystem::is_directory(*o, ec)) throw output_error(*o + ": is a directory");
+  }
+}
+
+void print_dance_summary(const DanceResult& r, const DanceRequest& req) {
+  const auto& t = r.timing;
+  std::printf("song: %s, %.2f s, tempo %.1f BPM, %zu beats, meter %d\n", req.song_name.c_str(), r.music.duration,
+              r.music.tempo_bpm, r.music.beats.size(), r.music.meter);
+  std::printf("dance: %zu frames at %.0f fps, %zu steps, %zu segments\n", r.frames.size(), r.choreo.fps, r.choreo.steps.size(),
+              r.report["segments"].size());
+  const auto& q = r.report["quality"];
+  std::printf("quality: beats with a keyframe within 50 ms %.3f, beat alignment score %.3f, intensity correlation %.3f\n",
+              q["beat_hit_fraction_50ms"].get<double>(), q["beat_alignment_score"].get<double>(),
+              q["intensity_correlation"].get<double>());
+  std::printf("time per stage:");
+  for (auto& [k, v] : t.items()) std::printf(" %s %.2f s;", k.c_str(), v.get<double>());
+  std::printf("\n");
+  for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.report, &req.out.plot, &req.out.frames_dir})
+    if (!o->empty()) std::printf("wrote %s\n", o->c_str());
+}
+
+}  // namespace dg::cli

@@ -1,0 +1,97 @@
+#include "host/pipeline/dance_pipeline.h"
+
+#include <cstdio>
+
+#include "host/pipeline/report.h"
+#include "host/synth/bvh_export.h"
+#include "host/synth/quality.h"
+#include "host/util/atomic_file.h"
+#include "host/util/error.h"
+#include "host/util/interrupt.h"
+#include "host/util/progress.h"
+#include "host/util/stopwatch.h"
+#include "render/plot.h"
+#include "render/render_video.h"
+
+namespace dg {
+
+namespace {
+
+void print_warnings(const std::vector<std::string>& warnings) {
+  for (auto& w : warnings) std::fprintf(stderr, "dancegraph: warning: %s\n", w.c_str());
+}
+
+void analyse_music_stage(DanceRequest& req, DanceResult& res, compute::Backend& backend) {
+  res.music = analyze_music(req.analysis_pcm, req.music, backend, req.song_name);
+  res.music.warnings.insert(res.music.warnings.begin(), req.audio_warnings.begin(), req.audio_warnings.end());
+  if (!req.quiet) print_warnings(res.music.warnings);
+}
+
+void synthesis_stage(DanceRequest& req, DanceResult& res, compute::Backend& backend) {
+  res.choreo = synthesize(req.graph, res.music, req.synth, backend);
+  if (req.quiet) return;
+  print_warnings(res.choreo.warnings);
+  if (res.choreo.any_truncated)
+    std::fprintf(stderr, "dancegraph: note: the path bound (--max-paths %d) sampled paths in some steps (see the report)\n",
+                 req.synth.max_paths);
+}
+
+// The video and/or the PNG frames; returns the time spent rendering alone.
+double render_stage(DanceRequest& req, DanceResult& res) {
+  const double fps = res.choreo.fps;
+  RenderJob job;
+  job.mp4 = req.out.mp4;
+  job.frames_dir = req.out.frames_dir;
+  job.render = req.render;
+  job.render.fps = fps;
+  job.video = req.video;
+  job.video.width = req.render.width;
+  job.video.height = req.render.height;
+  job.video.fps = fps;
+  job.audio = &req.song_audio;
+  ProgressReporter progress(req.quiet);
+  if (!req.quiet)
+    job.progress = [&progress](int64_t done, int64_t total) { progress.report("render+encode", double(done) / total); };
+  return render_dance(joint_positions(res.frames), job).render_seconds;
+}
+
+}  // namespace
+
+DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
+  DanceResult res;
+  nlohmann::json& timing = res.timing;
+  timing["motion_analysis_s"] = req.seconds_motion;
+  timing["graph_s"] = req.seconds_graph;
+  Stopwatch watch;
+  analyse_music_stage(req, res, backend);
+  timing["music_analysis_s"] = watch.lap();
+  throw_if_interrupted();
+  synthesis_stage(req, res, backend);
+  timing["synthesis_s"] = watch.lap();
+  res.frames = pose_sequence(req.graph, res.choreo);
+  timing["poses_s"] = watch.lap();
+  throw_if_interrupted();
+
+  const double fps = res.choreo.fps;
+  if (!req.out.bvh.empty()) {
+    write_bvh(req.out.bvh, retarget_to_bvh(req.graph.library.clips[0], res.frames, fps));
+    timing["bvh_s"] = watch.lap();
+  }
+  const DanceQuality q = evaluate_dance(res.frames, fps, res.music.beats, res.choreo.asc_intensity);
+  res.report = dance_report(req, res, q, backend);
+  if (!req.out.plot.empty())
+    write_feature_plot(req.out.plot, fps, res.choreo.asc_beat, res.choreo.mc_stop, res.choreo.asc_intensity_z,
+                       res.choreo.mc_intensity_z);
+  throw_if_interrupted();
+  if (!req.out.mp4.empty() || !req.out.frames_dir.empty()) {
+    watch.restart();
+    const double render_only = render_stage(req, res);
+    timing["render_encode_s"] = watch.lap();
+    timing["render_only_s"] = render_only;
+  }
+  if (req.report_timing) res.report["timing"] = timing;
+  if (!req.out.report.empty()) write_file_atomic(req.out.report, res.report.dump(1) + "\n");
+  return res;
+}
+
+}  // namespace dg

@@ -1,0 +1,90 @@
+#include "host/pipeline/report.h"
+
+#include "host/music/music_json.h"
+#include "host/util/params.h"
+
+namespace dg {
+
+nlohmann::json segments_json(const MotionGraph& g, const Choreography& ch) {
+  nlohmann::json segs = nlohmann::json::array();
+  size_t i = 0;
+  while (i < ch.items.size()) {
+    const PlayItem& it = ch.items[i];
+    if (it.frame >= 0) {
+      auto [c, f] = g.library.locate(it.frame);
+      size_t j = i + 1;
+      while (j < ch.items.size() && ch.items[j].frame == ch.items[j - 1].frame + 1 &&
+             g.library.locate(ch.items[j].frame).first == c)
+        ++j;
+      segs.push_back({{"type", "clip"}, {"clip", g.library.clips[c].name}, {"first_frame", f},
+                      {"last_frame", f + static_cast<int>(j - i) - 1}, {"out_first", i}, {"out_frames", j - i}});
+      i = j;
+    } else {
+      const Transition& t = g.transitions[it.transition];
+      auto [ca, fa] = g.library.locate(t.from);
+      auto [cb, fb] = g.library.locate(t.to);
+      size_t j = i + 1;
+      while (j < ch.items.size() && ch.items[j].transition == it.transition && ch.items[j].step == ch.items[j - 1].step + 1) ++j;
+      segs.push_back({{"type", "transition"}, {"from_clip", g.library.clips[ca].name}, {"from_frame", fa},
+                      {"to_clip", g.library.clips[cb].name}, {"to_frame", fb}, {"duration_frames", t.duration},
+                      {"similarity", t.similarity}, {"out_first", i}, {"out_frames", j - i}});
+      i = j;
+    }
+  }
+  return segs;
+}
+
+namespace {
+
+nlohmann::json steps_json(const Choreography& ch) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (auto& s : ch.steps)
+    steps.push_back({{"out_frame", s.out_frame}, {"paths", s.paths}, {"bound_cut_paths", s.truncated},
+                     {"best_beat_score", s.best_beat}, {"chosen_beat_score", s.chosen_beat},
+                     {"chosen_intensity_score", s.chosen_intensity}, {"committed_frames", s.committed}});
+  return steps;
+}
+
+nlohmann::json parameters_json(const DanceRequest& req) {
+  SynthParams sp = req.synth;
+  MusicParams mp = req.music;
+  return {{"synthesis", bind_params("synthesis", sp).to_json()},
+          {"music", bind_params("music", mp).to_json()},
+          {"rhythm_only", req.synth.rhythm_only},
+          {"random_walk", req.synth.random_walk}};
+}
+
+}  // namespace
+
+nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, const DanceQuality& q,
+                            const compute::Backend& backend) {
+  const Choreography& ch = res.choreo;
+  nlohmann::json r;
+  r["song"] = req.song_name;
+  r["duration_s"] = res.music.duration;
+  r["fps"] = ch.fps;
+  r["frames"] = res.frames.size();
+  r["backend"] = backend.name();
+  r["device"] = backend.device_name();
+  r["music"] = music_to_json(res.music, ch.fps);
+  r["segments"] = segments_json(req.graph, ch);
+  r["features"] = {{"mc_stop", ch.mc_stop},
+                   {"asc_beat", ch.asc_beat},
+                   {"mc_intensity", ch.mc_intensity},
+                   {"asc_intensity", ch.asc_intensity},
+                   {"mc_intensity_z", ch.mc_intensity_z},
+                   {"asc_intensity_z", ch.asc_intensity_z}};
+  r["steps"] = steps_json(ch);
+  r["path_bound_cut_paths"] = ch.any_truncated;
+  r["quality"] = {{"beat_hit_fraction_50ms", q.beat_hit_fraction},
+                  {"beat_alignment_score", q.beat_alignment},
+                  {"intensity_correlation", q.intensity_correlation}};
+  r["graph"] = {{"clips", req.graph.library.clips.size()}, {"frames", req.graph.stats.frames},
+                {"transitions", req.graph.transitions.size()}, {"component_frames", req.graph.stats.component_frames}};
+  r["parameters"] = parameters_json(req);
+  r["warnings"] = ch.warnings;
+  for (auto& [k, v] : req.extra_report.items()) r[k] = v;
+  return r;
+}
+
+}  // namespace dg
