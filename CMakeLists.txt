@@ -13,6 +13,7 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 option(DANCEGRAPH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DANCEGRAPH_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 option(DANCEGRAPH_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(DANCEGRAPH_BENCH "Build the benchmarks (bench/, needs FFTW and OpenBLAS)" ON)
 
 if(DANCEGRAPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -57,18 +58,58 @@ embed_shaders(dancegraph_shaders
   shaders/power_spectrum.comp
   shaders/path_score.comp)
 
-file(GLOB_RECURSE DG_SOURCES CONFIGURE_DEPENDS
-  compute/*.cpp host/*.cpp render/*.cpp assets/*.cpp)
-list(REMOVE_ITEM DG_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/main.cpp)
-list(REMOVE_ITEM DG_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/compute/vulkan/vkfft_spectrogram.cpp)
-list(FILTER DG_SOURCES EXCLUDE REGEX "/render/oiio_module/")
+# Every file compiles with the same options (warnings, OpenMP, GLM's xyzw-only swizzles).
+add_library(dg_common INTERFACE)
+target_include_directories(dg_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(dg_common INTERFACE ${DG_WARNINGS})
+target_compile_definitions(dg_common INTERFACE GLM_FORCE_XYZW_ONLY)
+target_link_libraries(dg_common INTERFACE OpenMP::OpenMP_CXX Threads::Threads Eigen3::Eigen glm::glm
+  nlohmann_json::nlohmann_json)
 
-# VkFFT is one huge header: it lives alone in its own translation unit, without our warnings.
+# One target per layer; each links only the layers before it (DESIGN.md), and
+# scripts/check-layers (a test) checks that the includes agree.
+function(dg_layer name)
+  cmake_parse_arguments(L "" "" "DIRS;DEPS;EXCLUDE" ${ARGN})
+  set(srcs)
+  foreach(d ${L_DIRS})
+    file(GLOB dir_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/*.cpp)
+    list(APPEND srcs ${dir_srcs})
+  endforeach()
+  foreach(x ${L_EXCLUDE})
+    list(REMOVE_ITEM srcs ${CMAKE_CURRENT_SOURCE_DIR}/${x})
+  endforeach()
+  add_library(${name} STATIC ${srcs})
+  target_link_libraries(${name} PUBLIC dg_common ${L_DEPS})
+endfunction()
+
+dg_layer(dg_util DIRS host/util)
+dg_layer(dg_compute DIRS compute DEPS dg_util EXCLUDE compute/backend_select.cpp)
+
+# The Vulkan backend: the only target that sees Vulkan. VkFFT is one huge header: it lives alone
+# in its own translation unit, without our warnings.
 add_library(dancegraph_vkfft OBJECT compute/vulkan/vkfft_spectrogram.cpp)
 target_include_directories(dancegraph_vkfft BEFORE PRIVATE ${VKFFT_PATCHED_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(dancegraph_vkfft PRIVATE VKFFT_BACKEND=0)
-target_link_libraries(dancegraph_vkfft PRIVATE Vulkan::Vulkan glslang::glslang glslang::SPIRV)
+target_link_libraries(dancegraph_vkfft PRIVATE Vulkan::Vulkan glslang::glslang glslang::SPIRV OpenMP::OpenMP_CXX)
 set_target_properties(dancegraph_vkfft PROPERTIES POSITION_INDEPENDENT_CODE ON)
+file(GLOB DG_VULKAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compute/vulkan/*.cpp)
+list(REMOVE_ITEM DG_VULKAN_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/compute/vulkan/vkfft_spectrogram.cpp)
+add_library(dg_vulkan STATIC ${DG_VULKAN_SOURCES} $<TARGET_OBJECTS:dancegraph_vkfft>)
+target_link_libraries(dg_vulkan PUBLIC dg_compute PRIVATE Vulkan::Vulkan glslang::glslang glslang::SPIRV
+  glslang::glslang-default-resource-limits ${CMAKE_DL_LIBS})
+add_dependencies(dg_vulkan dancegraph_shaders)
+target_include_directories(dg_vulkan PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/shaders)
+# The backend selector: CPU or Vulkan, through compute/devices.h and compute/backend.h only.
+add_library(dg_backends STATIC compute/backend_select.cpp)
+target_link_libraries(dg_backends PUBLIC dg_compute PRIVATE dg_vulkan)
+
+dg_layer(dg_io DIRS host/io DEPS dg_util PkgConfig::FFMPEG)
+dg_layer(dg_assets DIRS assets DEPS dg_io)
+dg_layer(dg_motion DIRS host/motion DEPS dg_io)
+dg_layer(dg_music DIRS host/music DEPS dg_compute dg_io)
+dg_layer(dg_graph DIRS host/graph DEPS dg_compute dg_motion)
+dg_layer(dg_synth DIRS host/synth DEPS dg_graph dg_music)
+dg_layer(dg_render DIRS render DEPS dg_motion dg_io PkgConfig::FFMPEG ${CMAKE_DL_LIBS})
 
 # The rasterizer's per-pixel loops vectorise only when floor() and sqrt() may ignore FP traps
 # and errno (nothing in it reads either).
@@ -82,30 +123,27 @@ target_compile_options(dancegraph_oiio PRIVATE ${DG_WARNINGS})
 target_link_libraries(dancegraph_oiio PRIVATE PkgConfig::OIIO)
 set_target_properties(dancegraph_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   OUTPUT_NAME dancegraph_oiio)
-
-add_library(dancegraph_lib STATIC ${DG_SOURCES} $<TARGET_OBJECTS:dancegraph_vkfft>)
-target_include_directories(dancegraph_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(dancegraph_lib PRIVATE ${DG_WARNINGS})
-add_dependencies(dancegraph_lib dancegraph_shaders)
-target_include_directories(dancegraph_lib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/shaders)
-target_link_libraries(dancegraph_lib PUBLIC
-  Vulkan::Vulkan glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits
-  Eigen3::Eigen glm::glm nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Threads::Threads
-  PkgConfig::FFMPEG ${CMAKE_DL_LIBS})
-target_compile_definitions(dancegraph_lib PUBLIC GLM_FORCE_XYZW_ONLY)
-target_compile_definitions(dancegraph_lib PRIVATE DG_OIIO_MODULE_NAME="$<TARGET_FILE_NAME:dancegraph_oiio>"
+target_compile_definitions(dg_render PRIVATE DG_OIIO_MODULE_NAME="$<TARGET_FILE_NAME:dancegraph_oiio>"
   DG_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:dancegraph_oiio>")
-add_dependencies(dancegraph_lib dancegraph_oiio)
+add_dependencies(dg_render dancegraph_oiio)
+
+dg_layer(dg_pipeline DIRS host/pipeline DEPS dg_synth dg_render dg_assets dg_backends)
+dg_layer(dg_cli DIRS host/cli DEPS dg_pipeline EXCLUDE host/cli/main.cpp)
+
+# Everything, for the tests, the benchmarks and the fuzz targets.
+add_library(dancegraph_lib INTERFACE)
+target_link_libraries(dancegraph_lib INTERFACE dg_cli)
 
 add_executable(dancegraph host/cli/main.cpp)
-target_compile_options(dancegraph PRIVATE ${DG_WARNINGS})
-target_link_libraries(dancegraph PRIVATE dancegraph_lib)
+target_link_libraries(dancegraph PRIVATE dg_cli)
 
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
-add_subdirectory(bench)
+if(DANCEGRAPH_BENCH)
+  add_subdirectory(bench)
+endif()
 if(DANCEGRAPH_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()

@@ -9,8 +9,8 @@ function(embed_shaders target)
       OUTPUT ${out}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/shaders
       COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.1 --quiet --vn spv_${name}
-              -o ${out} ${CMAKE_CURRENT_SOURCE_DIR}/${src}
-      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${src}
+              -I${CMAKE_CURRENT_SOURCE_DIR}/shaders -o ${out} ${CMAKE_CURRENT_SOURCE_DIR}/${src}
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${src} ${CMAKE_CURRENT_SOURCE_DIR}/shaders/push_constants.h
       COMMENT "glslangValidator ${src}"
       VERBATIM)
     list(APPEND outputs ${out})

@@ -13,14 +13,6 @@ BackendChoice parse_backend_choice(const std::string& s) {
   throw usage_error("--backend: '" + s + "' is not one of auto, cpu, vulkan");
 }
 
-int auto_pick(const std::vector<DeviceInfo>& devices) {
-  for (const auto& d : devices)
-    if (d.hardware && d.has_compute_queue && d.type == "discrete GPU") return d.index;
-  for (const auto& d : devices)
-    if (d.hardware && d.has_compute_queue) return d.index;
-  return -1;
-}
-
 std::unique_ptr<Backend> make_backend(const BackendOptions& options) {
   switch (options.choice) {
     case BackendChoice::Cpu:

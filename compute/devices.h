@@ -25,6 +25,10 @@ struct DeviceInfo {
 
 // Every Vulkan device; throws dg::Error(Device) when there is no Vulkan driver.
 std::vector<DeviceInfo> list_devices();
+// Errors reported by VK_LAYER_KHRONOS_validation since start (0 when the layer is off), and
+// whether the layer can be enabled here: for the conformance tests.
+int validation_error_count();
+bool validation_layer_available();
 // Index of the first discrete GPU with a compute queue, else the first hardware GPU, else -1.
 int auto_pick(const std::vector<DeviceInfo>& devices);
 

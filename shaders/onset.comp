@@ -1,4 +1,5 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // Onset components d(t,f) and D(t) (Eq. 3-4; kernels.h: OnsetInput). One invocation per frame;
 // D(t) is summed in increasing f, the order the CPU reference uses. The power buffer holds rows
 // [row_offset, row_offset + rows) of the spectrogram; this dispatch computes rows
@@ -8,9 +9,8 @@ layout(constant_id = 0) const uint WG = 64;
 layout(std430, binding = 0) readonly buffer PBuf { float p[]; };
 layout(std430, binding = 1) writeonly buffer DBuf { float d[]; };
 layout(std430, binding = 2) writeonly buffer TBuf { float total[]; };
-layout(push_constant) uniform Push {
-  uint bins; uint write_d; uint row_offset; uint global_frames; uint out_first; uint out_count;
-} pc;
+#define DG_ONSET_SHADER
+#include "push_constants.h"
 
 void main() {
   const uint i = gl_GlobalInvocationID.x;

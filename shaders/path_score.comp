@@ -1,4 +1,5 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // Batched path scoring, Eq. 11 (beat) and the Eq. 12 sum (intensity); kernels.h: PathScoreInput.
 // One invocation per path walks its segments; the accumulation order matches the CPU reference.
 layout(local_size_x_id = 0) in;
@@ -9,7 +10,8 @@ layout(std430, binding = 2) readonly buffer OffBuf { int seg_offset[]; };
 layout(std430, binding = 3) readonly buffer LenBuf { int seg_length[]; };
 layout(std430, binding = 4) readonly buffer MusicBuf { float music[]; };  // beat[window], intensity[window]
 layout(std430, binding = 5) writeonly buffer OutBuf { float scores[]; };  // beat[paths], intensity[paths]
-layout(push_constant) uniform Push { uint paths; uint max_segments; uint window; } pc;
+#define DG_PATH_SCORE_SHADER
+#include "push_constants.h"
 
 void main() {
   const uint p = gl_GlobalInvocationID.x;

@@ -1,4 +1,5 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // S = X * Y^T (kernels.h: SimilarityInput). Each workgroup computes a (4*WG_Y) x (4*WG_X) tile of
 // S; each invocation a 4x4 block with stride WG in both directions, so lanes along
 // gl_LocalInvocationID.x read shared memory and store S contiguously. X and Y tiles of TK
@@ -12,7 +13,8 @@ layout(constant_id = 2) const uint TK = 16;
 layout(std430, binding = 0) readonly buffer XBuf { float x[]; };
 layout(std430, binding = 1) readonly buffer YBuf { float y[]; };
 layout(std430, binding = 2) writeonly buffer SBuf { float s[]; };
-layout(push_constant) uniform Push { uint rows_x; uint rows_y; uint dim; } pc;
+#define DG_SIMILARITY_SHADER
+#include "push_constants.h"
 
 const uint TILE_R = 4 * WG_Y;
 const uint TILE_C = 4 * WG_X;

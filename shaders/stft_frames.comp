@@ -1,11 +1,13 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // Cuts windowed STFT frames out of the signal into VkFFT's in-place R2C layout (each frame
 // padded to nfft + 2 floats). Frame t of this chunk is global frame first_frame + t.
 layout(local_size_x_id = 0) in;
 layout(constant_id = 0) const uint WG = 256;
 layout(std430, binding = 0) readonly buffer SigBuf { float sig[]; };
 layout(std430, binding = 1) writeonly buffer FrameBuf { float frames[]; };
-layout(push_constant) uniform Push { uint nfft; uint hop; uint frames_in_chunk; uint first_frame; uint samples; uint sig_offset; } pc;
+#define DG_STFT_FRAMES_SHADER
+#include "push_constants.h"
 
 void main() {
   const uint i = gl_GlobalInvocationID.x;

@@ -12,3 +12,5 @@ include(GoogleTest)
 gtest_discover_tests(dancegraph_tests
   DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "DANCEGRAPH_VALIDATION=1;XDG_RUNTIME_DIR=/tmp;LP_NUM_THREADS=2" TIMEOUT 600)
+# The layering rules of DESIGN.md on every include (and the check's own self-test).
+add_test(NAME layers.IncludesFollowTheLayers COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-layers ${CMAKE_SOURCE_DIR})

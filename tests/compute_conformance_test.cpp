@@ -5,7 +5,7 @@
 
 #include "compute/backend.h"
 #include "host/util/error.h"
-#include "compute/vulkan/context.h"
+#include "compute/devices.h"
 #include "compute/conformance.h"
 #include "host/pipeline/conformance_inputs.h"
 #include "tests/test_support.h"
@@ -23,9 +23,9 @@ TEST(conformance, AllKernelsRandomAndReal) {
   ASSERT_FALSE(rows.empty());
   for (auto& r : rows) EXPECT_TRUE(r.pass()) << r.kernel << " on " << r.inputs << ": " << r.max_error << " > " << r.tolerance;
   std::cout << compute::format_conformance(rows);
-  if (vk::validation_layer_available() && std::getenv("DANCEGRAPH_VALIDATION"))
-    std::cout << "validation layer on: " << vk::validation_error_count() << " errors\n";
-  EXPECT_EQ(vk::validation_error_count(), 0);
+  if (compute::validation_layer_available() && std::getenv("DANCEGRAPH_VALIDATION"))
+    std::cout << "validation layer on: " << compute::validation_error_count() << " errors\n";
+  EXPECT_EQ(compute::validation_error_count(), 0);
 }
 
 // Forcing a tiny storage-buffer limit makes every kernel split its inputs and outputs; the

@@ -5,6 +5,9 @@
 
 namespace dg::compute {
 
+int validation_error_count() { return vk::validation_error_count(); }
+bool validation_layer_available() { return vk::validation_layer_available(); }
+
 std::vector<DeviceInfo> list_devices() {
   vk::FpStateGuard fp;
   vk::Instance instance(false);

@@ -13,6 +13,7 @@
 #include "host/util/error.h"
 #include "compute/vulkan/context.h"
 #include "compute/vulkan/fp_state.h"
+#include "shaders/push_constants.h"
 #include "compute/vulkan/vkfft_plan.h"
 #include "onset.spv.h"
 #include "path_score.spv.h"
@@ -66,7 +67,7 @@ class VulkanBackend final : public Backend {
     vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.rows_x == 0 || in.rows_y == 0) return;
-    auto& pipe = pipeline("similarity", spirv(spv_similarity), 3, 12, {16, 16, 16});
+    auto& pipe = pipeline("similarity", spirv(spv_similarity), 3, sizeof(shaders::SimilarityPush), {16, 16, 16});
     const uint64_t row_bytes = static_cast<uint64_t>(in.dim) * 4;
     if (row_bytes > limit_) throw device_error("Vulkan: one descriptor row exceeds the storage-buffer limit");
     int64_t bx = std::min<int64_t>(in.rows_x, static_cast<int64_t>(limit_ / row_bytes));
@@ -85,11 +86,11 @@ class VulkanBackend final : public Backend {
       for (int64_t y0 = 0; y0 < in.rows_y; y0 += by) {
         const int64_t ny = std::min(by, in.rows_y - y0);
         std::memcpy(yb.data(), in.y.data() + y0 * in.dim, ny * row_bytes);
-        const uint32_t push[3] = {static_cast<uint32_t>(nx), static_cast<uint32_t>(ny), static_cast<uint32_t>(in.dim)};
+        const shaders::SimilarityPush push{static_cast<uint32_t>(nx), static_cast<uint32_t>(ny), static_cast<uint32_t>(in.dim)};
         const vk::Buffer* bufs[] = {&xb, &yb, &sb};
         pipe.reset_sets();
         rec.begin();
-        rec.dispatch(pipe, bufs, push, groups(ny, 64), groups(nx, 64));
+        rec.dispatch(pipe, bufs, &push, groups(ny, 64), groups(nx, 64));
         seconds += rec.run();
         const float* s = sb.as<float>();
         for (int64_t r = 0; r < nx; ++r)
@@ -108,8 +109,8 @@ class VulkanBackend final : public Backend {
     int64_t chunk = std::min<int64_t>(in.frames, static_cast<int64_t>(limit_ / frame_bytes));
     chunk = std::min<int64_t>(chunk, static_cast<int64_t>((limit_ / 4 - nfft) / in.hop));
     if (chunk < 1) throw device_error("Vulkan: an FFT frame exceeds the storage-buffer limit");
-    auto& frames_pipe = pipeline("stft_frames", spirv(spv_stft_frames), 2, 24, {256});
-    auto& power_pipe = pipeline("power_spectrum", spirv(spv_power_spectrum), 2, 8, {256});
+    auto& frames_pipe = pipeline("stft_frames", spirv(spv_stft_frames), 2, sizeof(shaders::StftFramesPush), {256});
+    auto& power_pipe = pipeline("power_spectrum", spirv(spv_power_spectrum), 2, sizeof(shaders::PowerSpectrumPush), {256});
     const uint64_t samples = in.signal.size();
     const uint64_t sig_span = std::min<uint64_t>(samples, static_cast<uint64_t>(chunk - 1) * in.hop + nfft);
     vk::Buffer sig(*ctx_, sig_span * 4), work(*ctx_, chunk * frame_bytes), power(*ctx_, chunk * bins * 4ull);
@@ -121,19 +122,20 @@ class VulkanBackend final : public Backend {
       const uint64_t s0 = static_cast<uint64_t>(f0) * in.hop;
       const uint64_t ns = std::min<uint64_t>(samples - s0, sig_span);
       std::memcpy(sig.data(), in.signal.data() + s0, ns * 4);
-      const uint32_t fpush[6] = {nfft, static_cast<uint32_t>(in.hop), static_cast<uint32_t>(nf), static_cast<uint32_t>(f0),
-                                 static_cast<uint32_t>(std::min<uint64_t>(samples, s0 + ns)), static_cast<uint32_t>(s0)};
-      const uint32_t ppush[2] = {nfft, static_cast<uint32_t>(nf)};
+      const shaders::StftFramesPush fpush{nfft, static_cast<uint32_t>(in.hop), static_cast<uint32_t>(nf),
+                                          static_cast<uint32_t>(f0), static_cast<uint32_t>(std::min<uint64_t>(samples, s0 + ns)),
+                                          static_cast<uint32_t>(s0)};
+      const shaders::PowerSpectrumPush ppush{nfft, static_cast<uint32_t>(nf)};
       const vk::Buffer* fb[] = {&sig, &work};
       const vk::Buffer* pb[] = {&work, &power};
       frames_pipe.reset_sets();
       power_pipe.reset_sets();
       VkCommandBuffer cmd = rec.begin();
-      rec.dispatch(frames_pipe, fb, fpush, groups(nfft + 2, 256), static_cast<uint32_t>(nf));
+      rec.dispatch(frames_pipe, fb, &fpush, groups(nfft + 2, 256), static_cast<uint32_t>(nf));
       rec.barrier();
       plan.record_forward(cmd);
       rec.barrier();
-      rec.dispatch(power_pipe, pb, ppush, groups(bins, 256), static_cast<uint32_t>(nf));
+      rec.dispatch(power_pipe, pb, &ppush, groups(bins, 256), static_cast<uint32_t>(nf));
       seconds += rec.run();
       std::memcpy(out.power.data() + f0 * bins, power.data(), nf * bins * 4ull);
     }
@@ -144,7 +146,7 @@ class VulkanBackend final : public Backend {
     vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.frames == 0) return;
-    auto& pipe = pipeline("onset", spirv(spv_onset), 3, 24, {64});
+    auto& pipe = pipeline("onset", spirv(spv_onset), 3, sizeof(shaders::OnsetPush), {64});
     const uint64_t row_bytes = static_cast<uint64_t>(in.bins) * 4;
     int64_t rows = std::min<int64_t>(in.frames + 2, static_cast<int64_t>(limit_ / row_bytes));
     if (rows < 3) throw device_error("Vulkan: three spectrogram rows exceed the storage-buffer limit");
@@ -158,13 +160,13 @@ class VulkanBackend final : public Backend {
       const int64_t first_row = std::max<int64_t>(0, t0 - 1);
       const int64_t last_row = std::min<int64_t>(in.frames, t0 + nt + 1);  // exclusive
       std::memcpy(pbuf.data(), in.power.data() + first_row * in.bins, (last_row - first_row) * row_bytes);
-      const uint32_t push[6] = {static_cast<uint32_t>(in.bins), write_d ? 1u : 0u, static_cast<uint32_t>(first_row),
-                                static_cast<uint32_t>(in.frames), static_cast<uint32_t>(t0 - first_row),
-                                static_cast<uint32_t>(nt)};
+      const shaders::OnsetPush push{static_cast<uint32_t>(in.bins), write_d ? 1u : 0u, static_cast<uint32_t>(first_row),
+                                    static_cast<uint32_t>(in.frames), static_cast<uint32_t>(t0 - first_row),
+                                    static_cast<uint32_t>(nt)};
       const vk::Buffer* bufs[] = {&pbuf, &dbuf, &tbuf};
       pipe.reset_sets();
       rec.begin();
-      rec.dispatch(pipe, bufs, push, groups(nt, 64));
+      rec.dispatch(pipe, bufs, &push, groups(nt, 64));
       seconds += rec.run();
       std::memcpy(out.total.data() + t0, tbuf.data(), nt * 4);
       if (write_d) std::memcpy(out.d.data() + t0 * in.bins, dbuf.data(), nt * row_bytes);
@@ -176,7 +178,7 @@ class VulkanBackend final : public Backend {
     vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.paths == 0) return;
-    auto& pipe = pipeline("path_score", spirv(spv_path_score), 6, 12, {64});
+    auto& pipe = pipeline("path_score", spirv(spv_path_score), 6, sizeof(shaders::PathScorePush), {64});
     const size_t nseg = static_cast<size_t>(in.paths) * in.max_segments;
     if (in.stop.size() * 4 > limit_ || nseg * 4 > limit_)
       throw device_error("Vulkan: the path-scoring inputs exceed the storage-buffer limit; use --backend cpu");
@@ -188,13 +190,13 @@ class VulkanBackend final : public Backend {
     std::memcpy(len.data(), in.seg_length.data(), nseg * 4);
     std::memcpy(music.data(), in.music_beat.data(), in.window * 4ull);
     std::memcpy(music.as<float>() + in.window, in.music_intensity.data(), in.window * 4ull);
-    const uint32_t push[3] = {static_cast<uint32_t>(in.paths), static_cast<uint32_t>(in.max_segments),
-                              static_cast<uint32_t>(in.window)};
+    const shaders::PathScorePush push{static_cast<uint32_t>(in.paths), static_cast<uint32_t>(in.max_segments),
+                                      static_cast<uint32_t>(in.window)};
     const vk::Buffer* bufs[] = {&stop, &inten, &off, &len, &music, &scores};
     vk::Recorder rec(*ctx_);
     pipe.reset_sets();
     rec.begin();
-    rec.dispatch(pipe, bufs, push, groups(in.paths, 64));
+    rec.dispatch(pipe, bufs, &push, groups(in.paths, 64));
     record_timing("path_score", rec.run());
     std::memcpy(out.beat_score.data(), scores.data(), in.paths * 4ull);
     std::memcpy(out.intensity_score.data(), scores.as<float>() + in.paths, in.paths * 4ull);
