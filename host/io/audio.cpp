@@ -17,6 +17,7 @@ extern "C" {
 #include "host/util/error.h"
 #include "host/io/av_error.h"
 #include "host/util/atomic_file.h"
+#include "host/util/interrupt.h"
 
 namespace dg {
 namespace {
@@ -37,146 +38,189 @@ struct PacketCloser {
   void operator()(AVPacket* p) const { av_packet_free(&p); }
 };
 
-}  // namespace
+// A header can declare anything: refuse implausible rates and channel counts before FFmpeg
+// sizes its probe buffers by them (a 109-byte WAV claiming 268 MHz took 25 s and 2 GB), and
+// rates too low for music (a 479-byte WAV at 1 Hz resampled to 24 minutes of garbage in 17 s).
+void check_plausible(const std::string& path, const AVCodecParameters* cp) {
+  if (cp->codec_type != AVMEDIA_TYPE_AUDIO) return;
+  const bool rate_known = cp->sample_rate != 0;  // some containers only learn it from the codec
+  if (cp->sample_rate > 768000 || cp->sample_rate < 0 || (rate_known && cp->sample_rate < 1000) ||
+      cp->ch_layout.nb_channels > 64)
+    throw input_error(path + ": implausible audio stream (" + std::to_string(cp->sample_rate) + " Hz, " +
+                      std::to_string(cp->ch_layout.nb_channels) + " channels)");
+}
 
-Audio decode_audio(const std::string& path, int sample_rate, int channels) {
+std::unique_ptr<AVFormatContext, FormatCloser> open_container(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(path, ec)) throw input_error(path + ": no such file");
   if (fs::is_directory(path, ec)) throw input_error(path + ": is a directory, not an audio file");
   av_log_set_level(AV_LOG_FATAL);
-
   AVFormatContext* raw = nullptr;
   int err = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
   if (err < 0) throw input_error(path + ": not a readable audio file (" + av_error_text(err) + ")");
   std::unique_ptr<AVFormatContext, FormatCloser> fmt(raw);
-  // A header can declare anything: refuse implausible rates and channel counts before FFmpeg
-  // sizes its probe buffers by them (a 109-byte WAV claiming 268 MHz took 25 s and 2 GB), and
-  // rates too low for music (a 479-byte WAV at 1 Hz resampled to 24 minutes of garbage in 17 s).
-  auto plausible = [&](const AVCodecParameters* cp) {
-    if (cp->codec_type != AVMEDIA_TYPE_AUDIO) return;
-    const bool rate_known = cp->sample_rate != 0;  // some containers only learn it from the codec
-    if (cp->sample_rate > 768000 || cp->sample_rate < 0 || (rate_known && cp->sample_rate < 1000) ||
-        cp->ch_layout.nb_channels > 64)
-      throw input_error(path + ": implausible audio stream (" + std::to_string(cp->sample_rate) + " Hz, " +
-                        std::to_string(cp->ch_layout.nb_channels) + " channels)");
-  };
-  for (unsigned i = 0; i < fmt->nb_streams; ++i) plausible(fmt->streams[i]->codecpar);
+  for (unsigned i = 0; i < fmt->nb_streams; ++i) check_plausible(path, fmt->streams[i]->codecpar);
   fmt->probesize = 8 << 20;
   fmt->max_analyze_duration = 10 * AV_TIME_BASE;
   if ((err = avformat_find_stream_info(fmt.get(), nullptr)) < 0)
     throw input_error(path + ": cannot read stream information (" + av_error_text(err) + ")");
+  return fmt;
+}
+
+// The decoder of the best audio stream; `stream` receives its index.
+std::unique_ptr<AVCodecContext, CodecCloser> open_decoder(const std::string& path, AVFormatContext* fmt, int& stream) {
   const AVCodec* codec = nullptr;
-  const int stream = av_find_best_stream(fmt.get(), AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
+  stream = av_find_best_stream(fmt, AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
   if (stream < 0 || !codec) throw input_error(path + ": contains no decodable audio stream");
   AVStream* st = fmt->streams[stream];
-  plausible(st->codecpar);
+  check_plausible(path, st->codecpar);
   std::unique_ptr<AVCodecContext, CodecCloser> dec(avcodec_alloc_context3(codec));
   if (!dec) throw std::bad_alloc();
   avcodec_parameters_to_context(dec.get(), st->codecpar);
-  if ((err = avcodec_open2(dec.get(), codec, nullptr)) < 0)
+  if (const int err = avcodec_open2(dec.get(), codec, nullptr); err < 0)
     throw input_error(path + ": cannot open the " + codec->name + " decoder (" + av_error_text(err) + ")");
   if (dec->sample_rate <= 0 || dec->ch_layout.nb_channels <= 0)
     throw input_error(path + ": audio stream has no sample rate or channels");
   if (dec->sample_rate < 1000)
     throw input_error(path + ": implausible audio stream (" + std::to_string(dec->sample_rate) + " Hz)");
+  return dec;
+}
 
+// Decoded frames to interleaved float at the output rate and channels. The resampler is set up
+// for the stream's declared format, rate and channels, and again whenever a decoded frame differs
+// from them: a stream may change mid-way (a fuzzed MPEG-1 file switched layouts, and swr read a
+// channel plane the frame did not have).
+class Resampler {
+ public:
+  Resampler(const std::string& path, Audio& out) : path_(path), out_(out) {
+    av_channel_layout_default(&out_layout_, out.channels);
+  }
+  void setup(int format, int rate, const AVChannelLayout& layout) {
+    // Zeroed first: av_channel_layout_copy() uninitialises its destination, and stack garbage
+    // there was freed as a custom channel map (a double free, once in a while, on a fuzz finding).
+    AVChannelLayout in_layout{};
+    if (layout.order == AV_CHANNEL_ORDER_UNSPEC) av_channel_layout_default(&in_layout, layout.nb_channels);
+    else av_channel_layout_copy(&in_layout, &layout);
+    SwrContext* raw = nullptr;
+    const int e = swr_alloc_set_opts2(&raw, &out_layout_, AV_SAMPLE_FMT_FLT, out_.sample_rate, &in_layout,
+                                      static_cast<AVSampleFormat>(format), rate, 0, nullptr);
+    av_channel_layout_uninit(&in_layout);
+    swr_.reset(raw);
+    if (e < 0 || swr_init(swr_.get()) < 0) throw input_error(path_ + ": cannot convert this audio format");
+    format_ = format, rate_ = rate, channels_ = layout.nb_channels;
+  }
+  // Converts a frame (nullptr: flush). A frame in another format resets the resampler, or is
+  // skipped with a warning when implausible; returns false then.
+  bool convert(const AVFrame* f, double at_seconds) {
+    if (f && (f->format != format_ || f->sample_rate != rate_ || f->ch_layout.nb_channels != channels_)) {
+      if (f->sample_rate < 1000 || f->sample_rate > 768000 || f->ch_layout.nb_channels < 1 ||
+          f->ch_layout.nb_channels > 64 || f->format < 0) {
+        if (!warned_) out_.warnings.push_back(path_ + ": implausible audio frame at " + std::to_string(at_seconds) + " s; skipped");
+        warned_ = true;
+        return false;
+      }
+      resample(nullptr);  // flush what the old resampler holds
+      setup(f->format, f->sample_rate, f->ch_layout);
+    }
+    resample(f);
+    return true;
+  }
+
+ private:
+  // swr writes into a reused scratch buffer (sized for the largest frame seen), and only what it
+  // produced is appended: resizing the output up to swr's bound and back zero-filled every frame.
+  void resample(const AVFrame* f) {
+    const int in_n = f ? f->nb_samples : 0;
+    const int max_out = swr_get_out_samples(swr_.get(), in_n);
+    if (max_out <= 0) return;
+    const size_t bound = static_cast<size_t>(max_out) * out_.channels;
+    if (chunk_.size() < bound) chunk_.resize(bound);
+    uint8_t* dst = reinterpret_cast<uint8_t*>(chunk_.data());
+    const int got = swr_convert(swr_.get(), &dst, max_out, f ? const_cast<const uint8_t**>(f->extended_data) : nullptr, in_n);
+    if (got > 0) out_.samples.insert(out_.samples.end(), chunk_.begin(), chunk_.begin() + static_cast<ptrdiff_t>(got) * out_.channels);
+  }
+  const std::string& path_;
+  Audio& out_;
+  AVChannelLayout out_layout_{};
+  std::unique_ptr<SwrContext, SwrCloser> swr_;
+  int format_ = -1, rate_ = 0, channels_ = 0;
+  bool warned_ = false;
+  std::vector<float> chunk_;
+};
+
+// Reads every packet of the stream through the decoder and the resampler. Damage past the start
+// is a warning (the audio decoded so far is kept), never silent garbage.
+class DecodeLoop {
+ public:
+  DecodeLoop(const std::string& path, AVFormatContext* fmt, AVCodecContext* dec, int stream, Resampler& resampler,
+             Audio& out)
+      : path_(path), fmt_(fmt), dec_(dec), stream_(stream), rs_(resampler), out_(out) {}
+  bool run() {
+    while (read_packet()) {
+    }
+    avcodec_send_packet(dec_, nullptr);
+    drain();
+    rs_.convert(nullptr, seconds_);  // flush the resampler
+    return broken_;
+  }
+
+ private:
+  void warn(const std::string& what) {
+    out_.warnings.push_back(Location{path_, 0, seconds_}.str() + ": " + what);
+    broken_ = true;
+  }
+  bool read_packet() {
+    throw_if_interrupted();
+    const int err = av_read_frame(fmt_, pkt_.get());
+    if (err == AVERROR_EOF) return false;
+    if (err < 0) {
+      warn("reading stopped (" + av_error_text(err) + "); using the audio decoded so far");
+      return false;
+    }
+    if (pkt_->stream_index == stream_) {
+      const int s = avcodec_send_packet(dec_, pkt_.get());
+      if (s < 0 && s != AVERROR(EAGAIN) && !broken_) warn("corrupt data (" + av_error_text(s) + "); skipped");
+      if (s < 0 && s != AVERROR(EAGAIN)) broken_ = true;
+      if (!drain()) warn("decoding failed");
+    }
+    av_packet_unref(pkt_.get());
+    return true;
+  }
+  bool drain() {
+    while (true) {
+      const int r = avcodec_receive_frame(dec_, frame_.get());
+      if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return true;
+      if (r < 0) return false;
+      if (!rs_.convert(frame_.get(), seconds_)) broken_ = true;
+      seconds_ += double(frame_->nb_samples) / dec_->sample_rate;
+      av_frame_unref(frame_.get());
+    }
+  }
+  const std::string& path_;
+  AVFormatContext* fmt_;
+  AVCodecContext* dec_;
+  int stream_;
+  Resampler& rs_;
+  Audio& out_;
+  std::unique_ptr<AVFrame, FrameCloser> frame_{av_frame_alloc()};
+  std::unique_ptr<AVPacket, PacketCloser> pkt_{av_packet_alloc()};
+  double seconds_ = 0;
+  bool broken_ = false;
+};
+
+}  // namespace
+
+Audio decode_audio(const std::string& path, int sample_rate, int channels) {
+  auto fmt = open_container(path);
+  int stream = -1;
+  auto dec = open_decoder(path, fmt.get(), stream);
   Audio out;
   out.sample_rate = sample_rate > 0 ? sample_rate : dec->sample_rate;
   out.channels = channels > 0 ? channels : std::min(2, dec->ch_layout.nb_channels);
-  AVChannelLayout out_layout;
-  av_channel_layout_default(&out_layout, out.channels);
-  // The resampler is set up for the stream's declared format, rate and channels, and again
-  // whenever a decoded frame differs from them: a stream may change mid-way (a fuzzed MPEG-1
-  // file switched layouts, and swr read a channel plane the frame did not have).
-  struct SwrInput {
-    int format = -1, rate = 0, channels = 0;
-  } swr_in;
-  std::unique_ptr<SwrContext, SwrCloser> swr;
-  auto make_swr = [&](int format, int rate, const AVChannelLayout& layout) {
-    AVChannelLayout in_layout;
-    if (layout.order == AV_CHANNEL_ORDER_UNSPEC)
-      av_channel_layout_default(&in_layout, layout.nb_channels);
-    else
-      av_channel_layout_copy(&in_layout, &layout);
-    SwrContext* swr_raw = nullptr;
-    const int e = swr_alloc_set_opts2(&swr_raw, &out_layout, AV_SAMPLE_FMT_FLT, out.sample_rate, &in_layout,
-                                      static_cast<AVSampleFormat>(format), rate, 0, nullptr);
-    av_channel_layout_uninit(&in_layout);
-    swr.reset(swr_raw);
-    if (e < 0 || swr_init(swr.get()) < 0) throw input_error(path + ": cannot convert this audio format");
-    swr_in = {format, rate, layout.nb_channels};
-  };
-  make_swr(dec->sample_fmt, dec->sample_rate, dec->ch_layout);
-
-  std::unique_ptr<AVFrame, FrameCloser> frame(av_frame_alloc());
-  std::unique_ptr<AVPacket, PacketCloser> pkt(av_packet_alloc());
-  double decoded_seconds = 0;
-  bool broken = false;
-  // swr writes into a reused scratch buffer (sized for the largest frame seen), and only what it
-  // produced is appended: resizing the output up to swr's bound and back zero-filled every frame.
-  std::vector<float> chunk;
-  auto resample = [&](const AVFrame* f) {
-    const int in_n = f ? f->nb_samples : 0;
-    const int max_out = swr_get_out_samples(swr.get(), in_n);
-    if (max_out <= 0) return;
-    const size_t bound = static_cast<size_t>(max_out) * out.channels;
-    if (chunk.size() < bound) chunk.resize(bound);
-    uint8_t* dst = reinterpret_cast<uint8_t*>(chunk.data());
-    const int got = swr_convert(swr.get(), &dst, max_out, f ? const_cast<const uint8_t**>(f->extended_data) : nullptr, in_n);
-    if (got > 0) out.samples.insert(out.samples.end(), chunk.begin(), chunk.begin() + static_cast<ptrdiff_t>(got) * out.channels);
-  };
-  auto convert = [&](const AVFrame* f) {
-    if (f && (f->format != swr_in.format || f->sample_rate != swr_in.rate || f->ch_layout.nb_channels != swr_in.channels)) {
-      if (f->sample_rate < 1000 || f->sample_rate > 768000 || f->ch_layout.nb_channels < 1 ||
-          f->ch_layout.nb_channels > 64 || f->format < 0) {
-        if (!broken)
-          out.warnings.push_back(path + ": implausible audio frame at " + std::to_string(decoded_seconds) + " s; skipped");
-        broken = true;
-        return;
-      }
-      resample(nullptr);  // flush what the old resampler holds
-      make_swr(f->format, f->sample_rate, f->ch_layout);
-    }
-    resample(f);
-  };
-  auto drain = [&]() {
-    while (true) {
-      int r = avcodec_receive_frame(dec.get(), frame.get());
-      if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return true;
-      if (r < 0) return false;
-      convert(frame.get());
-      decoded_seconds += double(frame->nb_samples) / dec->sample_rate;
-      av_frame_unref(frame.get());
-    }
-  };
-  while (true) {
-    err = av_read_frame(fmt.get(), pkt.get());
-    if (err == AVERROR_EOF) break;
-    if (err < 0) {
-      out.warnings.push_back(path + ": reading stopped at " + std::to_string(decoded_seconds) + " s (" + av_error_text(err) +
-                             "); using the audio decoded so far");
-      broken = true;
-      break;
-    }
-    if (pkt->stream_index == stream) {
-      int s = avcodec_send_packet(dec.get(), pkt.get());
-      if (s < 0 && s != AVERROR(EAGAIN)) {
-        if (!broken)
-          out.warnings.push_back(path + ": corrupt data at " + std::to_string(decoded_seconds) + " s (" + av_error_text(s) +
-                                 "); skipped");
-        broken = true;
-      }
-      if (!drain()) {
-        out.warnings.push_back(path + ": decoding failed at " + std::to_string(decoded_seconds) + " s");
-        broken = true;
-      }
-    }
-    av_packet_unref(pkt.get());
-  }
-  avcodec_send_packet(dec.get(), nullptr);
-  drain();
-  convert(nullptr);  // flush the resampler
+  Resampler resampler(path, out);
+  resampler.setup(dec->sample_fmt, dec->sample_rate, dec->ch_layout);
+  const bool broken = DecodeLoop(path, fmt.get(), dec.get(), stream, resampler, out).run();
   // Float streams may carry anything: non-finite samples become silence, and magnitudes are bounded
   // (36 dB above full scale) so that the power spectrogram cannot overflow float.
   for (float& v : out.samples)

@@ -41,25 +41,34 @@ glm::dmat3 swing(const glm::dvec3& from, const glm::dvec3& to) {
   return glm::mat3_cast(glm::rotation(from / lf, to / lt));
 }
 
-}  // namespace
+bool has_position(const BvhJoint& j) {
+  for (auto c : j.channels)
+    if (c == BvhChannel::Xposition || c == BvhChannel::Yposition || c == BvhChannel::Zposition) return true;
+  return false;
+}
 
-BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
-  const BvhClip& sk = src.skeleton;
-  const SkeletonMapping& m = src.mapping;
-  BvhClip out;
-  out.path = "dance";
-  out.joints = sk.joints;
-  out.channels = sk.channels;
-  out.frame_time = 1.0 / fps;
-  out.frames = static_cast<int64_t>(frames.size());
-  out.motion.assign(out.frames * out.channels, 0.0);
+// What the retargeting needs of the source skeleton, computed once: which model joint each
+// joint aims at, the rest pose and each aiming joint's offset to its target at rest.
+struct Rig {
+  const BvhClip& sk;
+  const SkeletonMapping& m;
+  int hips = 0;
+  std::vector<int> aim;              // model joint each skeleton joint aims at, or -1
+  std::vector<bool> above_hips;      // ancestors of the hips joint
+  std::vector<glm::dmat4> rest;      // rest pose, file coordinates
+  BodyFrame rest_body;
+  std::vector<glm::dvec3> aim_vec;   // offset to the aimed-at joint, in the joint's rest frame
+};
+
+Rig make_rig(const MotionClip& src) {
+  Rig r{src.skeleton, src.mapping};
+  const BvhClip& sk = r.sk;
+  const SkeletonMapping& m = r.m;
   const int nj = static_cast<int>(sk.joints.size());
-  const int hips = m.joint[kHips];
-
-  // Which model joint each skeleton joint aims at.
-  std::vector<int> aim(nj, -1);
+  r.hips = m.joint[kHips];
+  r.aim.assign(nj, -1);
   auto drive = [&](int joint, int target) {
-    if (joint >= 0 && joint != hips && aim[joint] < 0) aim[joint] = target;
+    if (joint >= 0 && joint != r.hips && r.aim[joint] < 0) r.aim[joint] = target;
   };
   drive(m.joint[kChest], kNeck);
   drive(m.joint[kNeck], kHead);
@@ -74,78 +83,80 @@ BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& f
     drive(m.joint[kLKnee + q], kLAnkle + q);
     drive(m.joint[kLAnkle + q], kLToe + q);
   }
-  std::vector<bool> above_hips(nj, false);
-  for (int j = sk.joints[hips].parent; j >= 0; j = sk.joints[j].parent) above_hips[j] = true;
-  auto has_position = [&](int j) {
-    for (auto c : sk.joints[j].channels)
-      if (c == BvhChannel::Xposition || c == BvhChannel::Yposition || c == BvhChannel::Zposition) return true;
-    return false;
-  };
-  // Rest pose in file coordinates.
-  std::vector<glm::dmat4> rest;
-  forward_kinematics(sk, 0, rest, true);
+  r.above_hips.assign(nj, false);
+  for (int j = sk.joints[r.hips].parent; j >= 0; j = sk.joints[j].parent) r.above_hips[j] = true;
+  forward_kinematics(sk, 0, r.rest, true);
   Pose rest_model;
-  for (int k = 0; k < kModelJoints; ++k) rest_model[k] = glm::dvec3(rest[m.joint[k]][3]);
-  const BodyFrame rest_body = body_frame(rest_model.data());
-  // Offset of a model joint from the joint that aims at it, in the aiming joint's rest frame.
-  std::vector<glm::dvec3> aim_vec(nj, glm::dvec3(0.0));
+  for (int k = 0; k < kModelJoints; ++k) rest_model[k] = glm::dvec3(r.rest[m.joint[k]][3]);
+  r.rest_body = body_frame(rest_model.data());
+  r.aim_vec.assign(nj, glm::dvec3(0.0));
   for (int j = 0; j < nj; ++j)
-    if (aim[j] >= 0)
-      aim_vec[j] = glm::transpose(glm::dmat3(rest[j])) * (rest_model[aim[j]] - glm::dvec3(rest[j][3]));
+    if (r.aim[j] >= 0)
+      r.aim_vec[j] = glm::transpose(glm::dmat3(r.rest[j])) * (rest_model[r.aim[j]] - glm::dvec3(r.rest[j][3]));
+  return r;
+}
 
-  std::vector<glm::dmat3> wr(nj);
-  std::vector<glm::dvec3> wp(nj);
-  for (int64_t f = 0; f < out.frames; ++f) {
-    Pose target;
-    for (int k = 0; k < kModelJoints; ++k) target[k] = from_world(m, frames[f].joints[k]);
-    const BodyFrame cur = body_frame(target.data());
-    const glm::dmat3 delta = cur.R * glm::transpose(rest_body.R);
-    double* values = out.motion.data() + f * out.channels;
-    for (int j = 0; j < nj; ++j) {
-      const BvhJoint& jt = sk.joints[j];
-      const int parent = jt.parent;
-      const glm::dmat3 pr = parent >= 0 ? wr[parent] : glm::dmat3(1.0);
-      const glm::dvec3 pp = parent >= 0 ? wp[parent] : glm::dvec3(0.0);
-      glm::dvec3 local_t = jt.offset;
-      glm::dmat3 world_r = pr;
-      glm::dvec3 world_p = pp + pr * jt.offset;
-      if (j == hips) {
-        world_r = delta * glm::dmat3(rest[j]);
-        world_p = target[kHips];
-        local_t = glm::transpose(pr) * (world_p - pp);
-        if (!has_position(j)) {
-          // Move the root (the nearest ancestor with position channels) instead.
-          world_p = pp + pr * jt.offset;
-        }
-      } else if (parent < 0 && !above_hips[j]) {
-        world_p = jt.offset;
-      } else if (parent < 0 && above_hips[j]) {
-        // The root above the hips: placed so that the hips land on their target when the hips
-        // joint itself has no position channels.
-        if (!has_position(hips)) {
-          glm::dvec3 rel = glm::dvec3(rest[hips][3]) - glm::dvec3(rest[j][3]);
-          world_p = target[kHips] - rel;
-        } else {
-          world_p = glm::dvec3(rest[j][3]);
-        }
-        local_t = world_p;
-      }
-      if (aim[j] >= 0) {
-        const glm::dvec3 now = world_r * aim_vec[j];
-        world_r = swing(now, target[aim[j]] - world_p) * world_r;
-      }
-      wr[j] = world_r;
-      wp[j] = world_p;
-      const glm::dmat3 local_r = glm::transpose(pr) * world_r;
-      double* v = values + jt.first_channel;
-      for (size_t c = 0; c < jt.channels.size(); ++c) {
-        if (jt.channels[c] == BvhChannel::Xposition) v[c] = local_t.x;
-        if (jt.channels[c] == BvhChannel::Yposition) v[c] = local_t.y;
-        if (jt.channels[c] == BvhChannel::Zposition) v[c] = local_t.z;
-      }
-      euler_from(jt, local_r, v);
+// One frame: each joint, parents first, rotated so that it aims at its model joint (the twist
+// about a link stays at the rest pose), the hips (or the root above them) placed on the target.
+void retarget_frame(const Rig& r, const Pose& world, std::vector<glm::dmat3>& wr, std::vector<glm::dvec3>& wp,
+                    double* values) {
+  const BvhClip& sk = r.sk;
+  const int nj = static_cast<int>(sk.joints.size()), hips = r.hips;
+  Pose target;
+  for (int k = 0; k < kModelJoints; ++k) target[k] = from_world(r.m, world[k]);
+  const BodyFrame cur = body_frame(target.data());
+  const glm::dmat3 delta = cur.R * glm::transpose(r.rest_body.R);
+  for (int j = 0; j < nj; ++j) {
+    const BvhJoint& jt = sk.joints[j];
+    const int parent = jt.parent;
+    const glm::dmat3 pr = parent >= 0 ? wr[parent] : glm::dmat3(1.0);
+    const glm::dvec3 pp = parent >= 0 ? wp[parent] : glm::dvec3(0.0);
+    glm::dvec3 local_t = jt.offset;
+    glm::dmat3 world_r = pr;
+    glm::dvec3 world_p = pp + pr * jt.offset;
+    if (j == hips) {
+      world_r = delta * glm::dmat3(r.rest[j]);
+      world_p = target[kHips];
+      local_t = glm::transpose(pr) * (world_p - pp);
+      // Without position channels the root (the nearest ancestor with them) moves instead.
+      if (!has_position(jt)) world_p = pp + pr * jt.offset;
+    } else if (parent < 0 && !r.above_hips[j]) {
+      world_p = jt.offset;
+    } else if (parent < 0 && r.above_hips[j]) {
+      // The root above the hips: placed so that the hips land on their target when the hips
+      // joint itself has no position channels.
+      if (!has_position(sk.joints[hips])) world_p = target[kHips] - (glm::dvec3(r.rest[hips][3]) - glm::dvec3(r.rest[j][3]));
+      else world_p = glm::dvec3(r.rest[j][3]);
+      local_t = world_p;
     }
+    if (r.aim[j] >= 0) world_r = swing(world_r * r.aim_vec[j], target[r.aim[j]] - world_p) * world_r;
+    wr[j] = world_r;
+    wp[j] = world_p;
+    const glm::dmat3 local_r = glm::transpose(pr) * world_r;
+    double* v = values + jt.first_channel;
+    for (size_t c = 0; c < jt.channels.size(); ++c) {
+      if (jt.channels[c] == BvhChannel::Xposition) v[c] = local_t.x;
+      if (jt.channels[c] == BvhChannel::Yposition) v[c] = local_t.y;
+      if (jt.channels[c] == BvhChannel::Zposition) v[c] = local_t.z;
+    }
+    euler_from(jt, local_r, v);
   }
+}
+
+}  // namespace
+
+BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
+  const Rig rig = make_rig(src);
+  BvhClip out;
+  out.path = "dance";
+  out.joints = src.skeleton.joints;
+  out.channels = src.skeleton.channels;
+  out.frame_time = 1.0 / fps;
+  out.frames = static_cast<int64_t>(frames.size());
+  out.motion.assign(out.frames * out.channels, 0.0);
+  std::vector<glm::dmat3> wr(out.joints.size());
+  std::vector<glm::dvec3> wp(out.joints.size());
+  for (int64_t f = 0; f < out.frames; ++f) retarget_frame(rig, frames[f].joints, wr, wp, out.motion.data() + f * out.channels);
   return out;
 }
 
