@@ -83,7 +83,6 @@ RenderStats render_dance(const std::vector<Pose>& frames, const RenderJob& job) 
         if (render_error) std::rethrow_exception(render_error);
       }
       throw_if_interrupted();
-      const auto e0 = Clock::now();
       const unsigned char* px = ring[i % kRing].data();
       if (writer) writer->add_frame(px);
       if (!job.frames_dir.empty()) {
@@ -91,7 +90,6 @@ RenderStats render_dance(const std::vector<Pose>& frames, const RenderJob& job) 
         std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(i));
         write_image((std::filesystem::path(job.frames_dir) / name).string(), W, H, px);
       }
-      st.encode_seconds += std::chrono::duration<double>(Clock::now() - e0).count();
       {
         std::lock_guard<std::mutex> lock(mu);
         ++consumed;

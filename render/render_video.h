@@ -22,7 +22,7 @@ struct RenderJob {
 };
 
 struct RenderStats {
-  double seconds = 0, render_seconds = 0, encode_seconds = 0;
+  double seconds = 0, render_seconds = 0;
   int64_t frames = 0;
 };
 

@@ -10,6 +10,11 @@
 
 namespace dg {
 
+std::string temporary_path(const std::string& target) {
+  const std::filesystem::path p(target);
+  return (p.parent_path() / (".tmp-" + std::to_string(::getpid()) + "-" + p.filename().string())).string();
+}
+
 AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -19,7 +24,7 @@ AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
   if (fs::exists(target_, ec) && !fs::is_regular_file(target_, ec)) throw output_error(target_ + ": exists and is not a regular file");
   fs::path parent = fs::path(target_).parent_path();
   if (!parent.empty() && !fs::is_directory(parent, ec)) throw output_error(target_ + ": folder " + parent.string() + " does not exist");
-  temp_ = target_ + ".tmp-" + std::to_string(::getpid());
+  temp_ = temporary_path(target_);
   file_ = std::fopen(temp_.c_str(), "wb");
   if (!file_) throw output_error(target_ + ": cannot write (" + std::strerror(errno) + ")");
 }
@@ -27,11 +32,6 @@ AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
 AtomicFile::~AtomicFile() {
   if (file_) std::fclose(file_);
   if (!committed_) std::remove(temp_.c_str());
-}
-
-void AtomicFile::close_stream() {
-  if (file_) std::fclose(file_);
-  file_ = nullptr;
 }
 
 void AtomicFile::commit() {

@@ -14,8 +14,6 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
   FILE* stream() { return file_; }
-  const std::string& temp_path() const { return temp_; }
-  void close_stream();  // for writers (libavformat) that open temp_path() themselves
   void commit();        // flush, fsync, rename; throws dg::Error(Output) on a full disk etc.
 
  private:
@@ -23,6 +21,10 @@ class AtomicFile {
   FILE* file_ = nullptr;
   bool committed_ = false;
 };
+
+// The one temporary-file name of every output: beside the target, hidden, with this process's id
+// and the target's file name (so its extension, which some writers read), ".tmp-PID-NAME".
+std::string temporary_path(const std::string& target);
 
 // Writes a whole string atomically.
 void write_file_atomic(const std::string& path, const std::string& contents);
