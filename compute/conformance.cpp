@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <random>
 
+#include "host/util/interrupt.h"
+
 
 namespace dg::compute {
 namespace {
@@ -113,98 +115,120 @@ double path_score_error(Backend& a, Backend& b, const PathScoreInput& in) {
   return worst;
 }
 
-std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candidate, const ConformanceOptions& opt,
-                                            const std::vector<RealInput>& real_inputs) {
-  std::vector<ConformanceRow> rows;
-  std::mt19937 rng(opt.seed);
-  std::normal_distribution<float> normal(0.0f, 1.0f);
-  auto random_vec = [&](size_t n) {
+namespace {
+
+// The random cases draw from one generator, in a fixed order: the same seed, the same cases.
+struct RandomCases {
+  explicit RandomCases(unsigned seed) : rng(seed) {}
+  std::vector<float> vec(size_t n) {
     std::vector<float> v(n);
     for (auto& x : v) x = normal(rng);
     return v;
-  };
-
-  // Similarity: random shapes, including sizes that are not multiples of the 64x64 tile.
-  {
-    ConformanceRow r{"similarity", "random", 0, 0, kSimilarityTol, "|s-ref| / (|x_i||y_j|) vs float64"};
-    struct Shape { int64_t nx, ny; int d; };
-    std::vector<Shape> shapes = {{1, 1, 1}, {7, 5, 3}, {64, 64, 16}, {65, 63, 17}, {130, 97, 102}, {200, 301, 96}};
-    if (!opt.quick) shapes.push_back({513, 1031, 128});
-    for (auto s : shapes) {
-      auto x = random_vec(s.nx * s.d), y = random_vec(s.ny * s.d);
-      r.max_error = std::max({r.max_error, similarity_error(reference, x, s.nx, y, s.ny, s.d),
-                              similarity_error(candidate, x, s.nx, y, s.ny, s.d)});
-      ++r.cases;
-    }
-    rows.push_back(r);
   }
-  // Spectrogram and onset: random signals.
-  {
-    ConformanceRow sp{"spectrogram", "random", 0, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
-    ConformanceRow on{"onset", "random", 0, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
-    for (int nfft : {256, 1024, 2048}) {
-      auto sig = random_vec(opt.quick ? 20000 : 60000);
-      sp.max_error = std::max(sp.max_error, spectrogram_error(reference, candidate, sig, nfft, nfft / 8 + 3));
-      ++sp.cases;
-      const int bins = nfft / 2 + 1;
-      const int64_t frames = 97;
-      auto power = random_vec(frames * bins);
-      for (auto& p : power) p = p * p;
-      on.max_error = std::max(on.max_error, onset_error(reference, candidate, power, frames, bins));
-      ++on.cases;
+  std::mt19937 rng;
+  std::normal_distribution<float> normal{0.0f, 1.0f};
+};
+
+// Similarity: random shapes, including sizes that are not multiples of the 64x64 tile.
+ConformanceRow random_similarity(Backend& reference, Backend& candidate, RandomCases& rc, bool quick) {
+  ConformanceRow r{"similarity", "random", 0, 0, kSimilarityTol, "|s-ref| / (|x_i||y_j|) vs float64"};
+  struct Shape { int64_t nx, ny; int d; };
+  std::vector<Shape> shapes = {{1, 1, 1}, {7, 5, 3}, {64, 64, 16}, {65, 63, 17}, {130, 97, 102}, {200, 301, 96}};
+  if (!quick) shapes.push_back({513, 1031, 128});
+  for (auto s : shapes) {
+    throw_if_interrupted();
+    auto x = rc.vec(s.nx * s.d), y = rc.vec(s.ny * s.d);
+    r.max_error = std::max({r.max_error, similarity_error(reference, x, s.nx, y, s.ny, s.d),
+                            similarity_error(candidate, x, s.nx, y, s.ny, s.d)});
+    ++r.cases;
+  }
+  return r;
+}
+
+// Spectrogram and onset: random signals and random power.
+void random_spectral(Backend& reference, Backend& candidate, RandomCases& rc, bool quick, std::vector<ConformanceRow>& rows) {
+  ConformanceRow sp{"spectrogram", "random", 0, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
+  ConformanceRow on{"onset", "random", 0, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
+  for (int nfft : {256, 1024, 2048}) {
+    throw_if_interrupted();
+    auto sig = rc.vec(quick ? 20000 : 60000);
+    sp.max_error = std::max(sp.max_error, spectrogram_error(reference, candidate, sig, nfft, nfft / 8 + 3));
+    ++sp.cases;
+    const int bins = nfft / 2 + 1;
+    const int64_t frames = 97;
+    auto power = rc.vec(frames * bins);
+    for (auto& p : power) p = p * p;
+    on.max_error = std::max(on.max_error, onset_error(reference, candidate, power, frames, bins));
+    ++on.cases;
+  }
+  rows.push_back(sp);
+  rows.push_back(on);
+}
+
+// Path scoring: random feature timeline and random segment lists.
+ConformanceRow random_path_score(Backend& reference, Backend& candidate, RandomCases& rc) {
+  ConformanceRow r{"path_score", "random", 0, 0, kPathScoreTol, "|score-ref| / sum|terms|"};
+  for (int c = 0; c < 3; ++c) {
+    throw_if_interrupted();
+    const int timeline = 5000, paths = 1000 + 37 * c, maxseg = 6, window = 90;
+    auto stop = rc.vec(timeline), inten = rc.vec(timeline);
+    auto beat = rc.vec(window), mint = rc.vec(window);
+    std::vector<int32_t> off(paths * maxseg), len(paths * maxseg);
+    std::uniform_int_distribution<int> seglen(0, 40), start(0, timeline - 41);
+    for (size_t i = 0; i < off.size(); ++i) {
+      off[i] = start(rc.rng);
+      len[i] = seglen(rc.rng);
     }
+    PathScoreInput in{stop, inten, off, len, paths, maxseg, window, beat, mint};
+    r.max_error = std::max(r.max_error, path_score_error(reference, candidate, in));
+    ++r.cases;
+  }
+  return r;
+}
+
+// One real input: its song through spectrogram and onset, its clips through similarity, its
+// synthesis batch through path scoring.
+void real_rows(Backend& reference, Backend& candidate, const RealInput& real, bool quick, std::vector<ConformanceRow>& rows) {
+  throw_if_interrupted();
+  if (!real.signal.empty()) {
+    ConformanceRow sp{"spectrogram", real.name, 1, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
+    sp.max_error = spectrogram_error(reference, candidate, real.signal, real.nfft, real.hop);
     rows.push_back(sp);
+    ConformanceRow on{"onset", real.name, 1, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
+    const int bins = real.nfft / 2 + 1;
+    const int64_t frames = spectrogram_frames(real.signal.size(), real.nfft, real.hop);
+    std::vector<float> power(frames * bins);
+    SpectrogramInput in{real.signal, real.nfft, real.hop, frames};
+    SpectrogramOutput out{power};
+    reference.spectrogram(in, out);
+    on.max_error = onset_error(reference, candidate, power, frames, bins);
     rows.push_back(on);
   }
-  // Path scoring: random feature timeline and random segment lists.
-  {
-    ConformanceRow r{"path_score", "random", 0, 0, kPathScoreTol, "|score-ref| / sum|terms|"};
-    for (int c = 0; c < 3; ++c) {
-      const int timeline = 5000, paths = 1000 + 37 * c, maxseg = 6, window = 90;
-      auto stop = random_vec(timeline), inten = random_vec(timeline);
-      auto beat = random_vec(window), mint = random_vec(window);
-      std::vector<int32_t> off(paths * maxseg), len(paths * maxseg);
-      std::uniform_int_distribution<int> seglen(0, 40), start(0, timeline - 41);
-      for (size_t i = 0; i < off.size(); ++i) {
-        off[i] = start(rng);
-        len[i] = seglen(rng);
-      }
-      PathScoreInput in{stop, inten, off, len, paths, maxseg, window, beat, mint};
-      r.max_error = std::max(r.max_error, path_score_error(reference, candidate, in));
-      ++r.cases;
-    }
+  if (!real.descriptors.empty()) {
+    ConformanceRow r{"similarity", real.name, 1, 0, kSimilarityTol, "|s-ref| / (|x_i||y_j|) vs float64"};
+    const int64_t n = std::min<int64_t>(real.descriptor_rows, quick ? 300 : 1500);
+    std::vector<float> x(real.descriptors.begin(), real.descriptors.begin() + n * real.descriptor_dim);
+    r.max_error = std::max(similarity_error(reference, x, n, x, n, real.descriptor_dim),
+                           similarity_error(candidate, x, n, x, n, real.descriptor_dim));
     rows.push_back(r);
   }
-  // Real inputs: the demo song (always), songs and clips from the shared data when present.
-  for (auto& real : real_inputs) {
-    if (!real.signal.empty()) {
-      ConformanceRow sp{"spectrogram", real.name, 1, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
-      sp.max_error = spectrogram_error(reference, candidate, real.signal, real.nfft, real.hop);
-      rows.push_back(sp);
-      ConformanceRow on{"onset", real.name, 1, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
-      const int bins = real.nfft / 2 + 1;
-      const int64_t frames = spectrogram_frames(real.signal.size(), real.nfft, real.hop);
-      std::vector<float> power(frames * bins);
-      SpectrogramInput in{real.signal, real.nfft, real.hop, frames};
-      SpectrogramOutput out{power};
-      reference.spectrogram(in, out);
-      on.max_error = onset_error(reference, candidate, power, frames, bins);
-      rows.push_back(on);
-    }
-    if (!real.descriptors.empty()) {
-      ConformanceRow r{"similarity", real.name, 1, 0, kSimilarityTol, "|s-ref| / (|x_i||y_j|) vs float64"};
-      const int64_t n = std::min<int64_t>(real.descriptor_rows, opt.quick ? 300 : 1500);
-      std::vector<float> x(real.descriptors.begin(), real.descriptors.begin() + n * real.descriptor_dim);
-      r.max_error = std::max(similarity_error(reference, x, n, x, n, real.descriptor_dim),
-                             similarity_error(candidate, x, n, x, n, real.descriptor_dim));
-      rows.push_back(r);
-    }
-    if (real.paths.paths > 0) {
-      ConformanceRow r{"path_score", real.name, 1, 0, kPathScoreTol, "|score-ref| / sum|terms|"};
-      r.max_error = path_score_error(reference, candidate, real.paths_input());
-      rows.push_back(r);
-    }
+  if (real.paths.paths > 0) {
+    ConformanceRow r{"path_score", real.name, 1, 0, kPathScoreTol, "|score-ref| / sum|terms|"};
+    r.max_error = path_score_error(reference, candidate, real.paths_input());
+    rows.push_back(r);
   }
+}
+
+}  // namespace
+
+std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candidate, const ConformanceOptions& opt,
+                                            const std::vector<RealInput>& real_inputs) {
+  std::vector<ConformanceRow> rows;
+  RandomCases rc(opt.seed);
+  rows.push_back(random_similarity(reference, candidate, rc, opt.quick));
+  random_spectral(reference, candidate, rc, opt.quick, rows);
+  rows.push_back(random_path_score(reference, candidate, rc));
+  for (auto& real : real_inputs) real_rows(reference, candidate, real, opt.quick, rows);
   return rows;
 }
 

@@ -1,6 +1,8 @@
 find_package(GTest REQUIRED)
-file(GLOB DG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(dancegraph_tests ${DG_TEST_SOURCES} test_support.cpp test_signals.cpp)
+# One folder per layer, mirroring the source tree; support/ holds the shared helpers.
+file(GLOB_RECURSE DG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+list(FILTER DG_TEST_SOURCES EXCLUDE REGEX "/fuzz/")
+add_executable(dancegraph_tests ${DG_TEST_SOURCES} support/test_support.cpp support/test_signals.cpp)
 target_compile_options(dancegraph_tests PRIVATE ${DG_WARNINGS})
 target_link_libraries(dancegraph_tests PRIVATE dancegraph_lib PkgConfig::OIIO GTest::gtest GTest::gtest_main)
 target_include_directories(dancegraph_tests PRIVATE ${CMAKE_SOURCE_DIR})

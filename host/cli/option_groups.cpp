@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "host/util/error.h"
+#include "host/util/interrupt.h"
 
 namespace dg::cli {
 
@@ -49,6 +50,7 @@ void apply_motion_options(const ArgParser& p, MotionParams& mp) {
 MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp) {
   MotionLibrary lib;
   for (auto& f : find_bvh_files(inputs)) {
+    throw_if_interrupted();
     MotionClip c = load_motion_clip(f, mp);
     for (auto& w : c.warnings) std::fprintf(stderr, "dancegraph: warning: %s\n", w.c_str());
     lib.clips.push_back(std::move(c));

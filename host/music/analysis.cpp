@@ -6,6 +6,7 @@
 
 #include "host/util/error.h"
 #include "host/io/audio.h"
+#include "host/util/interrupt.h"
 #include "host/util/large_pages.h"
 #include "host/util/signal.h"
 
@@ -439,11 +440,14 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
                             const std::string& name) {
   MusicContext c = initialize_context(input, p, backend, name);
   spectral_stage(c);
+  throw_if_interrupted();
   intensity_stage(c);
   if (c.mf.silent) return std::move(c.mf);
   tempo_stage(c);
+  throw_if_interrupted();
   beats_stage(c);
   if (c.mf.beats.size() < 2) return std::move(c.mf);
+  throw_if_interrupted();
   bars_stage(c);
   return std::move(c.mf);
 }

@@ -8,7 +8,7 @@
 #include "compute/devices.h"
 #include "compute/conformance.h"
 #include "host/pipeline/conformance_inputs.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace dg {
 namespace {

@@ -16,7 +16,7 @@
 #include "host/graph/descriptors.h"
 #include "host/graph/graph_file.h"
 #include "host/graph/motion_graph.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace dg {
 namespace {
@@ -277,6 +277,8 @@ TEST_F(GraphFile, DamagedVersionedAndStaleFilesAreClearErrors) {
       load_motion_graph(p2);
       ADD_FAILURE() << needle;
     } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+      EXPECT_NE(std::string(e.what()).find("x.dgraph: "), std::string::npos) << e.what();  // names the file
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
   };
@@ -286,7 +288,7 @@ TEST_F(GraphFile, DamagedVersionedAndStaleFilesAreClearErrors) {
   std::string version = bytes;
   version[8] = 99;
   expect(version, "version 99");
-  expect(bytes.substr(0, 30), "");
+  expect(bytes.substr(0, 30), "damaged");  // truncated: the checksum no longer matches
   expect("hello", "not a dancegraph motion-graph file");
   // A changed source clip.
   { std::ofstream(dir + "/wave_slow.bvh", std::ios::app) << "\n"; }

@@ -1,4 +1,4 @@
-#include "tests/test_signals.h"
+#include "tests/support/test_signals.h"
 
 #include <algorithm>
 #include <cmath>

@@ -16,8 +16,8 @@
 #include "host/synth/bvh_export.h"
 #include "host/synth/quality.h"
 #include "host/synth/synthesis.h"
-#include "tests/test_signals.h"
-#include "tests/test_support.h"
+#include "tests/support/test_signals.h"
+#include "tests/support/test_support.h"
 
 namespace dg {
 namespace {

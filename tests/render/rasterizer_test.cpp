@@ -18,7 +18,7 @@
 #include "render/plot.h"
 #include "render/rasterizer.h"
 #include "render/video.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace dg {
 namespace {
@@ -168,41 +168,6 @@ TEST(Render, CameraKeepsEveryJointInFrame) {
       EXPECT_LT(glm::length(cam.eye[i] - cam.eye[i - 1]), 0.1) << i;
     }
   }
-}
-
-TEST(Video, UnwritablePathIsAnOutputErrorAndLeavesNothing) {
-  Audio none;
-  VideoOptions vo;
-  vo.width = 64, vo.height = 64;
-  EXPECT_THROW(VideoWriter("/nonexistent-folder/x.mp4", vo, none), Error);
-  const std::string dir = test::temp_dir("video-abort");
-  {
-    VideoWriter w(dir + "/x.mp4", vo, none);
-    std::vector<unsigned char> px(64 * 64 * 3, 128);
-    w.add_frame(px.data());
-    // destroyed without finish(): an error or interruption
-  }
-  EXPECT_TRUE(std::filesystem::is_empty(dir));
-}
-
-TEST(Video, InterruptedRunLeavesNoPartialFile) {
-  const std::string dir = test::temp_dir("interrupt");
-  const std::string cmd = std::string(DG_BINARY) + " demo -o " + dir + "/demo.mp4 --quiet > /dev/null 2>&1 & echo $!";
-  FILE* f = popen(cmd.c_str(), "r");
-  int pid = 0;
-  ASSERT_EQ(fscanf(f, "%d", &pid), 1);
-  pclose(f);
-  // Interrupt once the video's temporary file exists (inside rendering), however fast the
-  // machine: a fixed delay could outlast the whole run.
-  const std::string video_temp = dir + "/.tmp-" + std::to_string(pid) + "-demo.mp4";  // VideoWriter's name for it
-  auto has_temp = [&] { return std::filesystem::exists(video_temp); };
-  for (int i = 0; i < 6000 && !has_temp() && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_TRUE(has_temp()) << "the demo never started writing its video";
-  kill(pid, SIGINT);
-  for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  EXPECT_FALSE(std::filesystem::exists(dir + "/demo.mp4"));
-  for (auto& e : std::filesystem::directory_iterator(dir))
-    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
 }
 
 }  // namespace

@@ -7,7 +7,7 @@
 
 #include "assets/demo_motion.h"
 #include "host/io/bvh.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace dg {
 namespace {
