@@ -10,7 +10,7 @@
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"
 #include "host/music/analysis.h"
-#include "host/synth/synthesis.h"
+#include "host/synth/pose_sequence.h"
 #include "render/rasterizer.h"
 #include "render/video.h"
 

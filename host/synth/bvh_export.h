@@ -6,7 +6,7 @@
 
 #include "host/io/bvh.h"
 #include "host/motion/motion.h"
-#include "host/synth/synthesis.h"
+#include "host/synth/pose_sequence.h"
 
 namespace dg {
 

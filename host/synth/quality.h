@@ -5,7 +5,7 @@
 #pragma once
 #include <vector>
 
-#include "host/synth/synthesis.h"
+#include "host/synth/pose_sequence.h"
 
 namespace dg {
 

@@ -43,12 +43,6 @@ struct SynthStep {
   int committed = 0;
 };
 
-struct OutputFrame {
-  Pose joints;             // world positions, metres, Y up
-  BodyFrame body;
-  std::array<glm::dvec3, kLinks> links;
-  float mc_stop = 0, mc_intensity = 0;
-};
 
 struct Choreography {
   double fps = 30;
@@ -65,12 +59,6 @@ struct Choreography {
 Choreography synthesize(const MotionGraph& graph, const MusicFeatures& music, const SynthParams& params,
                         compute::Backend& backend);
 
-// World poses of the dance: clip frames placed rigidly (yaw + floor translation) so that each
-// transition continues where the previous motion ended; transitions by Eq. 10 for the links and
-// the root as the paper says (frontal direction interpolated, destination height and tilt).
-std::vector<OutputFrame> pose_sequence(const MotionGraph& graph, const Choreography& choreo);
-// The world joint positions of each frame (what the renderer draws).
-std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames);
 
 // Features of transition `t` at steps 1..T-1 (blended from both ends).
 void transition_features(const MotionGraph& g, const Transition& t, std::vector<float>& stop, std::vector<float>& inten);

@@ -14,7 +14,7 @@
 #include "assets/demo_motion.h"
 #include "host/util/error.h"
 #include "host/motion/motion.h"
-#include "host/synth/synthesis.h"
+#include "host/synth/pose_sequence.h"
 #include "render/plot.h"
 #include "render/rasterizer.h"
 #include "render/video.h"

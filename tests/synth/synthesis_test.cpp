@@ -15,7 +15,7 @@
 #include "host/music/analysis.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/quality.h"
-#include "host/synth/synthesis.h"
+#include "host/synth/pose_sequence.h"
 #include "tests/support/test_signals.h"
 #include "tests/support/test_support.h"
 

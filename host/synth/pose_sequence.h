@@ -1,0 +1,24 @@
+// The pose sequence of a choreography: world poses, and the features along them.
+#pragma once
+#include <array>
+#include <vector>
+
+#include "host/synth/synthesis.h"
+
+namespace dg {
+
+struct OutputFrame {
+  Pose joints;             // world positions, metres, Y up
+  BodyFrame body;
+  std::array<glm::dvec3, kLinks> links;
+  float mc_stop = 0, mc_intensity = 0;
+};
+
+// World poses of the dance: clip frames placed rigidly (yaw + floor translation) so that each
+// transition continues where the previous motion ended; transitions by Eq. 10 for the links and
+// the root as the paper says (frontal direction interpolated, destination height and tilt).
+std::vector<OutputFrame> pose_sequence(const MotionGraph& graph, const Choreography& choreo);
+// The world joint positions of each frame (what the renderer draws).
+std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames);
+
+}  // namespace dg
