@@ -1,6 +1,5 @@
 #include "render/render_video.h"
 
-#include <chrono>
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
@@ -9,103 +8,136 @@
 
 #include "host/util/error.h"
 #include "host/util/interrupt.h"
+#include "host/util/stopwatch.h"
 #include "render/plot.h"
 
 namespace dg {
 
+namespace {
+
+// A ring of frame buffers between the render thread (the producer) and the caller's thread,
+// which converts and encodes (the consumer), so both cores work.
+class FrameRing {
+ public:
+  FrameRing(size_t bytes, int slots) : slots_(slots, std::vector<unsigned char>(bytes)) {}
+  // Producer: the buffer for frame i once there is room, or nullptr when stopped.
+  unsigned char* slot_for(int64_t i) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return stop_ || filled_ - consumed_ < static_cast<int64_t>(slots_.size()); });
+    return stop_ ? nullptr : slots_[i % slots_.size()].data();
+  }
+  void filled() { advance(filled_); }
+  void fail(std::exception_ptr e) {
+    std::lock_guard<std::mutex> lock(mu_);
+    error_ = e;
+    stop_ = true;
+    cv_.notify_all();
+  }
+  // Consumer: frame i once it is rendered; rethrows the producer's error.
+  const unsigned char* frame(int64_t i) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return stop_ || filled_ > i; });
+    if (error_) std::rethrow_exception(error_);
+    return slots_[i % slots_.size()].data();
+  }
+  void consumed() { advance(consumed_); }
+  void stop() {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+    cv_.notify_all();
+  }
+
+ private:
+  void advance(int64_t& counter) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      ++counter;
+    }
+    cv_.notify_all();
+  }
+  std::vector<std::vector<unsigned char>> slots_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int64_t filled_ = 0, consumed_ = 0;
+  bool stop_ = false;
+  std::exception_ptr error_;
+};
+
+// The outputs a render job writes each frame to: the video, and/or numbered PNG files.
+struct FrameSinks {
+  explicit FrameSinks(const RenderJob& job) : job_(job) {
+    if (!job.frames_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(job.frames_dir, ec);
+      if (!std::filesystem::is_directory(job.frames_dir, ec))
+        throw output_error(job.frames_dir + ": cannot create the frames folder");
+    }
+    if (!job.mp4.empty()) {
+      static const Audio kNoAudio;
+      writer_ = std::make_unique<VideoWriter>(job.mp4, job.video, job.audio ? *job.audio : kNoAudio);
+    }
+  }
+  void add(int64_t i, const unsigned char* px) {
+    if (writer_) writer_->add_frame(px);
+    if (job_.frames_dir.empty()) return;
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(i));
+    write_image((std::filesystem::path(job_.frames_dir) / name).string(), job_.render.width, job_.render.height, px);
+  }
+  void finish() {
+    if (writer_) writer_->finish();
+  }
+
+ private:
+  const RenderJob& job_;
+  std::unique_ptr<VideoWriter> writer_;
+};
+
+}  // namespace
+
 RenderStats render_dance(const std::vector<Pose>& frames, const RenderJob& job) {
-  using Clock = std::chrono::steady_clock;
-  RenderStats st;
-  const auto t0 = Clock::now();
-  const int W = job.render.width, H = job.render.height;
-  const size_t bytes = static_cast<size_t>(W) * H * 3;
-  if (!job.frames_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(job.frames_dir, ec);
-    if (!std::filesystem::is_directory(job.frames_dir, ec)) throw output_error(job.frames_dir + ": cannot create the frames folder");
-  }
-  std::unique_ptr<VideoWriter> writer;
-  if (!job.mp4.empty()) {
-    static const Audio kNoAudio;
-    writer = std::make_unique<VideoWriter>(job.mp4, job.video, job.audio ? *job.audio : kNoAudio);
-  }
-  Rasterizer raster(job.render);
+  const Stopwatch total;
+  FrameSinks sinks(job);
+  const Rasterizer raster(job.render);
   const CameraPath cam = plan_camera(frames, job.render);
   const double floor_y = floor_height(frames);
   const int64_t n = static_cast<int64_t>(frames.size());
-
-  // A ring of frame buffers between the render thread and this (encoding) thread.
-  constexpr int kRing = 4;
-  std::vector<std::vector<unsigned char>> ring(kRing, std::vector<unsigned char>(bytes));
-  std::mutex mu;
-  std::condition_variable cv;
-  int64_t rendered = 0, consumed = 0;
-  bool stop = false;
-  std::exception_ptr render_error;
+  FrameRing ring(static_cast<size_t>(job.render.width) * job.render.height * 3, 4);
   double render_seconds = 0;
   std::thread producer([&] {
     try {
       for (int64_t i = 0; i < n; ++i) {
-        {
-          std::unique_lock<std::mutex> lock(mu);
-          cv.wait(lock, [&] { return stop || rendered - consumed < kRing; });
-          if (stop) return;
-        }
-        const auto r0 = Clock::now();
-        raster.render(frames[i], cam.eye[i], cam.target[i], cam.vertical_fov, floor_y, ring[i % kRing].data());
-        render_seconds += std::chrono::duration<double>(Clock::now() - r0).count();
-        {
-          std::lock_guard<std::mutex> lock(mu);
-          ++rendered;
-        }
-        cv.notify_all();
+        unsigned char* px = ring.slot_for(i);
+        if (!px) return;
+        const Stopwatch watch;
+        raster.render(frames[i], cam.eye[i], cam.target[i], cam.vertical_fov, floor_y, px);
+        render_seconds += watch.seconds();
+        ring.filled();
       }
     } catch (...) {
-      std::lock_guard<std::mutex> lock(mu);
-      render_error = std::current_exception();
-      stop = true;
-      cv.notify_all();
+      ring.fail(std::current_exception());
     }
   });
-  auto stop_producer = [&] {
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      stop = true;
-    }
-    cv.notify_all();
-    producer.join();
-  };
   try {
     for (int64_t i = 0; i < n; ++i) {
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        cv.wait(lock, [&] { return stop || rendered > i; });
-        if (render_error) std::rethrow_exception(render_error);
-      }
+      const unsigned char* px = ring.frame(i);
       throw_if_interrupted();
-      const unsigned char* px = ring[i % kRing].data();
-      if (writer) writer->add_frame(px);
-      if (!job.frames_dir.empty()) {
-        char name[64];
-        std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(i));
-        write_image((std::filesystem::path(job.frames_dir) / name).string(), W, H, px);
-      }
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        ++consumed;
-      }
-      cv.notify_all();
+      sinks.add(i, px);
+      ring.consumed();
       if (job.progress) job.progress(i + 1, n);
     }
-    stop_producer();
-    if (writer) writer->finish();
+    ring.stop();
+    producer.join();
+    sinks.finish();
   } catch (...) {
-    if (producer.joinable()) stop_producer();
+    ring.stop();
+    if (producer.joinable()) producer.join();
     throw;
   }
+  RenderStats st;
   st.frames = n;
   st.render_seconds = render_seconds;
-  st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  st.seconds = total.seconds();
   return st;
 }
 
