@@ -2,7 +2,6 @@
 // GPU. GEMM through Eigen (OpenMP-parallel), FFT through Eigen's FFT module (kissfft).
 #include <Eigen/Dense>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -12,6 +11,7 @@
 
 #include "compute/backend.h"
 #include "host/util/error.h"
+#include "host/util/stopwatch.h"
 
 namespace dg::compute {
 
@@ -28,8 +28,6 @@ void Backend::record_timing(const std::string& kernel, double seconds) {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // A call that breaks a kernel's contract is a bug of the caller: an internal error.
 template <class In, class Out>
@@ -47,18 +45,18 @@ class CpuBackend final : public Backend {
 
   void similarity(const SimilarityInput& in, SimilarityOutput& out) override {
     check_valid(in, out);
-    auto t0 = Clock::now();
+    const Stopwatch watch;
     using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     Eigen::Map<const RowMat> x(in.x.data(), in.rows_x, in.dim);
     Eigen::Map<const RowMat> y(in.y.data(), in.rows_y, in.dim);
     Eigen::Map<RowMat> s(out.s.data(), in.rows_x, in.rows_y);
     s.noalias() = x * y.transpose();
-    record_timing("similarity", since(t0));
+    record_timing("similarity", watch.seconds());
   }
 
   void spectrogram(const SpectrogramInput& in, SpectrogramOutput& out) override {
     check_valid(in, out);
-    auto t0 = Clock::now();
+    const Stopwatch watch;
     const int n = in.nfft, bins = n / 2 + 1;
     std::vector<float> window(n);
     for (int i = 0; i < n; ++i) window[i] = 0.5f - 0.5f * std::cos(2.0f * std::numbers::pi_v<float> * i / n);
@@ -81,12 +79,12 @@ class CpuBackend final : public Backend {
         for (int k = 0; k < bins; ++k) row[k] = std::norm(spec[k]);
       }
     }
-    record_timing("spectrogram", since(t0));
+    record_timing("spectrogram", watch.seconds());
   }
 
   void onset(const OnsetInput& in, OnsetOutput& out) override {
     check_valid(in, out);
-    auto t0 = Clock::now();
+    const Stopwatch watch;
     const int64_t T = in.frames;
     const int F = in.bins;
     const float* p = in.power.data();
@@ -114,12 +112,12 @@ class CpuBackend final : public Backend {
       }
       out.total[t] = total;
     }
-    record_timing("onset", since(t0));
+    record_timing("onset", watch.seconds());
   }
 
   void path_score(const PathScoreInput& in, PathScoreOutput& out) override {
     check_valid(in, out);
-    auto t0 = Clock::now();
+    const Stopwatch watch;
 #pragma omp parallel for schedule(static)
     for (int p = 0; p < in.paths; ++p) {
       float beat = 0.0f, inten = 0.0f;
@@ -135,7 +133,7 @@ class CpuBackend final : public Backend {
       out.beat_score[p] = beat;
       out.intensity_score[p] = inten;
     }
-    record_timing("path_score", since(t0));
+    record_timing("path_score", watch.seconds());
   }
 };
 

@@ -39,6 +39,10 @@ void check(VkResult r, const char* what) {
 
 namespace {
 
+// Descriptor sets each pipeline's pool holds between two reset_sets(): one per dispatch of a
+// recorded sequence (the longest, a split spectrogram, records a few dozen).
+constexpr uint32_t kDescriptorSetsPerPipeline = 256;
+
 std::string api_version_string(uint32_t v) {
   return std::to_string(VK_API_VERSION_MAJOR(v)) + "." + std::to_string(VK_API_VERSION_MINOR(v)) + "." +
          std::to_string(VK_API_VERSION_PATCH(v));
@@ -310,9 +314,9 @@ Pipeline::Pipeline(const Context& ctx, std::span<const uint32_t> spirv, uint32_t
   ci.layout = layout_;
   check(vkCreateComputePipelines(device_, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_), "vkCreateComputePipelines");
 
-  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 256 * bindings};
+  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kDescriptorSetsPerPipeline * bindings};
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  dpi.maxSets = 256;
+  dpi.maxSets = kDescriptorSetsPerPipeline;
   dpi.poolSizeCount = 1;
   dpi.pPoolSizes = &ps;
   check(vkCreateDescriptorPool(device_, &dpi, nullptr, &pool_), "vkCreateDescriptorPool");
@@ -335,7 +339,7 @@ void Pipeline::reset_sets() {
 VkDescriptorSet Pipeline::bind(std::span<const Buffer* const> buffers) {
   if (buffers.size() != bindings_)
     throw device_error(std::string("Vulkan: pipeline ") + name_ + " bound with the wrong number of buffers");
-  if (sets_allocated_ >= 256) throw device_error(std::string("Vulkan: pipeline ") + name_ + " ran out of descriptor sets");
+  if (sets_allocated_ >= kDescriptorSetsPerPipeline) throw device_error(std::string("Vulkan: pipeline ") + name_ + " ran out of descriptor sets");
   VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
   ai.descriptorPool = pool_;
   ai.descriptorSetCount = 1;
