@@ -16,3 +16,5 @@ gtest_discover_tests(dancegraph_tests
   PROPERTIES ENVIRONMENT "DANCEGRAPH_VALIDATION=1;XDG_RUNTIME_DIR=/tmp;LP_NUM_THREADS=2" TIMEOUT 600)
 # The layering rules of DESIGN.md on every include (and the check's own self-test).
 add_test(NAME layers.IncludesFollowTheLayers COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-layers ${CMAKE_SOURCE_DIR})
+# No function in host/ or render/ longer than 100 lines (universal-ctags' measure).
+add_test(NAME layers.FunctionsFitOnAScreen COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-function-length ${CMAKE_SOURCE_DIR} 100)
