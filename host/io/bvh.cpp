@@ -10,6 +10,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
 
+#include "host/util/interrupt.h"
 #include "host/util/error.h"
 #include "host/util/atomic_file.h"
 
@@ -195,7 +196,7 @@ BvhClip parse_stream(std::istream& in, const std::string& name) {
       lx.fail("frame " + std::to_string(clip.frames + 1) + " has " + std::to_string(tok.size()) + " values, expected " +
               std::to_string(clip.channels));
     for (auto& s : tok) clip.motion.push_back(lx.parse_number(s, "motion value"));
-    ++clip.frames;
+    if (++clip.frames % 512 == 0) throw_if_interrupted();  // a long clip takes seconds
   }
   const int64_t d = static_cast<int64_t>(declared);
   if (clip.frames == 0) throw input_error(name + ": no motion frames");

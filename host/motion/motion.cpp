@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "host/util/interrupt.h"
 #include "host/util/error.h"
 #include "host/util/signal.h"
 
@@ -156,6 +157,7 @@ MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash,
   std::vector<Pose> src(bvh.frames);
   std::vector<glm::dmat4> world;
   for (int64_t f = 0; f < bvh.frames; ++f) {
+    if (f % 512 == 0) throw_if_interrupted();
     forward_kinematics(bvh, f, world);
     for (int k = 0; k < kModelJoints; ++k) src[f][k] = to_world(c.mapping, glm::dvec3(world[c.mapping.joint[k]][3]));
   }
