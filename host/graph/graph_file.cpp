@@ -167,6 +167,7 @@ MotionGraph load_motion_graph(const std::string& path) {
     g.library.clips.push_back(std::move(clip));
   }
   g.library.index();
+  require_keyframes(g.library, g.motion_params);
   g.transitions = std::move(fc.transitions);
   g.omega_max = max_angular_speeds(g.library, g.params.omega_percentile);
   g.stats.frames = g.library.frames();

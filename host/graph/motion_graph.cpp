@@ -52,6 +52,16 @@ void prune_to_component(MotionGraph& g) {
   g.stats.kept = static_cast<int64_t>(g.transitions.size());
 }
 
+void require_keyframes(const MotionLibrary& lib, const MotionParams& mp) {
+  for (auto& c : lib.clips)
+    if (!c.keyframes[0].empty() || !c.keyframes[1].empty()) return;
+  throw input_error("the motion library has no keyframes: in none of its " + std::to_string(lib.clips.size()) +
+                    " clips does a hand move and stop (a figure that only stands, a T-pose?). A keyframe needs a hand "
+                    "moving faster than stop-peak-floor (" + format_number(mp.stop_peak_floor) +
+                    " h/s) that slows by stop-prominence (" + format_number(mp.stop_prominence) +
+                    " h/s) and moves on; the dance has nothing to put on the beats");
+}
+
 MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, const MotionParams& mp,
                                compute::Backend& backend, const ProgressFn& progress) {
   MotionGraph g;
@@ -63,6 +73,7 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   g.stats.frames = n;
   g.stats.backend = backend.name();
   if (n < 2) throw input_error("the motion library has fewer than two frames");
+  require_keyframes(g.library, mp);
   validate_params("motion graph", p);
   g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
 

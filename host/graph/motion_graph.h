@@ -45,6 +45,9 @@ struct MotionGraph {
 MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& params, const MotionParams& motion_params,
                                compute::Backend& backend, const ProgressFn& progress = {});
 
+// Throws dg::Error(Input) when no clip of the library has a keyframe (a still figure).
+void require_keyframes(const MotionLibrary& lib, const MotionParams& mp);
+
 // Keeps the transitions inside the largest strongly connected component and indexes them.
 void prune_to_component(MotionGraph& g);
 

@@ -18,6 +18,12 @@ const std::vector<ParamDecl<MotionParams>>& MotionParams::params() {
       {"keyframe-radius", "s", 0.02, 2.0, &MotionParams::keyframe_radius, "a keyframe is the slowest frame within this radius"},
       {"sigma1", "s", 0.01, 2.0, &MotionParams::sigma1, "Eq. 1 time tolerance around keyframes"},
       {"sigma2", "s", 0.01, 5.0, &MotionParams::sigma2, "Eq. 2 spread of the inter-keyframe maximum speed"},
+      {"stop-prominence", "h/s", 0.0, 5.0, &MotionParams::stop_prominence,
+       "a keyframe's hand speed must rise this much on both sides (mocap noise at rest rises ~0.02)"},
+      {"stop-window", "s", 0.05, 5.0, &MotionParams::stop_window,
+       "how far on each side the rise of stop-prominence is looked for (about a beat)"},
+      {"stop-peak-floor", "h/s", 0.0, 10.0, &MotionParams::stop_peak_floor,
+       "the hand must have moved at least this fast before it stops (a moving hand that stops)"},
       {"units", "", 0, 0, &MotionParams::units, "units of the BVH files (\"\": detected from the skeleton's height)",
        {"", "m", "cm", "mm", "inch", "cmu"}},
   };
@@ -68,43 +74,84 @@ std::vector<std::string> find_bvh_files(const std::vector<std::string>& inputs) 
   return out;
 }
 
+double body_height(const std::vector<Pose>& poses) {
+  if (poses.empty()) return 0;
+  std::vector<double> h;
+  h.reserve(poses.size());
+  for (const Pose& p : poses) {
+    double lo = p[kHead].y;
+    for (int k : {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle, kLElbow, kRElbow, kLWrist, kRWrist})
+      lo = std::min(lo, p[k].y);
+    h.push_back(p[kHead].y - lo);
+  }
+  std::nth_element(h.begin(), h.begin() + h.size() / 2, h.end());
+  return h[h.size() / 2];
+}
+
+namespace {
+
+// A hand's speed in the body-centre frame (Sec. II-A), m/s, smoothed.
+std::vector<double> hand_speed(const MotionClip& c, int wrist, double smooth_frames) {
+  const size_t n = c.poses.size();
+  std::vector<double> speed(n, 0.0);
+  for (size_t f = 0; f < n; ++f) {
+    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+    if (a == b) continue;
+    const glm::dvec3 pa = glm::transpose(c.frames[a].R) * (c.poses[a][wrist] - c.frames[a].t);
+    const glm::dvec3 pb = glm::transpose(c.frames[b].R) * (c.poses[b][wrist] - c.frames[b].t);
+    speed[f] = glm::length(pb - pa) * c.fps / double(b - a);
+  }
+  gaussian_smooth(speed, smooth_frames);
+  return speed;
+}
+
+// Keyframes: the slowest frame within +-radius, not on a plateau, where a moving hand stops:
+// the speed rises by the prominence within the window on both sides, and was at least the
+// floor before. `strength` gets the speed each one stopped (h/s).
+std::vector<int> hand_stops(const std::vector<double>& speed, const MotionParams& p, double fps, double h,
+                            std::vector<double>& strength) {
+  const int n = static_cast<int>(speed.size());
+  const int radius = std::max(1, static_cast<int>(std::lround(p.keyframe_radius * fps)));
+  const int window = std::max(1, static_cast<int>(std::lround(p.stop_window * fps)));
+  const double unit = h > 1e-6 ? 1.0 / h : 0.0;  // m/s -> h/s
+  std::vector<int> kf;
+  strength.clear();
+  for (int f = 0; f < n; ++f) {
+    bool is_min = true, strict = false;
+    for (int u = std::max(0, f - radius); u <= std::min(n - 1, f + radius) && is_min; ++u) {
+      if (u == f) continue;
+      if (speed[u] < speed[f] || (speed[u] == speed[f] && u < f)) is_min = false;
+      if (speed[u] > speed[f]) strict = true;
+    }
+    if (!is_min || !strict) continue;
+    const double before = *std::max_element(speed.begin() + std::max(0, f - window), speed.begin() + f + 1);
+    const double after = *std::max_element(speed.begin() + f, speed.begin() + std::min(n, f + window + 1));
+    const double rise_before = (before - speed[f]) * unit, rise_after = (after - speed[f]) * unit;
+    if (rise_before < p.stop_prominence || rise_after < p.stop_prominence || before * unit < p.stop_peak_floor) continue;
+    kf.push_back(f);
+    strength.push_back(rise_before);
+  }
+  return kf;
+}
+
+}  // namespace
+
 void compute_motion_features(MotionClip& c, const MotionParams& p) {
   const size_t n = c.poses.size();
-  const int radius = std::max(1, static_cast<int>(std::lround(p.keyframe_radius * c.fps)));
   const double s1 = p.sigma1 * c.fps, s2 = p.sigma2 * c.fps;
+  c.body_height = body_height(c.poses);
   c.mc_stop.assign(n, 0.0);
   c.mc_intensity.assign(n, 0.0);
   for (int h = 0; h < 2; ++h) {
-    const int wrist = h == 0 ? kLWrist : kRWrist;
-    // Hand position in the body-centre frame and its speed (Sec. II-A).
-    std::vector<double> speed(n, 0.0);
-    for (size_t f = 0; f < n; ++f) {
-      const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-      if (a == b) continue;
-      const glm::dvec3 pa = glm::transpose(c.frames[a].R) * (c.poses[a][wrist] - c.frames[a].t);
-      const glm::dvec3 pb = glm::transpose(c.frames[b].R) * (c.poses[b][wrist] - c.frames[b].t);
-      speed[f] = glm::length(pb - pa) * c.fps / double(b - a);
-    }
-    gaussian_smooth(speed, p.hand_smooth * c.fps);
+    const std::vector<double> speed = hand_speed(c, h == 0 ? kLWrist : kRWrist, p.hand_smooth * c.fps);
     c.hand_speed[h] = speed;
-    // Keyframes: the slowest frame within +-radius, and not on a plateau.
-    auto& kf = c.keyframes[h];
-    kf.clear();
-    for (int f = 0; f < static_cast<int>(n); ++f) {
-      bool is_min = true, strict = false;
-      for (int u = std::max(0, f - radius); u <= std::min<int>(n - 1, f + radius) && is_min; ++u) {
-        if (u == f) continue;
-        if (speed[u] < speed[f] || (speed[u] == speed[f] && u < f)) is_min = false;
-        if (speed[u] > speed[f]) strict = true;
-      }
-      if (is_min && strict) kf.push_back(f);
-    }
-    // Eq. 1 and Eq. 2.
+    const auto& kf = c.keyframes[h] = hand_stops(speed, p, c.fps, c.body_height, c.stop_strength[h]);
+    // Eq. 1, each keyframe weighted by the strength of its stop, and Eq. 2.
     for (size_t f = 0; f < n; ++f) {
       double stop = 0, inten = 0;
       for (size_t j = 0; j < kf.size(); ++j) {
         const double d = double(f) - kf[j];
-        if (std::abs(d) < 5 * s1) stop += std::exp(-d * d / (s1 * s1));
+        if (std::abs(d) < 5 * s1) stop += c.stop_strength[h][j] * std::exp(-d * d / (s1 * s1));
         if (j + 1 < kf.size()) {
           const double fc = 0.5 * (kf[j] + kf[j + 1]);
           const double e = double(f) - fc;

@@ -20,6 +20,12 @@ struct MotionParams {
   double keyframe_radius = 0.1;  // s: a keyframe is the slowest frame within this radius
   double sigma1 = 0.1;           // s: Eq. 1 time tolerance around keyframes
   double sigma2 = 0.5;           // s: Eq. 2 spread of the inter-keyframe maximum speed
+  // A keyframe is a moving hand that stops (Sec. II-A): a minimum of the smoothed hand speed
+  // counts only where the speed rises by stop_prominence within stop_window on both sides and
+  // was at least stop_peak_floor before it. Speeds in body heights per second (h/s).
+  double stop_prominence = 0.15;  // h/s (about 0.25 m/s on a 1.7 m dancer)
+  double stop_window = 0.5;       // s
+  double stop_peak_floor = 0.3;   // h/s (about 0.5 m/s)
   std::string units;             // "" = detect
   std::map<std::string, std::string> mapping;  // user overrides
   static const std::vector<ParamDecl<MotionParams>>& params();
@@ -41,6 +47,8 @@ struct MotionClip {
   std::array<double, kLinks> lengths{};     // median link lengths, metres
   std::array<std::vector<double>, 2> hand_speed;      // m/s, smoothed; 0 = left, 1 = right
   std::array<std::vector<int>, 2> keyframes;          // frame indices
+  std::array<std::vector<double>, 2> stop_strength;   // per keyframe: the speed it stopped, h/s
+  double body_height = 0;                             // h, metres (see body_height())
   std::vector<double> mc_stop, mc_intensity;          // Eq. 1 and 2 per frame
   std::vector<std::string> warnings;
   size_t size() const { return poses.size(); }
@@ -52,6 +60,9 @@ MotionClip load_motion_clip(const std::string& path, const MotionParams& params)
 MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& params);
 // Recomputes body frames, link directions and lengths, then the features, from clip.poses.
 void derive_from_poses(MotionClip& clip, const MotionParams& params);
+// The body height h of a motion: the median over frames of the head's height above the lowest
+// of the major joints: the hips (thigh roots), knees, ankles, elbows, wrists and head (metres).
+double body_height(const std::vector<Pose>& poses);
 // Recomputes hand speeds, keyframes and the two features from clip.poses.
 void compute_motion_features(MotionClip& clip, const MotionParams& params);
 

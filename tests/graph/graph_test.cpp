@@ -434,5 +434,28 @@ TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
   }
 }
 
+// A library whose clips only stand (a T-pose with mocap noise) has no keyframes: the graph
+// build says so, naming the cause, instead of dancing a still figure.
+TEST(Graph, AStandingOnlyLibraryIsRefusedWithItsCause) {
+  MotionLibrary lib;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.05);  // degrees: about a millimetre at the hands
+  for (auto& dc : assets::make_demo_motion_library()) {
+    BvhClip b = dc.bvh;
+    for (int64_t f = 0; f < b.frames; ++f)
+      for (int k = 0; k < b.channels; ++k) b.motion[f * b.channels + k] = b.motion[k] + noise(rng);
+    lib.clips.push_back(make_motion_clip(b, dc.name, 0, MotionParams{}));
+  }
+  auto cpu = compute::make_cpu_backend();
+  try {
+    build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
+    ADD_FAILURE() << "a still library was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Input);
+    EXPECT_NE(std::string(e.what()).find("no keyframes"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("stop-peak-floor"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace dg

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <set>
 #include <filesystem>
 #include <fstream>
 
@@ -62,18 +64,24 @@ TEST(Motion, KeyframesAreTheKnownStops) {
   for (auto& dc : assets::make_demo_motion_library()) {
     if (dc.name != "wave_slow") continue;
     MotionClip c = make_motion_clip(dc.bvh, dc.name, 0, mp);
-    // The arms move between every pair of key poses in this clip, so each interior key pose is
-    // a keyframe of the hand that moves there.
-    std::vector<int> all = c.keyframes[0];
-    all.insert(all.end(), c.keyframes[1].begin(), c.keyframes[1].end());
-    for (size_t k = 1; k + 1 < dc.key_times.size(); ++k) {
-      const int f = static_cast<int>(std::lround(dc.key_times[k] * c.fps));
-      bool found = false;
-      for (int kf : all) found |= std::abs(kf - f) <= 1;
-      EXPECT_TRUE(found) << "key pose " << k << " at frame " << f;
+    // A keyframe is a moving hand that stops and moves on. In this clip a hand does so at every
+    // interior key pose but the one at 2 s (frame 60), where the left arm comes to rest and the
+    // right one starts from rest; the first and last poses start and end at rest.
+    std::set<int> found;
+    for (int h = 0; h < 2; ++h)
+      for (int kf : c.keyframes[h]) {
+        bool on_key = false;
+        for (double t : dc.key_times) on_key |= std::abs(kf - t * c.fps) <= 1;
+        EXPECT_TRUE(on_key) << "hand " << h << ": keyframe at frame " << kf << " is no key pose";
+        found.insert(static_cast<int>(std::lround(kf / 30.0)) * 30);
+      }
+    EXPECT_EQ(found, (std::set<int>{30, 90, 120, 150, 180, 210}));
+    // MC_stop peaks at keyframes, weighted by the speed each stop stopped; MC_intensity is
+    // positive between them.
+    for (size_t j = 0; j < c.keyframes[0].size(); ++j) {
+      EXPECT_GE(c.stop_strength[0][j], mp.stop_prominence);
+      EXPECT_GE(c.mc_stop[c.keyframes[0][j]], c.stop_strength[0][j] * 0.99);
     }
-    // MC_stop peaks at keyframes and MC_intensity is positive between them.
-    for (int kf : c.keyframes[0]) EXPECT_GE(c.mc_stop[kf], 0.99);
     double mi = 0;
     for (double v : c.mc_intensity) mi = std::max(mi, v);
     EXPECT_GT(mi, 0.1);
@@ -90,8 +98,15 @@ TEST(Motion, SyntheticStopsGiveExactlyThoseKeyframes) {
     Pose p{};
     p[kHips] = {0, 1, 0};
     p[kChest] = {0, 1.5, 0};
+    p[kHead] = {0, 1.75, 0};
     p[kLThigh] = {0.1, 0.95, 0};
     p[kRThigh] = {-0.1, 0.95, 0};
+    p[kLAnkle] = {0.1, 0.1, 0};
+    p[kRAnkle] = {-0.1, 0.1, 0};
+    p[kLKnee] = {0.1, 0.5, 0};
+    p[kRKnee] = {-0.1, 0.5, 0};
+    p[kLElbow] = {0.4, 1.3, 0};
+    p[kRElbow] = {-0.4, 1.3, 0};
     // Position: integral of |sin|, i.e. a cosine ramp between stops.
     const double phase = double(f % stop_every) / stop_every;
     const double cycles = f / stop_every;
@@ -104,12 +119,50 @@ TEST(Motion, SyntheticStopsGiveExactlyThoseKeyframes) {
   MotionParams mp;
   mp.hand_smooth = 0;
   compute_motion_features(c, mp);
+  // Every stop between two swings; not frame 0, where the hands start from rest.
   std::vector<int> expect;
-  for (int f = 0; f < n - 1; f += stop_every) expect.push_back(f);  // the hands start at rest too
+  for (int f = stop_every; f < n - 1; f += stop_every) expect.push_back(f);
+  EXPECT_NEAR(c.body_height, 1.65, 1e-9);
   EXPECT_EQ(c.keyframes[0], expect);
   EXPECT_EQ(c.keyframes[1], expect);
-  // Eq. 1: both hands stop together, so MC_stop = 2 at each stop.
-  for (int f : expect) EXPECT_NEAR(c.mc_stop[f], 2.0, 1e-6);
+  // Eq. 1, weighted by the stop: the speed each hand stopped, in body heights per second. With
+  // central differences at 30 fps the swing's peak speed is 4.5 sin(pi/24) m/s and the speed
+  // at the stop frame 4.5 (1 - cos(pi/24)) m/s.
+  const double stopped = 4.5 * (std::sin(M_PI / 24) - (1 - std::cos(M_PI / 24))) / 1.65;
+  for (size_t j = 0; j < expect.size(); ++j) EXPECT_NEAR(c.stop_strength[0][j], stopped, 1e-9);
+  for (size_t j = 0; j < expect.size(); ++j)
+    EXPECT_NEAR(c.mc_stop[expect[j]], c.stop_strength[0][j] + c.stop_strength[1][j], 1e-6);
+}
+
+TEST(Motion, AFigureStandingWithMocapNoiseHasNoKeyframesUntilItDances) {
+  // 3 s standing with 1 mm of positional noise, as mocap has, then 3 s of arm swings.
+  MotionClip c;
+  c.fps = 30;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  for (int f = 0; f < 180; ++f) {
+    Pose p{};
+    p[kHips] = {0, 1, 0};
+    p[kChest] = {0, 1.5, 0};
+    p[kHead] = {0, 1.75, 0};
+    p[kLThigh] = {0.1, 0.95, 0}, p[kRThigh] = {-0.1, 0.95, 0};
+    p[kLKnee] = {0.1, 0.5, 0}, p[kRKnee] = {-0.1, 0.5, 0};
+    p[kLAnkle] = {0.1, 0.1, 0}, p[kRAnkle] = {-0.1, 0.1, 0};
+    p[kLElbow] = {0.4, 1.3, 0}, p[kRElbow] = {-0.4, 1.3, 0};
+    const double t = f / 30.0;
+    const double swing = t < 3 ? 0.0 : 0.25 * (1 - std::cos(2 * M_PI * (t - 3) / 0.8));  // a stop every 0.4 s
+    p[kLWrist] = {0.5, 1.2 + swing, 0};
+    p[kRWrist] = {-0.5, 1.2 + swing, 0};
+    for (auto& j : p) j += glm::dvec3(noise(rng), noise(rng), noise(rng));
+    c.poses.push_back(p);
+    c.frames.push_back(body_frame(p.data()));
+  }
+  compute_motion_features(c, MotionParams{});
+  for (int h = 0; h < 2; ++h) {
+    ASSERT_GE(c.keyframes[h].size(), 5u) << "hand " << h << ": the dancing part has stops";
+    for (int f : c.keyframes[h]) EXPECT_GT(f, 90) << "hand " << h << ": a keyframe while standing, at frame " << f;
+  }
+  for (int f = 0; f < 85; ++f) EXPECT_LT(c.mc_stop[f], 1e-3) << f;
 }
 
 TEST(Motion, UnmappableSkeletonListsWhatIsMissing) {
