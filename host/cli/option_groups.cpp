@@ -117,10 +117,14 @@ void print_dance_summary(const DanceResult& r, const DanceRequest& req) {
               r.music.tempo_bpm, r.music.beats.size(), r.music.meter);
   std::printf("dance: %zu frames at %.0f fps, %zu steps, %zu segments\n", r.frames.size(), r.choreo.fps, r.choreo.steps.size(),
               r.report["segments"].size());
-  const auto& q = r.report["quality"];
+  const DanceQuality& q = r.quality;
+  const MotionFigures& lib = r.library_figures;
   std::printf("quality: beats with a keyframe within 50 ms %.3f, beat alignment score %.3f, intensity correlation %.3f\n",
-              q["beat_hit_fraction_50ms"].get<double>(), q["beat_alignment_score"].get<double>(),
-              q["intensity_correlation"].get<double>());
+              q.beat_hit_fraction, q.beat_alignment, q.intensity_correlation);
+  std::printf("motion: energy %.2f h/s (library %.2f), still %.2f (library %.2f), repeats %.2f (library %.2f), "
+              "loud/quiet third %.2f/%.2f h/s, significant-beat alignment %.3f (shifted %.3f)\n",
+              q.figures.energy, lib.energy, q.figures.still_fraction, lib.still_fraction, q.figures.repeat_fraction,
+              lib.repeat_fraction, q.energy_loud, q.energy_quiet, q.beat_alignment_significant, q.beat_alignment_shifted);
   std::printf("time per stage:");
   for (auto& [k, v] : t.items()) std::printf(" %s %.2f s;", k.c_str(), v.get<double>());
   std::printf("\n");

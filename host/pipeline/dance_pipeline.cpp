@@ -77,8 +77,9 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     write_bvh(req.out.bvh, retarget_to_bvh(req.graph.library.clips[0], res.frames, fps));
     timing["bvh_s"] = watch.lap();
   }
-  const DanceQuality q = evaluate_dance(res.frames, fps, res.music.beats, res.choreo.asc_intensity);
-  res.report = dance_report(req, res, q, backend);
+  res.quality = evaluate_dance(res.frames, fps, res.music.beats, res.choreo.asc_intensity);
+  res.library_figures = library_figures(req.graph.library);
+  res.report = dance_report(req, res, res.quality, backend);
   if (!req.out.plot.empty())
     write_feature_plot(req.out.plot, fps, res.choreo.asc_beat, res.choreo.mc_stop, res.choreo.asc_intensity_z,
                        res.choreo.mc_intensity_z);

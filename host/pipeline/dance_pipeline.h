@@ -9,6 +9,8 @@
 #include "compute/backend.h"
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"
+#include "host/motion/figures.h"
+#include "host/synth/quality.h"
 #include "host/music/analysis.h"
 #include "host/synth/pose_sequence.h"
 #include "render/rasterizer.h"
@@ -41,6 +43,8 @@ struct DanceResult {
   MusicFeatures music;
   Choreography choreo;
   std::vector<OutputFrame> frames;
+  DanceQuality quality;
+  MotionFigures library_figures;  // the library's own clips, measured as the dance is
   nlohmann::json report;
   nlohmann::json timing;  // seconds per stage
 };

@@ -78,7 +78,18 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
   r["path_bound_cut_paths"] = ch.any_truncated;
   r["quality"] = {{"beat_hit_fraction_50ms", q.beat_hit_fraction},
                   {"beat_alignment_score", q.beat_alignment},
-                  {"intensity_correlation", q.intensity_correlation}};
+                  {"intensity_correlation", q.intensity_correlation},
+                  {"energy_h_per_s", q.figures.energy},
+                  {"still_fraction", q.figures.still_fraction},
+                  {"repeat_fraction", q.figures.repeat_fraction},
+                  {"beat_alignment_significant", q.beat_alignment_significant},
+                  {"beat_alignment_significant_shifted", q.beat_alignment_shifted},
+                  {"energy_loud_third_h_per_s", q.energy_loud},
+                  {"energy_quiet_third_h_per_s", q.energy_quiet},
+                  {"body_height_m", q.figures.body_height},
+                  {"library", {{"energy_h_per_s", res.library_figures.energy},
+                               {"still_fraction", res.library_figures.still_fraction},
+                               {"repeat_fraction", res.library_figures.repeat_fraction}}}};
   r["graph"] = {{"clips", req.graph.library.clips.size()}, {"frames", req.graph.stats.frames},
                 {"transitions", req.graph.transitions.size()}, {"component_frames", req.graph.stats.component_frames}};
   r["parameters"] = parameters_json(req);

@@ -34,6 +34,41 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
   return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0;
 }
 
+// The figures a viewer would see, from the joint positions (figures.h).
+void viewer_figures(DanceQuality& q, const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& beats,
+                    const std::vector<float>& asc_intensity) {
+  q.figures = motion_figures(joint_positions(frames), fps);
+  const double end = (frames.size() - 1) / fps;
+  std::vector<double> in_range;
+  for (double b : beats)
+    if (b <= end) in_range.push_back(b);
+  q.beat_alignment_significant = beat_alignment_score(q.figures.kinematic_beats_s, in_range);
+  // The same beats shifted off the beat (a dance that aligns by chance scores the same there).
+  if (in_range.size() >= 2) {
+    const double period = (in_range.back() - in_range.front()) / (in_range.size() - 1);
+    double sum = 0;
+    int shifts = 0;
+    for (double frac = 0.15; frac <= 0.851; frac += 0.1, ++shifts) {
+      std::vector<double> shifted;
+      for (double b : in_range) shifted.push_back(b + frac * period);
+      sum += beat_alignment_score(q.figures.kinematic_beats_s, shifted);
+    }
+    q.beat_alignment_shifted = sum / shifts;
+  }
+  // Energy in the song's loud and quiet thirds (by ASC_intensity on the output grid).
+  const size_t n = std::min(q.figures.speed.size(), asc_intensity.size());
+  if (n >= 3) {
+    std::vector<size_t> order(n);
+    for (size_t i = 0; i < n; ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return asc_intensity[a] < asc_intensity[b]; });
+    double lo = 0, hi = 0;
+    const size_t third = n / 3;
+    for (size_t i = 0; i < third; ++i) lo += q.figures.speed[order[i]], hi += q.figures.speed[order[n - 1 - i]];
+    q.energy_quiet = lo / third;
+    q.energy_loud = hi / third;
+  }
+}
+
 }  // namespace
 
 DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& beats,
@@ -83,6 +118,7 @@ DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, 
     ai.push_back(asc_intensity[f]);
   }
   q.intensity_correlation = pearson(mi, ai);
+  viewer_figures(q, frames, fps, beats, asc_intensity);
   return q;
 }
 

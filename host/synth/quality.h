@@ -5,6 +5,7 @@
 #pragma once
 #include <vector>
 
+#include "host/motion/figures.h"
 #include "host/synth/pose_sequence.h"
 
 namespace dg {
@@ -14,6 +15,11 @@ struct DanceQuality {
   double beat_alignment = 0;      // BAS
   double intensity_correlation = 0;
   std::vector<double> keyframes_s, kinematic_beats_s;
+  // Measured from the joint positions alone (figures.h), which a resting hand cannot fool:
+  MotionFigures figures;                 // energy, still and repeat fractions, significant beats
+  double beat_alignment_significant = 0; // BAS against the significant kinematic beats
+  double beat_alignment_shifted = 0;     // the same, beats shifted by 0.15..0.85 of a period (mean)
+  double energy_loud = 0, energy_quiet = 0;  // h/s over the song's upper and lower thirds by ASC_intensity
 };
 
 DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& music_beats,

@@ -1,0 +1,129 @@
+#include "host/motion/figures.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "host/util/signal.h"
+
+namespace dg {
+
+const int kMajorJointIndex[kMajorJoints] = {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle,
+                                            kLElbow, kRElbow, kLWrist, kRWrist, kHead};
+
+namespace {
+
+std::vector<double> mean_major_speed(const std::vector<Pose>& poses, double fps, double h) {
+  const size_t n = poses.size();
+  std::vector<double> speed(n, 0.0);
+  if (n < 2) return speed;
+  for (size_t f = 0; f < n; ++f) {
+    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+    double s = 0;
+    for (int k : kMajorJointIndex) s += glm::length(poses[b][k] - poses[a][k]);
+    speed[f] = s / kMajorJoints * fps / double(b - a) / h;
+  }
+  return speed;
+}
+
+// The major joints relative to the root, rotated so that the pelvis faces +Z: the pose a
+// viewer would call the same wherever and whichever way the dancer stands.
+std::array<glm::dvec3, kMajorJoints> canonical_pose(const Pose& p) {
+  const glm::dvec3 across = p[kRThigh] - p[kLThigh];
+  const double yaw = std::atan2(across.z, across.x);  // rotate `across` onto +X
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  std::array<glm::dvec3, kMajorJoints> out;
+  for (int i = 0; i < kMajorJoints; ++i) {
+    const glm::dvec3 d = p[kMajorJointIndex[i]] - p[kHips];
+    out[i] = glm::dvec3(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
+  }
+  return out;
+}
+
+double repeat_fraction(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
+  const size_t n = poses.size();
+  const size_t gap = static_cast<size_t>(std::ceil(p.repeat_min_gap * fps));
+  if (n <= gap) return 0;
+  std::vector<std::array<glm::dvec3, kMajorJoints>> c(n);
+  for (size_t f = 0; f < n; ++f) c[f] = canonical_pose(poses[f]);
+  const double limit = p.repeat_distance * h * kMajorJoints;  // on the sum of distances
+  size_t repeats = 0;
+  for (size_t f = gap; f < n; ++f) {
+    for (size_t g = 0; g + gap <= f; ++g) {
+      double d = 0;
+      for (int i = 0; i < kMajorJoints && d <= limit; ++i) d += glm::length(c[f][i] - c[g][i]);
+      if (d <= limit) {
+        ++repeats;
+        break;
+      }
+    }
+  }
+  return double(repeats) / n;
+}
+
+std::vector<double> kinematic_beats(const std::vector<double>& speed, double fps, const FigureParams& p) {
+  std::vector<double> s = speed;
+  gaussian_smooth(s, p.beat_smooth * fps);
+  const int n = static_cast<int>(s.size()), w = std::max(1, static_cast<int>(std::lround(p.beat_window * fps)));
+  std::vector<double> beats;
+  for (int f = 1; f + 1 < n; ++f) {
+    if (!(s[f] < s[f - 1] && s[f] <= s[f + 1])) continue;
+    const double before = *std::max_element(s.begin() + std::max(0, f - w), s.begin() + f + 1);
+    const double after = *std::max_element(s.begin() + f, s.begin() + std::min(n, f + w + 1));
+    if (before - s[f] >= p.beat_rise && after - s[f] >= p.beat_rise) beats.push_back(f / fps);
+  }
+  return beats;
+}
+
+}  // namespace
+
+MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
+  MotionFigures m;
+  m.body_height = h > 0 ? h : body_height(poses);
+  if (poses.size() < 2 || m.body_height <= 0) return m;
+  m.speed = mean_major_speed(poses, fps, m.body_height);
+  double sum = 0;
+  size_t still = 0;
+  for (double v : m.speed) sum += v, still += v < p.still_speed;
+  m.energy = sum / m.speed.size();
+  m.still_fraction = double(still) / m.speed.size();
+  m.repeat_fraction = repeat_fraction(poses, fps, m.body_height, p);
+  m.kinematic_beats_s = kinematic_beats(m.speed, fps, p);
+  return m;
+}
+
+MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_max_frames) {
+  MotionFigures all;
+  double frames = 0, repeat_frames = 0, h = 0;
+  for (const MotionClip& c : lib.clips) {
+    if (c.size() < 2) continue;
+    FigureParams p;
+    MotionFigures m = motion_figures(c.poses, c.fps, 0, p);
+    const double n = static_cast<double>(c.size());
+    all.energy += m.energy * n;
+    all.still_fraction += m.still_fraction * n;
+    h += m.body_height * n;
+    frames += n;
+    if (c.size() <= repeat_max_frames) {
+      all.repeat_fraction += m.repeat_fraction * n;
+      repeat_frames += n;
+    }
+  }
+  if (frames > 0) all.energy /= frames, all.still_fraction /= frames, all.body_height = h / frames;
+  if (repeat_frames > 0) all.repeat_fraction /= repeat_frames;
+  return all;
+}
+
+double beat_alignment_score(const std::vector<double>& kin, const std::vector<double>& beats, double sigma) {
+  if (beats.empty()) return 0;
+  double bas = 0;
+  for (double b : beats) {
+    auto it = std::lower_bound(kin.begin(), kin.end(), b);
+    double d = 1e9;
+    if (it != kin.end()) d = std::min(d, *it - b);
+    if (it != kin.begin()) d = std::min(d, b - *(it - 1));
+    bas += std::exp(-d * d / (2 * sigma * sigma));
+  }
+  return bas / beats.size();
+}
+
+}  // namespace dg

@@ -1,0 +1,52 @@
+// Figures of a motion measured from its joint positions alone, the way a viewer sees it (issue
+// 13's definitions), for a dance and for the library's clips alike:
+// - the major joints are the hips (thigh roots), knees, ankles, elbows, wrists and head;
+// - lengths are in body heights h (body_height() of motion.h);
+// - energy: the mean speed of the major joints, h/s;
+// - still fraction: frames whose mean major-joint speed is below 0.1 h/s (a person standing);
+// - repeat fraction: frames whose root-relative, heading-free pose is within 0.02 h (mean over
+//   the major joints) of a pose at least 1 s earlier;
+// - kinematic beats: the minima of the mean major-joint speed (Gaussian-smoothed, sigma 50 ms)
+//   whose rise to the fastest speed within 0.5 s before and after is at least 0.1 h/s each.
+#pragma once
+#include <vector>
+
+#include "host/motion/library.h"
+
+namespace dg {
+
+constexpr int kMajorJoints = 11;
+extern const int kMajorJointIndex[kMajorJoints];
+
+struct MotionFigures {
+  double body_height = 0;      // h, metres
+  double energy = 0;           // h/s
+  double still_fraction = 0;
+  double repeat_fraction = 0;
+  std::vector<double> speed;   // per frame: mean major-joint speed, h/s (unsmoothed)
+  std::vector<double> kinematic_beats_s;
+};
+
+struct FigureParams {
+  double still_speed = 0.1;        // h/s
+  double repeat_distance = 0.02;   // h
+  double repeat_min_gap = 1.0;     // s
+  double beat_smooth = 0.05;       // s
+  double beat_rise = 0.1;          // h/s
+  double beat_window = 0.5;        // s
+};
+
+// `h` > 0 measures in that body height (a dance in its library's); 0 measures the motion's own.
+MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h = 0,
+                             const FigureParams& p = FigureParams{});
+
+// The library's own figures, measured clip by clip the same way and weighted by frames (the
+// repeat fraction over clips of at most `repeat_max_frames`, since it compares all pairs).
+MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_max_frames = 20000);
+
+// Beat alignment (Bailando form): the mean over music beats of exp(-d^2 / 2 sigma^2), d the
+// distance to the nearest kinematic beat.
+double beat_alignment_score(const std::vector<double>& kinematic_beats, const std::vector<double>& music_beats,
+                            double sigma = 0.05);
+
+}  // namespace dg
