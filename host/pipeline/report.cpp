@@ -73,7 +73,8 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                    {"mc_intensity", ch.mc_intensity},
                    {"asc_intensity", ch.asc_intensity},
                    {"mc_intensity_z", ch.mc_intensity_z},
-                   {"asc_intensity_z", ch.asc_intensity_z}};
+                   {"asc_intensity_z", ch.asc_intensity_z},
+                   {"energy_h_per_s", q.figures.speed}};
   r["steps"] = steps_json(ch);
   r["path_bound_cut_paths"] = ch.any_truncated;
   r["quality"] = {{"beat_hit_fraction_50ms", q.beat_hit_fraction},
@@ -87,6 +88,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                   {"energy_loud_third_h_per_s", q.energy_loud},
                   {"energy_quiet_third_h_per_s", q.energy_quiet},
                   {"body_height_m", q.figures.body_height},
+                  {"kinematic_beats_significant_s", q.figures.kinematic_beats_s},
                   {"library", {{"energy_h_per_s", res.library_figures.energy},
                                {"still_fraction", res.library_figures.still_fraction},
                                {"repeat_fraction", res.library_figures.repeat_fraction}}}};
