@@ -5,19 +5,13 @@
 #include "host/cli/args.h"
 #include "host/synth/synthesis.h"
 #include "host/util/error.h"
+#include "tests/support/test_support.h"
 
 namespace dg::cli {
 namespace {
 
 std::string usage_message(ArgParser& p, const std::vector<std::string>& args) {
-  try {
-    p.parse(args);
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::Usage) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return {};
+  return test::usage_message([&] { p.parse(args); });
 }
 
 TEST(Args, OptionsFlagsPositionalsAndTables) {

@@ -14,12 +14,6 @@
 namespace dg {
 namespace {
 
-const char* kTiny =
-    "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
-    "\tJOINT Chest\n\t{\n\t\tOFFSET 0 10 0\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n"
-    "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 5 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: .0333333\n"
-    "1 2 3 0 0 0 0 0 0\r\n1 2 3 90 0 0 0 0 0\n";
-
 std::string expect_bvh_error(const std::string& text, const std::string& needle) {
   try {
     parse_bvh(text, "bad.bvh");
@@ -35,7 +29,7 @@ std::string expect_bvh_error(const std::string& text, const std::string& needle)
 }
 
 TEST(Bvh, ParsesQuirksAndComputesForwardKinematics) {
-  BvhClip c = parse_bvh(kTiny, "tiny.bvh");
+  BvhClip c = parse_bvh(test::kTinyBvh, "tiny.bvh");
   ASSERT_EQ(c.joints.size(), 2u);
   EXPECT_EQ(c.frames, 2);
   EXPECT_NEAR(c.frame_time, 0.0333333, 1e-9);
@@ -74,7 +68,7 @@ TEST(Bvh, BadInputsNameTheFileAndLine) {
   expect_bvh_error(std::string("HIER\0ARCHY", 10), "binary");
   expect_bvh_error("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0", "end of file");
   expect_bvh_error("HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nJOINT A\n{\nOFFSET 0 1 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n}\n}\n", "no CHANNELS");
-  std::string t(kTiny);
+  std::string t(test::kTinyBvh);
   expect_bvh_error(t.substr(0, t.find("MOTION")) + "}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3 4 5 6 7 8 9\n", "unbalanced");
   std::string few = t;
   few.replace(few.find("1 2 3 90"), 8, "1 2 90");
@@ -96,7 +90,7 @@ TEST(Bvh, BadInputsNameTheFileAndLine) {
 }
 
 TEST(Bvh, FrameCountOffByOneIsAWarning) {
-  std::string t(kTiny);
+  std::string t(test::kTinyBvh);
   t.replace(t.find("Frames: 2"), 9, "Frames: 3");
   BvhClip c = parse_bvh(t, "off.bvh");
   EXPECT_EQ(c.frames, 2);

@@ -16,13 +16,6 @@
 namespace dg {
 namespace {
 
-// A skeleton of two joints: it parses, but it is no person.
-const char* kTiny =
-    "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
-    "\tJOINT Chest\n\t{\n\t\tOFFSET 0 10 0\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n"
-    "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 5 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: .0333333\n"
-    "1 2 3 0 0 0 0 0 0\r\n1 2 3 90 0 0 0 0 0\n";
-
 TEST(Motion, EveryRealClipLoadsAndMaps) {
   DG_REQUIRE_DATA(data);
   int n = 0;
@@ -168,7 +161,7 @@ TEST(Motion, AFigureStandingWithMocapNoiseHasNoKeyframesUntilItDances) {
 TEST(Motion, UnmappableSkeletonListsWhatIsMissing) {
   try {
     MotionParams mp;
-    BvhClip c = parse_bvh(kTiny, "tiny.bvh");
+    BvhClip c = parse_bvh(test::kTinyBvh, "tiny.bvh");
     make_motion_clip(c, "tiny", 0, mp);
     FAIL();
   } catch (const Error& e) {

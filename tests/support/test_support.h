@@ -2,6 +2,7 @@
 #pragma once
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -22,5 +23,12 @@ bool in_ci();
 std::unique_ptr<compute::Backend> vulkan_backend_or_skip(uint64_t max_buffer_bytes = 0);
 std::string temp_dir(const std::string& name);  // a fresh folder under the build tree
 int run_cli(const std::string& args, std::string* output = nullptr);  // runs the dancegraph binary
+
+// A BVH of two joints (Hips, Chest) with CRLF and a leading-dot frame time: it parses, but it
+// is no person.
+extern const char* const kTinyBvh;
+// The message of the dg::Error(Usage) that `f` throws; a test failure when it throws none or
+// another kind.
+std::string usage_message(const std::function<void()>& f);
 
 }  // namespace dg::test

@@ -14,6 +14,7 @@
 #include "host/util/error.h"
 #include "host/util/params.h"
 #include "host/util/stopwatch.h"
+#include "tests/support/test_support.h"
 
 namespace dg {
 namespace {
@@ -40,17 +41,6 @@ const std::vector<ParamDecl<Toy>>& Toy::params() {
 const std::vector<ParamRule>& Toy::param_rules() {
   static const std::vector<ParamRule> r = {{"rate", "count"}};
   return r;
-}
-
-std::string usage_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::Usage) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return {};
 }
 
 TEST(Params, DefaultsComeFromTheStructNotFromTheBoundObject) {
@@ -82,14 +72,14 @@ TEST(Params, SetChecksTypesRangesChoicesAndChecks) {
   EXPECT_EQ(t.mode, "b");
   table.set("side", "0");  // 0 is allowed besides the range
   EXPECT_EQ(t.side, 0);
-  EXPECT_NE(usage_message([&] { table.set("rate", "11"); }).find("rate: 11 is out of range [1, 10] Hz"), std::string::npos);
-  EXPECT_NE(usage_message([&] { table.set("rate", "fast"); }).find("is not a number"), std::string::npos);
-  EXPECT_NE(usage_message([&] { table.set("count", "2.5"); }).find("must be an integer"), std::string::npos);
-  EXPECT_NE(usage_message([&] { table.set("mode", "c"); }).find("'c' is not one of a, b"), std::string::npos);
-  EXPECT_NE(usage_message([&] { table.set("side", "32"); }).find("out of range 0 or [64, 4096]"), std::string::npos);
-  EXPECT_NE(usage_message([&] { table.set("side", "101"); }).find("must be even"), std::string::npos);
-  EXPECT_NE(usage_message([&] { table.set("loud", "maybe"); }).find("not on or off"), std::string::npos);
-  EXPECT_NE(usage_message([&] { table.set("nothing", "1"); }).find("unknown parameter"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("rate", "11"); }).find("rate: 11 is out of range [1, 10] Hz"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("rate", "fast"); }).find("is not a number"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("count", "2.5"); }).find("must be an integer"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("mode", "c"); }).find("'c' is not one of a, b"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("side", "32"); }).find("out of range 0 or [64, 4096]"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("side", "101"); }).find("must be even"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("loud", "maybe"); }).find("not on or off"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { table.set("nothing", "1"); }).find("unknown parameter"), std::string::npos);
   EXPECT_EQ(t.rate, 4.5);  // a refused value leaves the field as it was
 }
 
@@ -97,22 +87,22 @@ TEST(Params, RulesNameBothParameters) {
   Toy t;
   t.rate = 5;
   t.count = 4;
-  EXPECT_NE(usage_message([&] { validate_params("toy", t); }).find("toy parameter rate (5) must be below count (4)"),
+  EXPECT_NE(test::usage_message([&] { validate_params("toy", t); }).find("toy parameter rate (5) must be below count (4)"),
             std::string::npos);
   t.count = 6;
   EXPECT_NO_THROW(validate_params("toy", t));
   // The real tables' rules: the domain code refuses, naming parameters rather than flags.
   MusicParams mp;
   mp.tempo_min = 250;
-  EXPECT_NE(usage_message([&] { validate_params("music analysis", mp); }).find("tempo-min (250) must be below tempo-max"),
+  EXPECT_NE(test::usage_message([&] { validate_params("music analysis", mp); }).find("tempo-min (250) must be below tempo-max"),
             std::string::npos);
   mp = MusicParams{};
   mp.nfft = 1000;
-  EXPECT_NE(usage_message([&] { validate_params("music analysis", mp); }).find("nfft: 1000 must be a power of two"),
+  EXPECT_NE(test::usage_message([&] { validate_params("music analysis", mp); }).find("nfft: 1000 must be a power of two"),
             std::string::npos);
   SynthParams sp;
   sp.rhythm_only = sp.random_walk = true;
-  EXPECT_NE(usage_message([&] { validate_params("synthesis", sp); }).find("exclude each other"), std::string::npos);
+  EXPECT_NE(test::usage_message([&] { validate_params("synthesis", sp); }).find("exclude each other"), std::string::npos);
 }
 
 TEST(Params, HelpPrintsIntegersAsIntegersAndEveryKind) {
