@@ -36,6 +36,8 @@ std::string validate(const PathScoreInput& in, const PathScoreOutput& out) {
   const size_t n = static_cast<size_t>(in.paths) * in.max_segments;
   if (in.seg_offset.size() < n || in.seg_length.size() < n) return "path_score: segment arrays are too small";
   if (in.stop.size() != in.intensity.size()) return "path_score: stop and intensity differ in length";
+  if (!in.reuse.empty() && in.reuse.size() != in.stop.size()) return "path_score: reuse and stop differ in length";
+  if (!in.reuse.empty() && out.reuse_score.size() < static_cast<size_t>(in.paths)) return "path_score: reuse_score is too small";
   if (in.music_beat.size() < static_cast<size_t>(in.window) || in.music_intensity.size() < static_cast<size_t>(in.window))
     return "path_score: music windows are shorter than window";
   if (out.beat_score.size() < static_cast<size_t>(in.paths) || out.intensity_score.size() < static_cast<size_t>(in.paths))

@@ -62,6 +62,9 @@ std::string validate(const OnsetInput& in, const OnsetOutput& out);
 // `window` are ignored and missing steps count as zero.
 //   beat_score[p]      = sum_tau stop(tau; p) * music_beat[tau]
 //   intensity_score[p] = sum_tau intensity(tau; p) * music_intensity[tau]
+//   reuse_score[p]     = sum_tau reuse(tau; p)   (when `reuse` is given: a penalty per timeline
+//                        entry for replaying library frames; its own output, so that the caller
+//                        weighs it, and can refuse paths over a bound)
 struct PathScoreInput {
   std::span<const float> stop;
   std::span<const float> intensity;
@@ -72,10 +75,12 @@ struct PathScoreInput {
   int window = 0;
   std::span<const float> music_beat;       // window entries
   std::span<const float> music_intensity;  // window entries
+  std::span<const float> reuse;            // as long as stop, or empty (no penalty)
 };
 struct PathScoreOutput {
   std::span<float> beat_score;
   std::span<float> intensity_score;
+  std::span<float> reuse_score;  // paths entries when reuse is given; may be empty otherwise
 };
 std::string validate(const PathScoreInput& in, const PathScoreOutput& out);
 

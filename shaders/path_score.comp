@@ -9,14 +9,15 @@ layout(std430, binding = 1) readonly buffer IntBuf { float inten_f[]; };
 layout(std430, binding = 2) readonly buffer OffBuf { int seg_offset[]; };
 layout(std430, binding = 3) readonly buffer LenBuf { int seg_length[]; };
 layout(std430, binding = 4) readonly buffer MusicBuf { float music[]; };  // beat[window], intensity[window]
-layout(std430, binding = 5) writeonly buffer OutBuf { float scores[]; };  // beat[paths], intensity[paths]
+layout(std430, binding = 5) writeonly buffer OutBuf { float scores[]; };  // beat[paths], intensity[paths], reuse[paths]
+layout(std430, binding = 6) readonly buffer ReuseBuf { float reuse_f[]; };  // one entry when with_reuse is 0
 #define DG_PATH_SCORE_SHADER
 #include "push_constants.h"
 
 void main() {
   const uint p = gl_GlobalInvocationID.x;
   if (p >= pc.paths) return;
-  float beat = 0.0, inten = 0.0;
+  float beat = 0.0, inten = 0.0, reuse = 0.0;
   uint tau = 0;
   for (uint j = 0; j < pc.max_segments && tau < pc.window; ++j) {
     const int off = seg_offset[p * pc.max_segments + j];
@@ -24,8 +25,10 @@ void main() {
     for (int k = 0; k < len && tau < pc.window; ++k, ++tau) {
       beat += stop_f[off + k] * music[tau];
       inten += inten_f[off + k] * music[pc.window + tau];
+      if (pc.with_reuse != 0) reuse += reuse_f[off + k];
     }
   }
   scores[p] = beat;
   scores[pc.paths + p] = inten;
+  if (pc.with_reuse != 0) scores[2 * pc.paths + p] = reuse;
 }

@@ -28,6 +28,9 @@ compute::RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
       p.stop.push_back(static_cast<float>(c.mc_stop[f]));
       p.intensity.push_back(static_cast<float>(c.mc_intensity[f]));
     }
+  // A replay penalty of the kind the synthesis gives: large on recently played frames, decaying
+  // counts elsewhere.
+  for (size_t i = 0; i < p.stop.size(); ++i) p.reuse.push_back(i % 97 < 10 ? 1000.0f : 0.01f * static_cast<float>(i % 7));
   p.window = 90;
   p.max_segments = 3;
   const int64_t n = static_cast<int64_t>(p.stop.size());
