@@ -21,6 +21,12 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
       {"min-segment", "s", 0.0, 10.0, &SynthParams::min_segment, "clip motion between two transitions of a path"},
       {"advance", "", 0.05, 1.0, &SynthParams::advance, "fraction of the window committed per step"},
       {"start", "frame", -1, 2147483647, &SynthParams::start, "global start frame of the library (-1: from the seed)"},
+      {"reuse-window", "s", 0.0, 600.0, &SynthParams::reuse_window,
+       "no library frame is played twice within this, unless every path does (0: off)"},
+      {"reuse-weight", "", 0.0, 100.0, &SynthParams::reuse_weight,
+       "beat-score cost of a path that replays its whole window once (older plays; 0: off)"},
+      {"reuse-half-life", "s", 1.0, 3600.0, &SynthParams::reuse_half_life,
+       "how fast the memory of a played frame fades"},
       {"rhythm-only", "", 0, 0, &SynthParams::rhythm_only, "ignore intensity: choose by the beat score alone (the paper's Fig. 8 comparison)"},
       {"random-walk", "", 0, 0, &SynthParams::random_walk, "walk the same graph at random (baseline)"},
   };
@@ -85,6 +91,7 @@ class FeatureTimeline {
   explicit FeatureTimeline(const MotionGraph& g) : g_(g), library_frames_(g.library.frames()) {
     stop.resize(library_frames_);
     intensity.resize(library_frames_);
+    reuse.assign(library_frames_, 0.0f);
     const MotionLibrary& lib = g.library;
     for (size_t c = 0; c < lib.clips.size(); ++c)
       for (size_t f = 0; f < lib.clips[c].size(); ++f) {
@@ -103,6 +110,7 @@ class FeatureTimeline {
   void begin_step() {
     stop.resize(library_frames_);
     intensity.resize(library_frames_);
+    reuse.resize(library_frames_);
     step_offset_.clear();
   }
   // The timeline offset of transition t's steps, appending them on first use in this step.
@@ -112,6 +120,7 @@ class FeatureTimeline {
     const int32_t off = static_cast<int32_t>(stop.size());
     stop.insert(stop.end(), cached.first.begin(), cached.first.end());
     for (float v : cached.second) intensity.push_back(static_cast<float>(v));
+    reuse.resize(stop.size(), 0.0f);  // transition frames are new motion
     step_offset_[t] = off;
     return off;
   }
@@ -129,6 +138,7 @@ class FeatureTimeline {
   double z(double raw) const { return (raw - mean_) / sd_; }
 
   std::vector<float> stop, intensity;
+  std::vector<float> reuse;  // the replay penalty of each entry (ReplayMemory writes the library's)
 
  private:
   const MotionGraph& g_;
@@ -136,6 +146,50 @@ class FeatureTimeline {
   double mean_ = 0, sd_ = 1;
   std::map<int32_t, std::pair<std::vector<float>, std::vector<float>>> cache_;
   std::map<int32_t, int32_t> step_offset_;
+};
+
+// How recently and how often each library frame was played (motion-graph practice: a use count
+// that decays), as a penalty per frame for the path scorer. Only frames played lately are
+// tracked, so a step costs what the dance played, not the library's size.
+class ReplayMemory {
+ public:
+  static constexpr float kRecent = 1e4f;  // per frame: a replay inside the reuse window
+  ReplayMemory(int64_t frames, double fps, const SynthParams& p)
+      : last_(frames, -1), count_(frames, 0.0f), counted_at_(frames, 0), recent_(static_cast<int64_t>(std::lround(p.reuse_window * fps))),
+        decay_per_frame_(std::log(2.0) / (p.reuse_half_life * fps)), weight_(p.reuse_weight), on_(p.reuse_window > 0 || p.reuse_weight > 0) {}
+  void played(int64_t frame, int64_t at) {
+    if (!on_) return;
+    if (last_[frame] < 0 && count_[frame] == 0) touched_.push_back(frame);
+    count_[frame] = decayed(frame, at) + 1.0f;
+    counted_at_[frame] = at;
+    last_[frame] = at;
+  }
+  // The penalty of each tracked frame for a window of W frames starting at output frame `now`.
+  void write_penalties(int64_t now, int W, std::vector<float>& penalty) {
+    size_t keep = 0;
+    for (size_t i = 0; i < touched_.size(); ++i) {
+      const int64_t f = touched_[i];
+      const float c = decayed(f, now);
+      const bool recent = recent_ > 0 && now - last_[f] < recent_;
+      penalty[f] = recent ? kRecent : weight_ * c / static_cast<float>(W);
+      if (recent || c > 1e-3f) touched_[keep++] = f;
+      else penalty[f] = 0.0f, count_[f] = 0.0f, last_[f] = -1;  // forgotten
+    }
+    touched_.resize(keep);
+  }
+
+ private:
+  float decayed(int64_t f, int64_t now) const {
+    return count_[f] * static_cast<float>(std::exp(-decay_per_frame_ * double(now - counted_at_[f])));
+  }
+  std::vector<int64_t> last_;
+  std::vector<float> count_;
+  std::vector<int64_t> counted_at_;
+  std::vector<int64_t> touched_;
+  int64_t recent_;
+  double decay_per_frame_;
+  float weight_;
+  bool on_;
 };
 
 using Path = std::vector<PathItem>;
@@ -148,6 +202,7 @@ struct SynthContext {
   Choreography ch;
   FeatureTimeline timeline;
   std::mt19937_64 rng;
+  ReplayMemory memory;
   int64_t total = 0;   // output frames
   int window = 0;      // W, frames
   int min_seg = 0;     // frames
@@ -192,6 +247,7 @@ void initialize_context(SynthContext& c) {
     c.cur = comp_frames[std::uniform_int_distribution<size_t>(0, comp_frames.size() - 1)(c.rng)];
   }
   ch.items.push_back({c.cur, -1, 0});
+  c.memory.played(c.cur, 0);
 }
 
 struct Enumeration {
@@ -310,7 +366,7 @@ Path greedy_path(const MotionGraph& g, int64_t from, int Weff) {
 }
 
 struct PathScores {
-  std::vector<float> beat, intensity;
+  std::vector<float> beat, intensity, reuse;
 };
 
 // Packs the paths as segments of the feature timeline and scores them in one batch on the
@@ -321,6 +377,7 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
   for (auto& path : paths) max_seg = std::max<int>(max_seg, path.size());
   FeatureTimeline& tl = c.timeline;
   tl.begin_step();
+  c.memory.write_penalties(pos, Weff, tl.reuse);
   std::vector<int32_t> seg_off(static_cast<size_t>(n) * max_seg, 0), seg_len(seg_off.size(), 0);
   for (int pi = 0; pi < n; ++pi)
     for (size_t j = 0; j < paths[pi].size(); ++j) {
@@ -335,27 +392,34 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
     mbeat[k] = c.ch.asc_beat[pos + k];
     minten[k] = c.ch.asc_intensity_z[pos + k];
   }
-  PathScores s{std::vector<float>(n), std::vector<float>(n)};
-  compute::PathScoreInput in{tl.stop, tl.intensity, seg_off, seg_len, n, max_seg, Weff, mbeat, minten};
-  compute::PathScoreOutput out{s.beat, s.intensity};
+  PathScores s{std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)};
+  compute::PathScoreInput in{tl.stop, tl.intensity, seg_off, seg_len, n, max_seg, Weff, mbeat, minten, tl.reuse};
+  compute::PathScoreOutput out{s.beat, s.intensity, s.reuse};
   c.backend.path_score(in, out);
   return s;
 }
 
-// BP = the top-k paths by beat score; among them, the best intensity match. (Random walk: any
-// path; no beats: intensity alone; rhythm only: the best beat score.)
+// BP = the top-k paths by beat score less the replay penalty, among the paths that replay no
+// frame inside the reuse window (all paths when every one does); among BP, the best intensity
+// match. (Random walk: any path; no beats: intensity alone; rhythm only: the best score.)
 int choose_path(SynthContext& c, const PathScores& s, SynthStep& st) {
   const int n = static_cast<int>(s.beat.size());
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return s.beat[a] > s.beat[b]; });
+  bool any_fresh = false;
+  for (int i = 0; i < n && !any_fresh; ++i) any_fresh = s.reuse[i] < ReplayMemory::kRecent;
+  std::vector<int> order;
+  for (int i = 0; i < n; ++i)
+    if (!any_fresh || s.reuse[i] < ReplayMemory::kRecent) order.push_back(i);
+  // When every path replays recent frames, the fewest replays win.
+  auto key = [&](int i) { return s.beat[i] - s.reuse[i]; };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key(a) > key(b); });
   int chosen = order[0];
   if (c.p.random_walk) {
     chosen = std::uniform_int_distribution<int>(0, n - 1)(c.rng);
   } else if (c.music.beats.empty()) {
-    chosen = static_cast<int>(std::max_element(s.intensity.begin(), s.intensity.end()) - s.intensity.begin());
+    for (int i : order)
+      if (s.intensity[i] - s.reuse[i] > s.intensity[chosen] - s.reuse[chosen]) chosen = i;
   } else if (!c.p.rhythm_only) {
-    const int k = std::min(c.p.top_k, n);
+    const int k = std::min<int>(c.p.top_k, static_cast<int>(order.size()));
     for (int i = 1; i < k; ++i)
       if (s.intensity[order[i]] > s.intensity[chosen]) chosen = order[i];
   }
@@ -381,7 +445,10 @@ int commit_path(SynthContext& c, const Path& path, int Weff) {
       c.since = 0;
     } else {
       const int take = std::min(it.len, std::max(1, commit - committed));
-      for (int k = 0; k < take; ++k) c.ch.items.push_back({it.start + k, -1, 0});
+      for (int k = 0; k < take; ++k) {
+        c.memory.played(it.start + k, static_cast<int64_t>(c.ch.items.size()));
+        c.ch.items.push_back({it.start + k, -1, 0});
+      }
       committed += take;
       c.since += take;
       c.cur = it.start + take - 1;
@@ -439,7 +506,8 @@ void features_along_result(SynthContext& c) {
 Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const SynthParams& p, compute::Backend& backend) {
   const Stopwatch watch;
   SynthContext c{g, music, p, backend, {}, FeatureTimeline(g),
-                 std::mt19937_64(static_cast<uint64_t>(p.seed) * 0x9E3779B97F4A7C15ull + 1)};
+                 std::mt19937_64(static_cast<uint64_t>(p.seed) * 0x9E3779B97F4A7C15ull + 1),
+                 ReplayMemory(g.library.frames(), g.motion_params.fps, p)};
   initialize_context(c);
   while (static_cast<int64_t>(c.ch.items.size()) < c.total) synthesis_step(c);
   c.ch.items.resize(c.total);

@@ -24,6 +24,12 @@ struct SynthParams {
   bool rhythm_only = false;   // ignore intensity (the paper's Fig. 8 comparison)
   bool random_walk = false;   // choose a random path (baseline)
   int start = -1;             // global start frame; -1: chosen from the seed
+  // Variety: a library frame played within reuse_window is refused unless every path replays
+  // one; older plays cost reuse_weight per frame played once, their count halving every
+  // reuse_half_life.
+  double reuse_window = 10;     // s
+  double reuse_weight = 0.5;    // beat-score units per replayed frame, over a window
+  double reuse_half_life = 30;  // s
   static const std::vector<ParamDecl<SynthParams>>& params();
   static const std::vector<ParamRule>& param_rules();
 };

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <filesystem>
 #include <fstream>
 
@@ -55,6 +56,34 @@ TEST(Synth, LastsExactlyAsLongAsTheSongAndIsDeterministic) {
   bool differ = false;
   for (size_t i = 0; i < c.items.size(); ++i) differ |= c.items[i].frame != a.items[i].frame;
   EXPECT_TRUE(differ);
+}
+
+// The replay memory: with it, no library frame plays twice within the reuse window (the demo's
+// graph always leaves another way); without it, the search replays the best-scoring motion.
+TEST(Synth, TheReplayPenaltyKeepsTheDanceFromReplayingItself) {
+  auto cpu = compute::make_cpu_backend();
+  MotionGraph g = demo_graph(*cpu);
+  MusicFeatures m = demo_music(*cpu);
+  auto replays_within = [](const Choreography& ch, int64_t frames) {
+    std::map<int64_t, int64_t> last;
+    int replays = 0;
+    for (int64_t i = 0; i < static_cast<int64_t>(ch.items.size()); ++i) {
+      const int64_t f = ch.items[i].frame;
+      if (f < 0) continue;
+      auto it = last.find(f);
+      replays += it != last.end() && i - it->second < frames;
+      last[f] = i;
+    }
+    return replays;
+  };
+  SynthParams with;
+  const Choreography a = synthesize(g, m, with, *cpu);
+  EXPECT_EQ(replays_within(a, 300), 0);
+  SynthParams without;
+  without.reuse_window = 0;
+  without.reuse_weight = 0;
+  const Choreography b = synthesize(g, m, without, *cpu);
+  EXPECT_GT(replays_within(b, 300), 30) << "the test needs a dance that replays without the memory";
 }
 
 TEST(Synth, PosesAreContinuousAcrossTransitions) {
