@@ -91,19 +91,21 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
   return m;
 }
 
-MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_max_frames) {
+MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_frames) {
   MotionFigures all;
   double frames = 0, repeat_frames = 0, h = 0;
   for (const MotionClip& c : lib.clips) {
     if (c.size() < 2) continue;
+    const bool with_repeat = repeat_frames + c.size() <= repeat_budget_frames;
     FigureParams p;
+    if (!with_repeat) p.repeat_min_gap = 1e9;  // no pair qualifies: the all-pairs scan is skipped
     MotionFigures m = motion_figures(c.poses, c.fps, 0, p);
     const double n = static_cast<double>(c.size());
     all.energy += m.energy * n;
     all.still_fraction += m.still_fraction * n;
     h += m.body_height * n;
     frames += n;
-    if (c.size() <= repeat_max_frames) {
+    if (with_repeat) {
       all.repeat_fraction += m.repeat_fraction * n;
       repeat_frames += n;
     }

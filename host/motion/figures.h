@@ -40,9 +40,11 @@ struct FigureParams {
 MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h = 0,
                              const FigureParams& p = FigureParams{});
 
-// The library's own figures, measured clip by clip the same way and weighted by frames (the
-// repeat fraction over clips of at most `repeat_max_frames`, since it compares all pairs).
-MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_max_frames = 20000);
+// The library's own figures, measured clip by clip the same way and weighted by frames. The
+// repeat fraction compares all pairs of a clip's frames, so it is measured on the first clips
+// up to `repeat_budget_frames` in all: every dance reports it, and a database of millions of
+// frames must not cost each dance minutes.
+MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_frames = 20000);
 
 // Beat alignment (Bailando form): the mean over music beats of exp(-d^2 / 2 sigma^2), d the
 // distance to the nearest kinematic beat.
