@@ -33,6 +33,8 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"intensity-range-db", "dB", 10.0, 200.0, &MusicParams::intensity_range_db, "ASC_intensity is floored this far below its maximum (silence does not dominate the scale)"},
       {"lowest-band-hz", "Hz", 20.0, 500.0, &MusicParams::lowest_band_hz, "upper edge of the novelty's lowest octave band (kick, bass)"},
       {"novelty-mean-window", "s", 0.05, 2.0, &MusicParams::novelty_mean_window, "half-width of the moving mean the beat novelty is taken above"},
+      {"onset-threshold", "", 0.01, 1.0, &MusicParams::onset_threshold,
+       "onset density counts the peaks of D(t) above this fraction of its 95th percentile (relative, so a quiet song's onsets count)"},
       {"beat-floor", "", 0.0, 1.0, &MusicParams::beat_floor, "ASC_beat of a beat without chord change"},
       {"min-duration", "s", 0.5, 60.0, &MusicParams::min_duration, "shortest song analysed"},
   };
@@ -216,6 +218,29 @@ void intensity_stage(MusicContext& c) {
   const float top = *std::max_element(intensity.begin(), intensity.end());
   for (float& v : intensity) v = std::max(v, top - static_cast<float>(p.intensity_range_db));
   gaussian_smooth(intensity, p.intensity_smooth * c.mf.frame_rate);
+}
+
+// The song's mood: its loudness (BS.1770, on the source where the caller measured it) and its
+// onset density, the peaks of D(t) at least 50 ms apart above onset-threshold x its 95th percentile.
+void mood_stage(MusicContext& c, const std::vector<float>& input, const Loudness* measured) {
+  MusicFeatures& mf = c.mf;
+  mf.loudness = measured ? *measured : measure_loudness(input, c.p.sample_rate, 1, c.name);
+  const std::vector<float>& D = mf.onset;
+  if (D.empty()) return;
+  std::vector<float> sorted = D;
+  const size_t q = static_cast<size_t>(0.95 * double(sorted.size() - 1));
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<ptrdiff_t>(q), sorted.end());
+  const double bar = c.p.onset_threshold * sorted[q];
+  const int64_t radius = std::max<int64_t>(1, std::lround(0.05 * mf.frame_rate));
+  int64_t peaks = 0;
+  for (int64_t t = 0; t < c.T; ++t) {
+    if (D[t] <= bar) continue;
+    bool is_max = true;
+    for (int64_t u = std::max<int64_t>(0, t - radius); u <= std::min(c.T - 1, t + radius) && is_max; ++u)
+      if (D[u] > D[t] || (D[u] == D[t] && u < t)) is_max = false;
+    peaks += is_max;
+  }
+  mf.onset_density = double(peaks) / mf.duration;
 }
 
 // Novelty: D(t) minus its local mean, half-wave rectified, unit standard deviation.
@@ -437,11 +462,12 @@ void bars_stage(MusicContext& c) {
 }  // namespace
 
 MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
-                            const std::string& name) {
+                            const std::string& name, const Loudness* measured) {
   MusicContext c = initialize_context(input, p, backend, name);
   spectral_stage(c);
   throw_if_interrupted();
   intensity_stage(c);
+  mood_stage(c, input, measured);
   if (c.mf.silent) return std::move(c.mf);
   tempo_stage(c);
   throw_if_interrupted();
@@ -453,8 +479,15 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
 }
 
 MusicFeatures analyze_music_file(const std::string& path, const MusicParams& params, compute::Backend& backend) {
+  // Loudness on the source's own channels and rate, as BS.1770 measures it (a mono downmix reads
+  // 3-6 dB lower, depending on how alike the channels are).
+  Loudness loudness;
+  {
+    const Audio source = decode_audio(path, 0, 0);
+    loudness = measure_loudness(source.samples, source.sample_rate, source.channels, path);
+  }
   Audio a = decode_audio(path, params.sample_rate, 1);
-  MusicFeatures mf = analyze_music(a.samples, params, backend, path);
+  MusicFeatures mf = analyze_music(a.samples, params, backend, path, &loudness);
   mf.warnings.insert(mf.warnings.begin(), a.warnings.begin(), a.warnings.end());
   return mf;
 }

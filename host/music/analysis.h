@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "compute/backend.h"
+#include "host/io/loudness.h"
 #include "host/util/params.h"
 
 namespace dg {
@@ -32,6 +33,7 @@ struct MusicParams {
   double intensity_range_db = 80; // dB: ASC_intensity is floored this far below its maximum
   double lowest_band_hz = 60;     // Hz: upper edge of the lowest octave band of the novelty
   double novelty_mean_window = 0.25;  // s: half-width of the local mean removed from the novelty
+  double onset_threshold = 0.3;   // onset density counts peaks of D(t) above this x its 95th percentile
   double beat_floor = 0.5;      // ASC_beat at a beat without chord change (mean over beats is 1)
   double min_duration = 2;      // s: shorter songs are refused
   static const std::vector<ParamDecl<MusicParams>>& params();
@@ -51,6 +53,9 @@ struct MusicFeatures {
   double frame_time0 = 0;            // s: time of frame 0
   std::vector<float> onset;          // D(t)
   std::vector<float> intensity;      // ASC_intensity(t) (Eq. 7), log-compressed and smoothed
+  // The song's mood (Sec. III, "Musical Mood"): how loud (BS.1770) and how dense its onsets.
+  Loudness loudness;
+  double onset_density = 0;          // onsets per second
   std::vector<std::string> warnings;
   bool silent = false;
   // On an output frame grid of `frames` frames at `fps`: ASC_beat at the nearest frame of each
@@ -59,9 +64,10 @@ struct MusicFeatures {
   std::vector<float> intensity_on_grid(double fps, size_t frames) const;
 };
 
-// `mono` at params.sample_rate. Throws dg::Error(Input) when the song is too short.
+// `mono` at params.sample_rate. Its loudness is `measured` where given (the source's own channels
+// and rate), else measured on `mono`. Throws dg::Error(Input) when the song is too short.
 MusicFeatures analyze_music(const std::vector<float>& mono, const MusicParams& params, compute::Backend& backend,
-                            const std::string& name);
+                            const std::string& name, const Loudness* measured = nullptr);
 
 // Decodes (any FFmpeg format) and analyses.
 MusicFeatures analyze_music_file(const std::string& path, const MusicParams& params, compute::Backend& backend);

@@ -19,6 +19,12 @@ nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps) {
   j["grid"] = {{"fps", grid_fps}, {"frames", frames}, {"time_of_frame_i", "i / fps seconds"}};
   j["asc_beat"] = mf.beat_on_grid(grid_fps, frames);
   j["asc_intensity"] = mf.intensity_on_grid(grid_fps, frames);
+  std::vector<float> momentary(frames);
+  for (size_t i = 0; i < frames; ++i) momentary[i] = static_cast<float>(mf.loudness.momentary_at(i / grid_fps));
+  j["loudness"] = {{"integrated_lufs", mf.loudness.integrated_lufs},
+                   {"range_lu", mf.loudness.range_lu},
+                   {"momentary_lufs", momentary}};
+  j["onset_density_per_s"] = mf.onset_density;
   j["warnings"] = mf.warnings;
   return j;
 }
