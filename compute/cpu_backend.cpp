@@ -120,8 +120,8 @@ class CpuBackend final : public Backend {
     const Stopwatch watch;
 #pragma omp parallel for schedule(static)
     for (int p = 0; p < in.paths; ++p) {
-      float beat = 0.0f, inten = 0.0f, reuse = 0.0f;
-      const bool with_reuse = !in.reuse.empty();
+      float beat = 0.0f, inten = 0.0f, reuse = 0.0f, mood = 0.0f;
+      const bool with_reuse = !in.reuse.empty(), with_mood = !in.energy.empty();
       int tau = 0;
       for (int j = 0; j < in.max_segments && tau < in.window; ++j) {
         const int32_t off = in.seg_offset[static_cast<size_t>(p) * in.max_segments + j];
@@ -129,12 +129,14 @@ class CpuBackend final : public Backend {
         for (int32_t k = 0; k < len && tau < in.window; ++k, ++tau) {
           beat += in.stop[off + k] * in.music_beat[tau];
           inten += in.intensity[off + k] * in.music_intensity[tau];
+          if (with_mood) mood += std::abs(in.energy[off + k] - in.music_energy[tau]);
           if (with_reuse) reuse += in.reuse[off + k];
         }
       }
       out.beat_score[p] = beat;
       out.intensity_score[p] = inten;
       if (with_reuse) out.reuse_score[p] = reuse;
+      if (with_mood) out.mood_score[p] = mood;
     }
     record_timing("path_score", watch.seconds());
   }

@@ -40,6 +40,10 @@ std::string validate(const PathScoreInput& in, const PathScoreOutput& out) {
   if (!in.reuse.empty() && out.reuse_score.size() < static_cast<size_t>(in.paths)) return "path_score: reuse_score is too small";
   if (in.music_beat.size() < static_cast<size_t>(in.window) || in.music_intensity.size() < static_cast<size_t>(in.window))
     return "path_score: music windows are shorter than window";
+  if (!in.energy.empty() && in.energy.size() != in.stop.size()) return "path_score: energy and stop differ in length";
+  if (!in.energy.empty() && in.music_energy.size() < static_cast<size_t>(in.window))
+    return "path_score: music_energy is shorter than window";
+  if (!in.energy.empty() && out.mood_score.size() < static_cast<size_t>(in.paths)) return "path_score: mood_score is too small";
   if (out.beat_score.size() < static_cast<size_t>(in.paths) || out.intensity_score.size() < static_cast<size_t>(in.paths))
     return "path_score: outputs are too small";
   for (size_t i = 0; i < n; ++i) {

@@ -76,11 +76,18 @@ struct PathScoreInput {
   std::span<const float> music_beat;       // window entries
   std::span<const float> music_intensity;  // window entries
   std::span<const float> reuse;            // as long as stop, or empty (no penalty)
+  // The mood term: the motion energy of each timeline entry and the music's energy target of
+  // each window entry, on one scale; both empty: no mood term.
+  std::span<const float> energy = {};       // as long as stop, or empty
+  std::span<const float> music_energy = {}; // window entries when energy is given
 };
 struct PathScoreOutput {
   std::span<float> beat_score;
   std::span<float> intensity_score;
   std::span<float> reuse_score;  // paths entries when reuse is given; may be empty otherwise
+  // The mood term: sum over the window of |energy - music_energy|. paths entries when energy is
+  // given; may be empty otherwise.
+  std::span<float> mood_score = {};
 };
 std::string validate(const PathScoreInput& in, const PathScoreOutput& out);
 

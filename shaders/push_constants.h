@@ -43,7 +43,7 @@ DG_PUSH_BLOCK(OnsetPush, ONSET) {
 
 #if defined(__cplusplus) || defined(DG_PATH_SCORE_SHADER)
 DG_PUSH_BLOCK(PathScorePush, PATH_SCORE) {
-  DG_UINT paths; DG_UINT max_segments; DG_UINT window; DG_UINT with_reuse;
+  DG_UINT paths; DG_UINT max_segments; DG_UINT window; DG_UINT with_reuse; DG_UINT with_mood;
 } DG_PUSH_END(PATH_SCORE)
 #endif
 
@@ -55,7 +55,7 @@ static_assert(sizeof(dg::shaders::SimilarityPush) == 12 && offsetof(dg::shaders:
 static_assert(sizeof(dg::shaders::StftFramesPush) == 24 && offsetof(dg::shaders::StftFramesPush, sig_offset) == 20);
 static_assert(sizeof(dg::shaders::PowerSpectrumPush) == 8 && offsetof(dg::shaders::PowerSpectrumPush, frames_in_chunk) == 4);
 static_assert(sizeof(dg::shaders::OnsetPush) == 24 && offsetof(dg::shaders::OnsetPush, out_count) == 20);
-static_assert(sizeof(dg::shaders::PathScorePush) == 16 && offsetof(dg::shaders::PathScorePush, with_reuse) == 12);
+static_assert(sizeof(dg::shaders::PathScorePush) == 20 && offsetof(dg::shaders::PathScorePush, with_mood) == 16);
 #endif
 #undef DG_UINT
 #undef DG_PUSH_BLOCK

@@ -10,9 +10,7 @@ namespace dg {
 const int kMajorJointIndex[kMajorJoints] = {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle,
                                             kLElbow, kRElbow, kLWrist, kRWrist, kHead};
 
-namespace {
-
-std::vector<double> mean_major_speed(const std::vector<Pose>& poses, double fps, double h) {
+std::vector<double> major_joint_speed(const std::vector<Pose>& poses, double fps, double h) {
   const size_t n = poses.size();
   std::vector<double> speed(n, 0.0);
   if (n < 2) return speed;
@@ -24,6 +22,8 @@ std::vector<double> mean_major_speed(const std::vector<Pose>& poses, double fps,
   }
   return speed;
 }
+
+namespace {
 
 // The major joints relative to the root, rotated so that the pelvis faces +Z: the pose a
 // viewer would call the same wherever and whichever way the dancer stands.
@@ -80,7 +80,7 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
   MotionFigures m;
   m.body_height = h > 0 ? h : body_height(poses);
   if (poses.size() < 2 || m.body_height <= 0) return m;
-  m.speed = mean_major_speed(poses, fps, m.body_height);
+  m.speed = major_joint_speed(poses, fps, m.body_height);
   double sum = 0;
   size_t still = 0;
   for (double v : m.speed) sum += v, still += v < p.still_speed;

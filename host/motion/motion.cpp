@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "host/motion/figures.h"
 #include "host/util/interrupt.h"
 #include "host/util/error.h"
 #include "host/util/signal.h"
@@ -24,6 +25,8 @@ const std::vector<ParamDecl<MotionParams>>& MotionParams::params() {
        "how far on each side the rise of stop-prominence is looked for (about a beat)"},
       {"stop-peak-floor", "h/s", 0.0, 10.0, &MotionParams::stop_peak_floor,
        "the hand must have moved at least this fast before it stops (a moving hand that stops)"},
+      {"energy-smooth", "s", 0.0, 5.0, &MotionParams::energy_smooth,
+       "Gaussian smoothing of the per-frame motion energy (mean major-joint speed) that the song's mood is matched to"},
       {"units", "", 0, 0, &MotionParams::units, "units of the BVH files (\"\": detected from the skeleton's height)",
        {"", "m", "cm", "mm", "inch", "cmu"}},
   };
@@ -142,6 +145,8 @@ void compute_motion_features(MotionClip& c, const MotionParams& p) {
   c.body_height = body_height(c.poses);
   c.mc_stop.assign(n, 0.0);
   c.mc_intensity.assign(n, 0.0);
+  c.energy = major_joint_speed(c.poses, c.fps, c.body_height > 0 ? c.body_height : 1.0);
+  gaussian_smooth(c.energy, p.energy_smooth * c.fps);
   for (int h = 0; h < 2; ++h) {
     const std::vector<double> speed = hand_speed(c, h == 0 ? kLWrist : kRWrist, p.hand_smooth * c.fps);
     c.hand_speed[h] = speed;

@@ -26,6 +26,7 @@ struct MotionParams {
   double stop_prominence = 0.15;  // h/s (about 0.25 m/s on a 1.7 m dancer)
   double stop_window = 0.5;       // s
   double stop_peak_floor = 0.3;   // h/s (about 0.5 m/s)
+  double energy_smooth = 0.25;    // s: Gaussian smoothing of the per-frame motion energy
   std::string units;             // "" = detect
   std::map<std::string, std::string> mapping;  // user overrides
   static const std::vector<ParamDecl<MotionParams>>& params();
@@ -50,6 +51,7 @@ struct MotionClip {
   std::array<std::vector<double>, 2> stop_strength;   // per keyframe: the speed it stopped, h/s
   double body_height = 0;                             // h, metres (see body_height())
   std::vector<double> mc_stop, mc_intensity;          // Eq. 1 and 2 per frame
+  std::vector<double> energy;  // per frame: mean major-joint speed, h/s, smoothed (figures.h; the mood term)
   std::vector<std::string> warnings;
   size_t size() const { return poses.size(); }
   double duration() const { return poses.empty() ? 0 : (poses.size() - 1) / fps; }

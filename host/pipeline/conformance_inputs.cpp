@@ -27,6 +27,7 @@ compute::RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
     for (size_t f = 0; f < c.size(); ++f) {
       p.stop.push_back(static_cast<float>(c.mc_stop[f]));
       p.intensity.push_back(static_cast<float>(c.mc_intensity[f]));
+      p.energy.push_back(static_cast<float>(c.energy[f]));
     }
   // A replay penalty of the kind the synthesis gives: large on recently played frames, decaying
   // counts elsewhere.
@@ -42,6 +43,7 @@ compute::RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
   for (int k = 0; k < p.window; ++k) {
     p.music_beat.push_back(k % 15 == 0 ? 1.0f : 0.0f);
     p.music_intensity.push_back(static_cast<float>(std::sin(k * 0.1)));
+    p.music_energy.push_back(static_cast<float>(0.6 + 0.4 * std::cos(k * 0.05)));  // h/s, like the clips' energy
   }
   return r;
 }
