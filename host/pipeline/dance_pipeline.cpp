@@ -81,8 +81,8 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   res.library_figures = library_figures(req.graph.library);
   res.report = dance_report(req, res, res.quality, backend);
   if (!req.out.plot.empty())
-    write_feature_plot(req.out.plot, fps, res.choreo.asc_beat, res.choreo.mc_stop, res.choreo.asc_intensity_z,
-                       res.choreo.mc_intensity_z);
+    write_feature_plot(req.out.plot, fps, res.choreo.asc_beat, res.choreo.mc_stop, res.choreo.energy_target,
+                       res.choreo.mc_intensity_scaled);
   throw_if_interrupted();
   if (!req.out.mp4.empty() || !req.out.frames_dir.empty()) {
     watch.restart();

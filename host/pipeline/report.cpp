@@ -41,7 +41,8 @@ nlohmann::json steps_json(const Choreography& ch) {
   for (auto& s : ch.steps)
     steps.push_back({{"out_frame", s.out_frame}, {"paths", s.paths}, {"bound_cut_paths", s.truncated},
                      {"best_beat_score", s.best_beat}, {"chosen_beat_score", s.chosen_beat},
-                     {"chosen_intensity_score", s.chosen_intensity}, {"committed_frames", s.committed}});
+                     {"chosen_intensity_score", s.chosen_intensity}, {"committed_frames", s.committed},
+                     {"every_path_replays", s.every_path_replays}});
   return steps;
 }
 
@@ -72,11 +73,12 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                    {"asc_beat", ch.asc_beat},
                    {"mc_intensity", ch.mc_intensity},
                    {"asc_intensity", ch.asc_intensity},
-                   {"mc_intensity_z", ch.mc_intensity_z},
-                   {"asc_intensity_z", ch.asc_intensity_z},
+                   {"mc_intensity_scaled", ch.mc_intensity_scaled},
+                   {"energy_target", ch.energy_target},
                    {"energy_h_per_s", q.figures.speed}};
   r["steps"] = steps_json(ch);
   r["path_bound_cut_paths"] = ch.any_truncated;
+  r["mood"] = ch.mood;
   r["quality"] = {{"beat_hit_fraction_50ms", q.beat_hit_fraction},
                   {"beat_alignment_score", q.beat_alignment},
                   {"intensity_correlation", q.intensity_correlation},

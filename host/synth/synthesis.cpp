@@ -7,6 +7,7 @@
 #include <random>
 
 #include "host/util/error.h"
+#include "host/util/signal.h"
 #include "host/util/stopwatch.h"
 
 namespace dg {
@@ -27,6 +28,23 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
        "beat-score cost of a path that replays its whole window once (older plays; 0: off)"},
       {"reuse-half-life", "s", 1.0, 3600.0, &SynthParams::reuse_half_life,
        "how fast the memory of a played frame fades"},
+      {"mood-quiet-lufs", "LUFS", -70.0, 0.0, &SynthParams::mood_quiet_lufs,
+       "integrated loudness (EBU R128) of the calmest mood (GTZAN's quiet classical and jazz: -30)"},
+      {"mood-loud-lufs", "LUFS", -70.0, 0.0, &SynthParams::mood_loud_lufs,
+       "integrated loudness of the liveliest mood (mastered pop and hip-hop: -12 to -8)"},
+      {"mood-sparse-onsets", "1/s", 0.0, 50.0, &SynthParams::mood_sparse_onsets, "onset density of the calmest mood"},
+      {"mood-dense-onsets", "1/s", 0.0, 50.0, &SynthParams::mood_dense_onsets, "onset density of the liveliest mood"},
+      {"mood-density-share", "", 0.0, 1.0, &SynthParams::mood_density_share, "share of onset density in the mood (the rest is loudness)"},
+      {"energy-calm", "", 0.0, 1.0, &SynthParams::energy_calm,
+       "target percentile of the library's MC_intensity for the calmest mood; calmer frames count as this (calm is slow motion, not standing)"},
+      {"energy-lively", "", 0.0, 1.0, &SynthParams::energy_lively, "target percentile for the liveliest mood"},
+      {"passage-gain", "", 0.0, 1.0, &SynthParams::passage_gain,
+       "within the song, the target percentile rises this much per standard deviation of momentary loudness above its mean (louder passages, livelier motion)"},
+      {"passage-min-db", "dB", 0.1, 20.0, &SynthParams::passage_min_db,
+       "the standard deviation the passages are measured in is at least this (a flat song's ripples stay ripples)"},
+      {"passage-smooth", "s", 0.0, 10.0, &SynthParams::passage_smooth, "Gaussian smoothing of the momentary loudness"},
+      {"mood-weight", "", 0.0, 100.0, &SynthParams::mood_weight,
+       "the mood term's cost, before BP is chosen: a path whose energy is off its target by 1 (half the scale) on average loses this x the step's best beat score (0: off)"},
       {"rhythm-only", "", 0, 0, &SynthParams::rhythm_only, "ignore intensity: choose by the beat score alone (the paper's Fig. 8 comparison)"},
       {"random-walk", "", 0, 0, &SynthParams::random_walk, "walk the same graph at random (baseline)"},
   };
@@ -34,7 +52,10 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
 }
 
 const std::vector<ParamRule>& SynthParams::param_rules() {
-  static const std::vector<ParamRule> rules = {{"rhythm-only", "random-walk", ParamRule::Exclusive}};
+  static const std::vector<ParamRule> rules = {{"rhythm-only", "random-walk", ParamRule::Exclusive},
+                                               {"mood-quiet-lufs", "mood-loud-lufs"},
+                                               {"mood-sparse-onsets", "mood-dense-onsets"},
+                                               {"energy-calm", "energy-lively"}};
   return rules;
 }
 
@@ -54,97 +75,115 @@ struct Partial {
   int since = 0;       // clip frames since the last transition
 };
 
-double mean_of(const std::vector<float>& v) {
-  return v.empty() ? 0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-}
-double sd_of(const std::vector<float>& v, double m) {
-  double s = 0;
-  for (float x : v) s += (x - m) * (x - m);
-  return v.empty() ? 1 : std::sqrt(s / v.size());
-}
-
 }  // namespace
 
-void transition_features(const MotionGraph& g, const Transition& t, std::vector<float>& stop, std::vector<float>& inten) {
+TransitionFeatures transition_features(const MotionGraph& g, const Transition& t) {
   auto [ca, fa] = g.library.locate(t.from);
   auto [cb, fb] = g.library.locate(t.to);
   const MotionClip& A = g.library.clips[ca];
   const MotionClip& B = g.library.clips[cb];
-  stop.resize(t.duration - 1);
-  inten.resize(t.duration - 1);
+  TransitionFeatures tf;
   for (int k = 1; k < t.duration; ++k) {
     const double w = double(k) / t.duration;
     const int ia = std::min<int>(A.size() - 1, fa + k);
     const int ib = std::max(0, fb - t.duration + k);
-    stop[k - 1] = static_cast<float>((1 - w) * A.mc_stop[ia] + w * B.mc_stop[ib]);
-    inten[k - 1] = static_cast<float>((1 - w) * A.mc_intensity[ia] + w * B.mc_intensity[ib]);
+    auto blend = [&](const std::vector<double>& a, const std::vector<double>& b) {
+      return static_cast<float>((1 - w) * (a.empty() ? 0.0 : a[ia]) + w * (b.empty() ? 0.0 : b[ib]));
+    };
+    tf.stop.push_back(blend(A.mc_stop, B.mc_stop));
+    tf.intensity.push_back(blend(A.mc_intensity, B.mc_intensity));
+    tf.energy.push_back(blend(A.energy, B.energy));
   }
+  return tf;
 }
 
 namespace {
 
-// The feature timeline the path scorer reads: MC_stop and MC_intensity (z-scored over the
-// component) of every library frame, then, per step, the transitions that step's paths use.
-// Transition features are computed once and cached raw.
+// A motion feature as its percentile among the component's frames, mapped to [-1, 1] (the scale
+// the song's energy target is on), with everything below `floor` counted as `floor`.
+class PercentileScale {
+ public:
+  PercentileScale(const MotionGraph& g, std::vector<double> MotionClip::*feature, double floor) : calm_(floor) {
+    const MotionLibrary& lib = g.library;
+    for (size_t c = 0; c < lib.clips.size(); ++c) {
+      const std::vector<double>& v = lib.clips[c].*feature;
+      for (size_t f = 0; f < lib.clips[c].size(); ++f)
+        if (g.in_component[lib.offset[c] + f]) sorted_.push_back(v.empty() ? 0.0 : v[f]);
+    }
+    std::sort(sorted_.begin(), sorted_.end());
+  }
+  // Mid-rank percentile, so that the many equal values (zero where no hand stops) share one.
+  double percentile(double raw) const {
+    if (sorted_.empty()) return 0.5;
+    const auto lo = std::lower_bound(sorted_.begin(), sorted_.end(), raw);
+    const auto hi = std::upper_bound(lo, sorted_.end(), raw);
+    return (double(lo - sorted_.begin()) + double(hi - sorted_.begin())) / (2.0 * sorted_.size());
+  }
+  float scaled(double raw) const { return static_cast<float>(2 * std::max(calm_, percentile(raw)) - 1); }
+
+ private:
+  double calm_;
+  std::vector<double> sorted_;
+};
+
+// The feature timeline the path scorer reads: MC_stop, MC_intensity and the motion energy (both
+// on the energy target's scale) of every library frame, then, per step, the transitions that
+// step's paths use. Transition features are computed once and cached raw.
 class FeatureTimeline {
  public:
-  explicit FeatureTimeline(const MotionGraph& g) : g_(g), library_frames_(g.library.frames()) {
+  FeatureTimeline(const MotionGraph& g, double calm)
+      : g_(g), intensity_scale_(g, &MotionClip::mc_intensity, calm), energy_scale_(g, &MotionClip::energy, 0.0),
+        library_frames_(g.library.frames()) {
     stop.resize(library_frames_);
     intensity.resize(library_frames_);
+    energy.resize(library_frames_);
     reuse.assign(library_frames_, 0.0f);
     const MotionLibrary& lib = g.library;
     for (size_t c = 0; c < lib.clips.size(); ++c)
       for (size_t f = 0; f < lib.clips[c].size(); ++f) {
-        stop[lib.offset[c] + f] = static_cast<float>(lib.clips[c].mc_stop[f]);
-        intensity[lib.offset[c] + f] = static_cast<float>(lib.clips[c].mc_intensity[f]);
+        const MotionClip& clip = lib.clips[c];
+        stop[lib.offset[c] + f] = static_cast<float>(clip.mc_stop[f]);
+        intensity[lib.offset[c] + f] = intensity_scale_.scaled(clip.mc_intensity[f]);
+        energy[lib.offset[c] + f] = energy_scale_.scaled(clip.energy.empty() ? 0.0 : clip.energy[f]);
       }
-    // Normalise intensities (z-scores) so that Eq. 12 is a correlation whatever the units.
-    std::vector<float> comp;
-    for (int64_t f = 0; f < library_frames_; ++f)
-      if (g.in_component[f]) comp.push_back(intensity[f]);
-    mean_ = mean_of(comp);
-    sd_ = std::max(1e-9, sd_of(comp, mean_));
-    for (auto& v : intensity) v = static_cast<float>((v - mean_) / sd_);
   }
   // Back to the library frames alone, for the next step's transitions.
   void begin_step() {
     stop.resize(library_frames_);
     intensity.resize(library_frames_);
+    energy.resize(library_frames_);
     reuse.resize(library_frames_);
     step_offset_.clear();
   }
   // The timeline offset of transition t's steps, appending them on first use in this step.
   int32_t transition_offset(int32_t t) {
     if (auto found = step_offset_.find(t); found != step_offset_.end()) return found->second;
-    const auto& cached = transition(t);
+    const TransitionFeatures& cached = transition(t);
     const int32_t off = static_cast<int32_t>(stop.size());
-    stop.insert(stop.end(), cached.first.begin(), cached.first.end());
-    for (float v : cached.second) intensity.push_back(static_cast<float>(v));
+    stop.insert(stop.end(), cached.stop.begin(), cached.stop.end());
+    for (float v : cached.intensity) intensity.push_back(intensity_scale_.scaled(v));
+    for (float v : cached.energy) energy.push_back(energy_scale_.scaled(v));
     reuse.resize(stop.size(), 0.0f);  // transition frames are new motion
     step_offset_[t] = off;
     return off;
   }
-  // Appended transition intensities are raw; normalise them like the clip frames.
-  void finish_step() {
-    for (size_t i = library_frames_; i < intensity.size(); ++i)
-      intensity[i] = static_cast<float>((intensity[i] - mean_) / sd_);
-  }
-  // (MC_stop, raw MC_intensity) at steps 1..T-1 of transition t.
-  const std::pair<std::vector<float>, std::vector<float>>& transition(int32_t t) {
+  // The raw features at steps 1..T-1 of transition t.
+  const TransitionFeatures& transition(int32_t t) {
     auto& cached = cache_[t];
-    if (cached.first.empty()) transition_features(g_, g_.transitions[t], cached.first, cached.second);
+    if (cached.stop.empty()) cached = transition_features(g_, g_.transitions[t]);
     return cached;
   }
-  double z(double raw) const { return (raw - mean_) / sd_; }
+  float scaled_intensity(double raw) const { return intensity_scale_.scaled(raw); }
+  float scaled_energy(double raw) const { return energy_scale_.scaled(raw); }
 
-  std::vector<float> stop, intensity;
+  std::vector<float> stop, intensity, energy;
   std::vector<float> reuse;  // the replay penalty of each entry (ReplayMemory writes the library's)
 
  private:
   const MotionGraph& g_;
+  PercentileScale intensity_scale_, energy_scale_;
   int64_t library_frames_;
-  double mean_ = 0, sd_ = 1;
-  std::map<int32_t, std::pair<std::vector<float>, std::vector<float>>> cache_;
+  std::map<int32_t, TransitionFeatures> cache_;
   std::map<int32_t, int32_t> step_offset_;
 };
 
@@ -157,6 +196,7 @@ class ReplayMemory {
   ReplayMemory(int64_t frames, double fps, const SynthParams& p)
       : last_(frames, -1), count_(frames, 0.0f), counted_at_(frames, 0), recent_(static_cast<int64_t>(std::lround(p.reuse_window * fps))),
         decay_per_frame_(std::log(2.0) / (p.reuse_half_life * fps)), weight_(p.reuse_weight), on_(p.reuse_window > 0 || p.reuse_weight > 0) {}
+  bool on() const { return on_; }
   void played(int64_t frame, int64_t at) {
     if (!on_) return;
     if (last_[frame] < 0 && count_[frame] == 0) touched_.push_back(frame);
@@ -194,6 +234,16 @@ class ReplayMemory {
 
 using Path = std::vector<PathItem>;
 
+// Whether a path plays one of its own clip frames twice (the replay memory sees only committed
+// frames, so a loop inside the window is caught here).
+bool replays_itself(const Path& path) {
+  for (size_t i = 0; i < path.size(); ++i)
+    for (size_t j = i + 1; j < path.size() && !path[i].transition; ++j)
+      if (!path[j].transition && path[i].start < path[j].start + path[j].len && path[j].start < path[i].start + path[i].len)
+        return true;
+  return false;
+}
+
 struct SynthContext {
   const MotionGraph& g;
   const MusicFeatures& music;
@@ -209,6 +259,33 @@ struct SynthContext {
   int64_t cur = 0;     // last committed clip frame
   int since = 1 << 20; // clip frames committed since the last transition
 };
+
+// The song side of Eq. 12's scale: the mood sets the level, the momentary loudness the passages.
+void energy_target(const MusicFeatures& music, const SynthParams& p, double fps, int64_t total, Choreography& ch) {
+  auto unit = [](double v, double lo, double hi) { return hi > lo ? std::clamp((v - lo) / (hi - lo), 0.0, 1.0) : 0.5; };
+  const double loud = unit(music.loudness.integrated_lufs, p.mood_quiet_lufs, p.mood_loud_lufs);
+  const double dense = unit(music.onset_density, p.mood_sparse_onsets, p.mood_dense_onsets);
+  ch.mood = (1 - p.mood_density_share) * loud + p.mood_density_share * dense;
+  const double level = p.energy_calm + (p.energy_lively - p.energy_calm) * ch.mood;
+  // Passages: the momentary loudness in standard deviations from its mean over the song's
+  // audible part (at least passage-min-db, so that a flat song's ripples stay small).
+  std::vector<double> m(total, 0.0);
+  if (!music.loudness.momentary_lufs.empty())
+    for (int64_t i = 0; i < total; ++i) m[i] = music.loudness.momentary_at(double(i) / fps);
+  double mean = 0, sq = 0;
+  int64_t audible = 0;
+  for (double v : m)
+    if (v > Loudness::kFloorLufs) mean += v, sq += v * v, ++audible;
+  mean = audible ? mean / audible : 0;
+  const double sd = std::max(p.passage_min_db, audible ? std::sqrt(std::max(0.0, sq / audible - mean * mean)) : 0.0);
+  gaussian_smooth(m, p.passage_smooth * fps);
+  ch.energy_target.resize(total);
+  for (int64_t i = 0; i < total; ++i) {
+    const double passage = audible ? std::clamp((m[i] - mean) / sd, -2.0, 2.0) : 0.0;
+    const double target = std::clamp(level + p.passage_gain * passage, p.energy_calm, p.energy_lively);
+    ch.energy_target[i] = static_cast<float>(2 * target - 1);
+  }
+}
 
 // The output grid, the music features on it, the warnings, and the start frame.
 void initialize_context(SynthContext& c) {
@@ -226,9 +303,7 @@ void initialize_context(SynthContext& c) {
   ch.asc_beat = c.music.beat_on_grid(fps, c.total);
   ch.asc_intensity = c.music.intensity_on_grid(fps, c.total);
   if (c.music.beats.empty()) ch.warnings.push_back("the music has no beats: the dance follows intensity alone");
-  ch.asc_intensity_z = ch.asc_intensity;
-  const double mm = mean_of(ch.asc_intensity), ss = std::max(1e-9, sd_of(ch.asc_intensity, mm));
-  for (auto& v : ch.asc_intensity_z) v = static_cast<float>((v - mm) / ss);
+  energy_target(c.music, p, fps, c.total, ch);
 
   const int64_t N = c.g.library.frames();
   std::vector<int64_t> comp_frames;
@@ -366,7 +441,8 @@ Path greedy_path(const MotionGraph& g, int64_t from, int Weff) {
 }
 
 struct PathScores {
-  std::vector<float> beat, intensity, reuse;
+  std::vector<float> beat, intensity, reuse, mood;
+  std::vector<uint8_t> replays;  // replays a frame inside the reuse window, or its own
 };
 
 // Packs the paths as segments of the feature timeline and scores them in one batch on the
@@ -386,31 +462,42 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
       seg_off[at] = it.transition ? tl.transition_offset(static_cast<int32_t>(it.start)) : static_cast<int32_t>(it.start);
       seg_len[at] = it.len;
     }
-  tl.finish_step();
   std::vector<float> mbeat(Weff), minten(Weff);
+  PathScores s{std::vector<float>(n), std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)};
   for (int k = 0; k < Weff; ++k) {
     mbeat[k] = c.ch.asc_beat[pos + k];
-    minten[k] = c.ch.asc_intensity_z[pos + k];
+    minten[k] = c.ch.energy_target[pos + k];
   }
-  PathScores s{std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)};
-  compute::PathScoreInput in{tl.stop, tl.intensity, seg_off, seg_len, n, max_seg, Weff, mbeat, minten, tl.reuse};
-  compute::PathScoreOutput out{s.beat, s.intensity, s.reuse};
+  // Eq. 12's product and the mood term read the same target (the mood term's by frame).
+  compute::PathScoreInput in{tl.stop, tl.intensity, seg_off, seg_len, n, max_seg, Weff, mbeat, minten, tl.reuse,
+                             tl.energy, minten};
+  compute::PathScoreOutput out{s.beat, s.intensity, s.reuse, s.mood};
   c.backend.path_score(in, out);
+  s.replays.resize(n);
+  for (int pi = 0; pi < n; ++pi) s.replays[pi] = s.reuse[pi] >= ReplayMemory::kRecent || (c.memory.on() && replays_itself(paths[pi]));
   return s;
 }
 
-// BP = the top-k paths by beat score less the replay penalty, among the paths that replay no
-// frame inside the reuse window (all paths when every one does); among BP, the best intensity
-// match. (Random walk: any path; no beats: intensity alone; rhythm only: the best score.)
-int choose_path(SynthContext& c, const PathScores& s, SynthStep& st) {
+// BP = the top-k paths by beat score, less the replay penalty, less mood-weight x the mean
+// distance of the path's motion energy from the energy target (the mood term), among the paths that
+// replay no frame inside the reuse window (all paths when every one does); among BP, the best
+// Eq. 12 match. (Random walk: any path; no beats: the match alone; rhythm only: the beat score
+// alone.)
+int choose_path(SynthContext& c, const PathScores& s, int Weff, SynthStep& st) {
   const int n = static_cast<int>(s.beat.size());
   bool any_fresh = false;
-  for (int i = 0; i < n && !any_fresh; ++i) any_fresh = s.reuse[i] < ReplayMemory::kRecent;
+  for (int i = 0; i < n && !any_fresh; ++i) any_fresh = !s.replays[i];
   std::vector<int> order;
   for (int i = 0; i < n; ++i)
-    if (!any_fresh || s.reuse[i] < ReplayMemory::kRecent) order.push_back(i);
+    if (!any_fresh || !s.replays[i]) order.push_back(i);
   // When every path replays recent frames, the fewest replays win.
-  auto key = [&](int i) { return s.beat[i] - s.reuse[i]; };
+  // The mood term in units of this step's best beat score, so that its weight means the same
+  // whatever the library's stops are worth (strong stops come with energetic motion).
+  const float best_beat = std::max(1e-6f, *std::max_element(s.beat.begin(), s.beat.end()));
+  const float mood_weight = c.p.rhythm_only ? 0.0f : static_cast<float>(c.p.mood_weight) * best_beat;
+  auto key = [&](int i) {
+    return s.beat[i] - s.reuse[i] - mood_weight * s.mood[i] / static_cast<float>(Weff);
+  };
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key(a) > key(b); });
   int chosen = order[0];
   if (c.p.random_walk) {
@@ -423,6 +510,7 @@ int choose_path(SynthContext& c, const PathScores& s, SynthStep& st) {
     for (int i = 1; i < k; ++i)
       if (s.intensity[order[i]] > s.intensity[chosen]) chosen = order[i];
   }
+  st.every_path_replays = !any_fresh;
   st.best_beat = s.beat[order[0]];
   st.chosen_beat = s.beat[chosen];
   st.chosen_intensity = s.intensity[chosen];
@@ -472,31 +560,31 @@ void synthesis_step(SynthContext& c) {
   st.out_frame = pos;
   st.paths = static_cast<int>(e.paths.size());
   st.truncated = e.truncated;
-  const int chosen = choose_path(c, scores, st);
+  const int chosen = choose_path(c, scores, Weff, st);
   c.ch.any_truncated |= e.truncated;
   st.committed = commit_path(c, e.paths[chosen], Weff);
   c.ch.steps.push_back(st);
 }
 
-// MC_stop and MC_intensity (raw and as scored) along the result.
+// MC_stop and MC_intensity (raw and on Eq. 12's scale) along the result.
 void features_along_result(SynthContext& c) {
   Choreography& ch = c.ch;
   const int64_t total = c.total;
   ch.mc_stop.resize(total);
   ch.mc_intensity.resize(total);
-  ch.mc_intensity_z.resize(total);
+  ch.mc_intensity_scaled.resize(total);
   for (int64_t i = 0; i < total; ++i) {
     const PlayItem& it = ch.items[i];
     if (it.frame >= 0) {
       ch.mc_stop[i] = c.timeline.stop[it.frame];
-      ch.mc_intensity_z[i] = c.timeline.intensity[it.frame];
+      ch.mc_intensity_scaled[i] = c.timeline.intensity[it.frame];
       auto [clip, f] = c.g.library.locate(it.frame);
       ch.mc_intensity[i] = static_cast<float>(c.g.library.clips[clip].mc_intensity[f]);
     } else {
       const auto& cached = c.timeline.transition(it.transition);
-      ch.mc_stop[i] = cached.first[it.step - 1];
-      ch.mc_intensity[i] = cached.second[it.step - 1];
-      ch.mc_intensity_z[i] = static_cast<float>(c.timeline.z(ch.mc_intensity[i]));
+      ch.mc_stop[i] = cached.stop[it.step - 1];
+      ch.mc_intensity[i] = cached.intensity[it.step - 1];
+      ch.mc_intensity_scaled[i] = c.timeline.scaled_intensity(ch.mc_intensity[i]);
     }
   }
 }
@@ -505,7 +593,7 @@ void features_along_result(SynthContext& c) {
 
 Choreography synthesize(const MotionGraph& g, const MusicFeatures& music, const SynthParams& p, compute::Backend& backend) {
   const Stopwatch watch;
-  SynthContext c{g, music, p, backend, {}, FeatureTimeline(g),
+  SynthContext c{g, music, p, backend, {}, FeatureTimeline(g, p.energy_calm),
                  std::mt19937_64(static_cast<uint64_t>(p.seed) * 0x9E3779B97F4A7C15ull + 1),
                  ReplayMemory(g.library.frames(), g.motion_params.fps, p)};
   initialize_context(c);

@@ -30,6 +30,23 @@ struct SynthParams {
   double reuse_window = 10;     // s
   double reuse_weight = 0.5;    // beat-score units per replayed frame, over a window
   double reuse_half_life = 30;  // s
+  // Mood (Sec. III): the song's loudness and onset density map to a target percentile of the
+  // library's motion energy, between energy_calm and energy_lively; within the song the target
+  // rises passage_gain per standard deviation of the momentary loudness. The mood term costs a
+  // path its mean distance from that target (percentiles mapped to [-1, 1]); Eq. 12 multiplies
+  // the same target by MC_intensity on the same scale (frames below energy_calm count as
+  // energy_calm there: calm is slow motion, not standing).
+  double mood_quiet_lufs = -30;    // LUFS: the calmest mood at or below this
+  double mood_loud_lufs = -10;     // LUFS: the liveliest at or above this
+  double mood_sparse_onsets = 2;   // onsets per second
+  double mood_dense_onsets = 8;
+  double mood_density_share = 0.25;  // the rest is loudness
+  double energy_calm = 0.3;        // target percentile of the calmest mood
+  double energy_lively = 0.9;      // and of the liveliest
+  double passage_gain = 0.3;       // target percentile per standard deviation of momentary loudness
+  double passage_min_db = 1.5;     // dB: the least standard deviation passages are measured in
+  double passage_smooth = 0.5;     // s
+  double mood_weight = 0.8;        // mood-term cost in units of the step's best beat score
   static const std::vector<ParamDecl<SynthParams>>& params();
   static const std::vector<ParamRule>& param_rules();
 };
@@ -45,6 +62,7 @@ struct SynthStep {
   int64_t out_frame = 0;   // first output frame the step planned
   int paths = 0;
   bool truncated = false;  // the enumeration bound cut paths
+  bool every_path_replays = false;  // each path replays a frame inside the reuse window
   double best_beat = 0, chosen_beat = 0, chosen_intensity = 0;
   int committed = 0;
 };
@@ -56,7 +74,10 @@ struct Choreography {
   std::vector<SynthStep> steps;
   std::vector<float> asc_beat, asc_intensity;           // music features on the output grid
   std::vector<float> mc_stop, mc_intensity;             // motion features along the result
-  std::vector<float> asc_intensity_z, mc_intensity_z;   // normalised as scored
+  // Eq. 12's two sides on its shared scale [-1, 1]: the song's energy target (mood level plus
+  // passages) and the library percentile of MC_intensity along the result.
+  std::vector<float> energy_target, mc_intensity_scaled;
+  double mood = 0;                   // the song's mood in [0, 1] (0 calmest)
   std::vector<std::string> warnings;
   bool any_truncated = false;
   double seconds = 0;
@@ -67,6 +88,9 @@ Choreography synthesize(const MotionGraph& graph, const MusicFeatures& music, co
 
 
 // Features of transition `t` at steps 1..T-1 (blended from both ends).
-void transition_features(const MotionGraph& g, const Transition& t, std::vector<float>& stop, std::vector<float>& inten);
+struct TransitionFeatures {
+  std::vector<float> stop, intensity, energy;  // MC_stop, MC_intensity, motion energy (raw)
+};
+TransitionFeatures transition_features(const MotionGraph& g, const Transition& t);
 
 }  // namespace dg

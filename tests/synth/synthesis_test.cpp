@@ -13,6 +13,7 @@
 #include "host/graph/graph_file.h"
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"
+#include "host/motion/figures.h"
 #include "host/music/analysis.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/quality.h"
@@ -64,26 +65,121 @@ TEST(Synth, TheReplayPenaltyKeepsTheDanceFromReplayingItself) {
   auto cpu = compute::make_cpu_backend();
   MotionGraph g = demo_graph(*cpu);
   MusicFeatures m = demo_music(*cpu);
-  auto replays_within = [](const Choreography& ch, int64_t frames) {
+  // Replays within `frames`, leaving out the steps where every path replayed (the graph left no
+  // other way) unless `all`.
+  auto replays_within = [](const Choreography& ch, int64_t frames, bool all) {
+    std::vector<uint8_t> forced(ch.items.size(), 0);
+    for (const SynthStep& s : ch.steps)
+      if (s.every_path_replays)
+        for (int64_t i = s.out_frame; i < s.out_frame + s.committed && i < static_cast<int64_t>(forced.size()); ++i) forced[i] = 1;
     std::map<int64_t, int64_t> last;
     int replays = 0;
     for (int64_t i = 0; i < static_cast<int64_t>(ch.items.size()); ++i) {
       const int64_t f = ch.items[i].frame;
       if (f < 0) continue;
       auto it = last.find(f);
-      replays += it != last.end() && i - it->second < frames;
+      replays += it != last.end() && i - it->second < frames && (all || !forced[i]);
       last[f] = i;
     }
     return replays;
   };
   SynthParams with;
-  const Choreography a = synthesize(g, m, with, *cpu);
-  EXPECT_EQ(replays_within(a, 300), 0);
+  int forced_steps = 0;
+  for (int seed : {1, 2, 3}) {
+    with.seed = seed;
+    const Choreography a = synthesize(g, m, with, *cpu);
+    EXPECT_EQ(replays_within(a, 300, false), 0) << "seed " << seed;
+    for (const SynthStep& s : a.steps) forced_steps += s.every_path_replays;
+  }
+  EXPECT_LE(forced_steps, 3) << "the demo's graph almost always leaves a fresh way";
+  with.seed = 1;
   SynthParams without;
   without.reuse_window = 0;
   without.reuse_weight = 0;
   const Choreography b = synthesize(g, m, without, *cpu);
-  EXPECT_GT(replays_within(b, 300), 30) << "the test needs a dance that replays without the memory";
+  EXPECT_GT(replays_within(b, 300, true), 30) << "the test needs a dance that replays without the memory";
+}
+
+// A toy graph of two 4-s loops whose ends lead to either start (transitions of 6 frames): a
+// still loop (no intensity) and a moving one. Both have the same hand stops, every 0.5 s, so the
+// beat score cannot tell them apart: only the mood can.
+MotionGraph still_and_moving_loops() {
+  MotionGraph g;
+  constexpr int n = 120;
+  for (int c = 0; c < 2; ++c) {
+    MotionClip clip;
+    clip.name = c == 0 ? "still" : "moving";
+    clip.poses.resize(n);
+    clip.mc_stop.resize(n);
+    clip.mc_intensity.assign(n, c == 0 ? 0.0 : 2.0);
+    for (int f = 0; f < n; ++f) clip.mc_stop[f] = std::exp(-std::pow((f % 15) - 7, 2) / 4.0);
+    g.library.clips.push_back(std::move(clip));
+  }
+  g.library.index();
+  for (uint32_t from : {n - 1, 2 * n - 1})
+    for (uint32_t to : {0, n}) g.transitions.push_back({from, to, 6, 1.0f});
+  prune_to_component(g);
+  return g;
+}
+
+MusicFeatures steady_song(double integrated_lufs, double onsets_per_s) {
+  MusicFeatures m;
+  m.duration = 20;
+  for (double t = 0.5; t < m.duration; t += 0.5) m.beats.push_back(t), m.asc_beat.push_back(1.0);
+  m.loudness.integrated_lufs = integrated_lufs;
+  m.onset_density = onsets_per_s;
+  return m;
+}
+
+// After the first 5 s: the start frame is the seed's, and may lie in either loop.
+double fraction_in_clip(const MotionGraph& g, const Choreography& ch, int clip) {
+  int in = 0, frames = 0;
+  for (size_t i = 150; i < ch.items.size(); ++i)
+    if (ch.items[i].frame >= 0) ++frames, in += g.library.locate(ch.items[i].frame).first == clip;
+  return double(in) / std::max(1, frames);
+}
+
+TEST(Synth, ALoudSongPicksTheMovingLoopAndAQuietOneTheStillLoop) {
+  auto cpu = compute::make_cpu_backend();
+  const MotionGraph g = still_and_moving_loops();
+  for (int seed : {1, 2, 3}) {
+    SynthParams p;
+    p.seed = seed;
+    p.reuse_window = p.reuse_weight = 0;  // two loops cannot help replaying: the mood decides here
+    const Choreography loud = synthesize(g, steady_song(-9, 8), p, *cpu);
+    EXPECT_GT(fraction_in_clip(g, loud, 1), 0.95) << "seed " << seed << ", mood " << loud.mood;
+    const Choreography quiet = synthesize(g, steady_song(-35, 1), p, *cpu);
+    EXPECT_GT(fraction_in_clip(g, quiet, 0), 0.95) << "seed " << seed << ", mood " << quiet.mood;
+    // Rhythm only, the beat scores tie and the loud song no longer keeps to the moving loop.
+    SynthParams ro = p;
+    ro.rhythm_only = true;
+    const double moving = fraction_in_clip(g, synthesize(g, steady_song(-9, 8), ro, *cpu), 1);
+    std::cout << "seed " << seed << ", rhythm only: " << moving << " of the frames in the moving loop\n";
+    EXPECT_LT(moving, 0.95) << "seed " << seed;
+  }
+}
+
+// The demo song's second part is about 10 dB louder than its first: the dance moves more there.
+TEST(Synth, TheDemoDancesHarderInItsLoudHalf) {
+  auto cpu = compute::make_cpu_backend();
+  MotionGraph g = demo_graph(*cpu);
+  MusicFeatures m = demo_music(*cpu);
+  const double split = assets::make_demo_song().quiet_until;
+  auto halves = [&](const SynthParams& p) {
+    const Choreography ch = synthesize(g, m, p, *cpu);
+    const MotionFigures f = motion_figures(joint_positions(pose_sequence(g, ch)), 30, g.library.clips[0].body_height);
+    double quiet = 0, loud = 0;
+    int nq = 0, nl = 0;
+    for (size_t i = 0; i < f.speed.size(); ++i) (i / 30.0 < split ? (quiet += f.speed[i], ++nq) : (loud += f.speed[i], ++nl));
+    return std::make_pair(quiet / std::max(1, nq), loud / std::max(1, nl));
+  };
+  for (int seed : {1, 2, 3}) {
+    SynthParams p;
+    p.seed = seed;
+    const auto [quiet, loud] = halves(p);
+    std::cout << "demo, seed " << seed << ": quiet part " << quiet << " h/s, loud part " << loud << " h/s\n";
+    EXPECT_GE(loud, 1.4 * quiet) << "seed " << seed;
+  }
 }
 
 TEST(Synth, PosesAreContinuousAcrossTransitions) {
@@ -215,9 +311,11 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
   for (auto& f : find_bvh_files({data + "/bvh/cmu_05_dance_cc"})) lib.clips.push_back(load_motion_clip(f, MotionParams{}));
   MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
   double hit = 0, hit_rw = 0, hit_shift = 0, bas = 0, bas_rw = 0, bas_shift = 0, corr = 0, corr_rhythm = 0;
+  double gain = 0, gain_rw = 0;
+  std::vector<double> loudness, energy;
   int n = 0;
   for (const char* song : {"gtzan/pop.00001", "gtzan/country.00001", "gtzan/hiphop.00002", "gtzan/metal.00002",
-                           "ballroom/Media-105901"}) {
+                           "ballroom/Media-105901", "gtzan/classical.00001", "gtzan/jazz.00001"}) {
     const std::string wav = data + "/audio_beats/" + song + ".wav";
     MusicFeatures m = analyze_music_file(wav, MusicParams{}, *cpu);
     std::vector<double> ref, shifted;
@@ -242,12 +340,34 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
     ro.rhythm_only = true;
     auto [frames_ro, ch_ro] = run(ro);
     DanceQuality qo = evaluate_dance(frames_ro, 30, ref, ch_ro.asc_intensity);
+    // The viewer's figures, from the joint positions (issue 13's targets).
+    EXPECT_LE(q.figures.still_fraction, 0.35) << song;
+    EXPECT_LE(q.figures.repeat_fraction, 0.30) << song;
+    gain += q.beat_alignment_significant - q.beat_alignment_shifted;
+    gain_rw += qr.beat_alignment_significant - qr.beat_alignment_shifted;
+    loudness.push_back(m.loudness.integrated_lufs);
+    energy.push_back(q.figures.energy);
     hit += q.beat_hit_fraction, hit_rw += qr.beat_hit_fraction, hit_shift += qs.beat_hit_fraction;
     bas += q.beat_alignment, bas_rw += qr.beat_alignment, bas_shift += qs.beat_alignment;
     corr += q.intensity_correlation, corr_rhythm += qo.intensity_correlation;
     ++n;
   }
   hit /= n, hit_rw /= n, hit_shift /= n, bas /= n, bas_rw /= n, bas_shift /= n, corr /= n, corr_rhythm /= n;
+  gain /= n, gain_rw /= n;
+  auto ranks = [](const std::vector<double>& v) {
+    std::vector<double> r(v.size());
+    for (size_t i = 0; i < v.size(); ++i)
+      for (size_t j = 0; j < v.size(); ++j) r[i] += v[j] < v[i];
+    return r;
+  };
+  const std::vector<double> rl = ranks(loudness), re = ranks(energy);
+  double d2 = 0;
+  for (size_t i = 0; i < rl.size(); ++i) d2 += (rl[i] - re[i]) * (rl[i] - re[i]);
+  const double spearman = 1 - 6 * d2 / (n * (double(n) * n - 1));
+  std::cout << "significant-beat alignment gain over shifted beats: " << gain << " (random walk " << gain_rw
+            << ")\nSpearman(integrated loudness, energy) over " << n << " songs: " << spearman << "\n";
+  EXPECT_GT(gain, gain_rw + 0.05);
+  EXPECT_GE(spearman, 0.5);
   std::cout << "beats with a keyframe within 50 ms: " << hit << " (random walk " << hit_rw << ", shifted beats " << hit_shift
             << ")\nbeat alignment score: " << bas << " (random walk " << bas_rw << ", shifted beats " << bas_shift
             << ")\nintensity correlation: " << corr << " (rhythm only " << corr_rhythm << ")\n";
