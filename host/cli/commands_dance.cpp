@@ -19,7 +19,10 @@ void load_song(DanceRequest& req, const std::string& song) {
   req.song_name = song;
   req.analysis_pcm = std::move(mono.samples);
   req.audio_warnings = mono.warnings;
-  if (!req.out.mp4.empty()) req.song_audio = decode_audio(song, 0, 0);
+  // Loudness on the source's own channels and rate, as `beats` measures it.
+  Audio source = decode_audio(song, 0, 0);
+  req.loudness = measure_loudness(source.samples, source.sample_rate, source.channels, song);
+  if (!req.out.mp4.empty()) req.song_audio = std::move(source);
 }
 
 // A .dgraph is loaded; clips or folders are analysed and built into a graph.

@@ -52,6 +52,7 @@ int cmd_demo(const std::vector<std::string>& args) {
   req.song_name = wav;
   req.analysis_pcm = std::move(mono.samples);
   req.song_audio = decode_audio(wav, 0, 0);
+  req.loudness = measure_loudness(req.song_audio.samples, req.song_audio.sample_rate, req.song_audio.channels, wav);
 
   Stopwatch watch;
   MotionParams mp;

@@ -3,12 +3,14 @@
 // time per stage. The motion graph comes in built or loaded.
 #pragma once
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "compute/backend.h"
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"
+#include "host/io/loudness.h"
 #include "host/motion/figures.h"
 #include "host/synth/quality.h"
 #include "host/music/analysis.h"
@@ -26,6 +28,7 @@ struct DanceRequest {
   std::string song_name;
   std::vector<float> analysis_pcm;  // mono at music.sample_rate
   Audio song_audio;                 // for the video's audio track
+  std::optional<Loudness> loudness; // measured on the source (else on analysis_pcm)
   std::vector<std::string> audio_warnings;
   MotionGraph graph;
   MusicParams music;
