@@ -18,6 +18,7 @@ extern "C" {
 
 #include "host/io/av_error.h"
 #include "host/util/error.h"
+#include "host/util/interrupt.h"
 
 namespace dg {
 namespace {
@@ -123,6 +124,7 @@ Loudness measure_loudness(const std::vector<float>& interleaved, int sample_rate
   const size_t frames = interleaved.size() / channels;
   constexpr size_t kBlock = 4096;
   for (size_t at = 0; at < frames; at += kBlock) {
+    if ((at / kBlock) % 64 == 0) throw_if_interrupted();  // a 3-hour song takes seconds to measure
     const int n = static_cast<int>(std::min(kBlock, frames - at));
     meter.push(interleaved.data() + at * channels, n, channels, sample_rate);
   }
