@@ -57,6 +57,7 @@ int cmd_dance(const std::vector<std::string>& args) {
   add_motion_options(p, mp);
   p.params(bind_params("motion graph", gp));
   p.params(bind_params("synthesis", req.synth));
+  p.params(bind_params("foot cleanup", req.foot));
   p.params(bind_params("music analysis", req.music));
   p.parse(args);
   if (p.help_requested()) return std::puts(p.help().c_str()), 0;

@@ -38,6 +38,7 @@ int cmd_demo(const std::vector<std::string>& args) {
   add_backend_options(p, bp);
   p.params(bind_params("motion graph", gp));
   p.params(bind_params("synthesis", req.synth));
+  p.params(bind_params("foot cleanup", req.foot));
   p.parse(args);
   if (p.help_requested()) return std::puts(p.help().c_str()), 0;
   if (!p.positional().empty()) throw usage_error("demo: unexpected argument '" + p.positional()[0] + "'");

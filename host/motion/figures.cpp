@@ -74,6 +74,43 @@ std::vector<double> kinematic_beats(const std::vector<double>& speed, double fps
   return beats;
 }
 
+double percentile_of(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = static_cast<size_t>(q * double(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+double foot_slide(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
+  const size_t n = poses.size();
+  double slide = 0;
+  size_t on_floor = 0;
+  for (int ankle : {kLAnkle, kRAnkle}) {
+    std::vector<double> y(n);
+    for (size_t f = 0; f < n; ++f) y[f] = poses[f][ankle].y;
+    const double floor = percentile_of(y, 0.02);
+    for (size_t f = 0; f < n; ++f) {
+      if (y[f] > floor + p.floor_height * h) continue;
+      const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+      const glm::dvec3 d = poses[b][ankle] - poses[a][ankle];
+      slide += std::hypot(d.x, d.z) * fps / double(b - a) / h;
+      ++on_floor;
+    }
+  }
+  return on_floor ? slide / on_floor : 0;
+}
+
+double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) {
+  const size_t n = poses.size();
+  std::vector<double> v(n);
+  for (size_t f = 0; f < n; ++f) {
+    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+    const glm::dvec3 ra = 0.5 * (poses[a][kLThigh] + poses[a][kRThigh]), rb = 0.5 * (poses[b][kLThigh] + poses[b][kRThigh]);
+    v[f] = glm::length(rb - ra) * fps / double(b - a) / h;
+  }
+  return percentile_of(v, 0.999);
+}
+
 }  // namespace
 
 MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
@@ -88,6 +125,8 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
   m.still_fraction = double(still) / m.speed.size();
   m.repeat_fraction = repeat_fraction(poses, fps, m.body_height, p);
   m.kinematic_beats_s = kinematic_beats(m.speed, fps, p);
+  m.foot_slide = foot_slide(poses, fps, m.body_height, p);
+  m.root_speed_p999 = root_speed_p999(poses, fps, m.body_height);
   return m;
 }
 
@@ -103,6 +142,8 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
     const double n = static_cast<double>(c.size());
     all.energy += m.energy * n;
     all.still_fraction += m.still_fraction * n;
+    all.foot_slide += m.foot_slide * n;
+    all.root_speed_p999 = std::max(all.root_speed_p999, m.root_speed_p999);
     h += m.body_height * n;
     frames += n;
     if (with_repeat) {
@@ -110,7 +151,7 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
       repeat_frames += n;
     }
   }
-  if (frames > 0) all.energy /= frames, all.still_fraction /= frames, all.body_height = h / frames;
+  if (frames > 0) all.energy /= frames, all.still_fraction /= frames, all.foot_slide /= frames, all.body_height = h / frames;
   if (repeat_frames > 0) all.repeat_fraction /= repeat_frames;
   return all;
 }

@@ -7,7 +7,10 @@
 // - repeat fraction: frames whose root-relative, heading-free pose is within 0.02 h (mean over
 //   the major joints) of a pose at least 1 s earlier;
 // - kinematic beats: the minima of the mean major-joint speed (Gaussian-smoothed, sigma 50 ms)
-//   whose rise to the fastest speed within 0.5 s before and after is at least 0.1 h/s each.
+//   whose rise to the fastest speed within 0.5 s before and after is at least 0.1 h/s each;
+// - foot slide: the mean horizontal speed of an ankle while it is on the floor, i.e. within
+//   0.03 h above that ankle's 2nd-percentile height in the same motion (issue 14's definition);
+// - root speed: the 99.9th percentile of the speed of the hips' midpoint, h/s.
 #pragma once
 #include <vector>
 
@@ -25,6 +28,8 @@ struct MotionFigures {
   double repeat_fraction = 0;
   std::vector<double> speed;   // per frame: mean major-joint speed, h/s (unsmoothed)
   std::vector<double> kinematic_beats_s;
+  double foot_slide = 0;        // h/s
+  double root_speed_p999 = 0;   // h/s
 };
 
 struct FigureParams {
@@ -34,6 +39,7 @@ struct FigureParams {
   double beat_smooth = 0.05;       // s
   double beat_rise = 0.1;          // h/s
   double beat_window = 0.5;        // s
+  double floor_height = 0.03;      // h
 };
 
 // Per frame: the mean speed of the major joints, h/s (central differences, unsmoothed).
@@ -43,7 +49,8 @@ std::vector<double> major_joint_speed(const std::vector<Pose>& poses, double fps
 MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h = 0,
                              const FigureParams& p = FigureParams{});
 
-// The library's own figures, measured clip by clip the same way and weighted by frames. The
+// The library's own figures, measured clip by clip the same way and weighted by frames (the root
+// speed: the largest clip's). The
 // repeat fraction compares all pairs of a clip's frames, so it is measured on the first clips
 // up to `repeat_budget_frames` in all: every dance reports it, and a database of millions of
 // frames must not cost each dance minutes.

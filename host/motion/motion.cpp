@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "host/motion/figures.h"
+#include "host/motion/foot_contacts.h"
 #include "host/util/interrupt.h"
 #include "host/util/error.h"
 #include "host/util/signal.h"
@@ -27,6 +28,13 @@ const std::vector<ParamDecl<MotionParams>>& MotionParams::params() {
        "the hand must have moved at least this fast before it stops (a moving hand that stops)"},
       {"energy-smooth", "s", 0.0, 5.0, &MotionParams::energy_smooth,
        "Gaussian smoothing of the per-frame motion energy (mean major-joint speed) that the song's mood is matched to"},
+      {"contact-height", "h", 0.0, 1.0, &MotionParams::contact_height,
+       "a foot enters contact within this height above its floor (its 2nd-percentile height; 0.03 h is about 5 cm)"},
+      {"release-height", "h", 0.0, 1.0, &MotionParams::release_height, "and leaves it above this (hysteresis against noise)"},
+      {"contact-speed", "h/s", 0.0, 10.0, &MotionParams::contact_speed,
+       "a foot enters contact below this horizontal ankle speed (a planted foot in mocap moves under 0.1 h/s)"},
+      {"release-speed", "h/s", 0.0, 10.0, &MotionParams::release_speed, "and leaves it above this"},
+      {"min-contact", "s", 0.0, 5.0, &MotionParams::min_contact, "contacts shorter than this are no step and are dropped"},
       {"units", "", 0, 0, &MotionParams::units, "units of the BVH files (\"\": detected from the skeleton's height)",
        {"", "m", "cm", "mm", "inch", "cmu"}},
   };
@@ -147,6 +155,7 @@ void compute_motion_features(MotionClip& c, const MotionParams& p) {
   c.mc_intensity.assign(n, 0.0);
   c.energy = major_joint_speed(c.poses, c.fps, c.body_height > 0 ? c.body_height : 1.0);
   gaussian_smooth(c.energy, p.energy_smooth * c.fps);
+  c.contacts = detect_foot_contacts(c.poses, c.fps, c.body_height, foot_contact_params(p));
   for (int h = 0; h < 2; ++h) {
     const std::vector<double> speed = hand_speed(c, h == 0 ? kLWrist : kRWrist, p.hand_smooth * c.fps);
     c.hand_speed[h] = speed;

@@ -27,6 +27,10 @@ struct MotionParams {
   double stop_window = 0.5;       // s
   double stop_peak_floor = 0.3;   // h/s (about 0.5 m/s)
   double energy_smooth = 0.25;    // s: Gaussian smoothing of the per-frame motion energy
+  // Foot contacts (foot_contacts.h): heights in h, speeds in h/s.
+  double contact_height = 0.03, release_height = 0.05;
+  double contact_speed = 0.3, release_speed = 0.6;
+  double min_contact = 0.1;       // s
   std::string units;             // "" = detect
   std::map<std::string, std::string> mapping;  // user overrides
   static const std::vector<ParamDecl<MotionParams>>& params();
@@ -52,6 +56,7 @@ struct MotionClip {
   double body_height = 0;                             // h, metres (see body_height())
   std::vector<double> mc_stop, mc_intensity;          // Eq. 1 and 2 per frame
   std::vector<double> energy;  // per frame: mean major-joint speed, h/s, smoothed (figures.h; the mood term)
+  std::array<std::vector<uint8_t>, 2> contacts;  // per foot (left, right), per frame: planted
   std::vector<std::string> warnings;
   size_t size() const { return poses.size(); }
   double duration() const { return poses.empty() ? 0 : (poses.size() - 1) / fps; }

@@ -69,6 +69,7 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   synthesis_stage(req, res, backend);
   timing["synthesis_s"] = watch.lap();
   res.frames = pose_sequence(req.graph, res.choreo);
+  res.footplant = clean_footplants(res.frames, contacts_along(req.graph, res.choreo), res.choreo.fps, req.foot);
   timing["poses_s"] = watch.lap();
   throw_if_interrupted();
 

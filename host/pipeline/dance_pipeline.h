@@ -12,6 +12,7 @@
 #include "host/io/audio.h"
 #include "host/io/loudness.h"
 #include "host/motion/figures.h"
+#include "host/synth/footplant.h"
 #include "host/synth/quality.h"
 #include "host/music/analysis.h"
 #include "host/synth/pose_sequence.h"
@@ -33,6 +34,7 @@ struct DanceRequest {
   MotionGraph graph;
   MusicParams music;
   SynthParams synth;
+  FootplantParams foot;
   RenderOptions render;
   VideoOptions video;
   DanceOutputs out;
@@ -46,6 +48,7 @@ struct DanceResult {
   MusicFeatures music;
   Choreography choreo;
   std::vector<OutputFrame> frames;
+  FootplantReport footplant;
   DanceQuality quality;
   MotionFigures library_figures;  // the library's own clips, measured as the dance is
   nlohmann::json report;

@@ -49,7 +49,9 @@ nlohmann::json steps_json(const Choreography& ch) {
 nlohmann::json parameters_json(const DanceRequest& req) {
   SynthParams sp = req.synth;
   MusicParams mp = req.music;
+  FootplantParams fp = req.foot;
   return {{"synthesis", bind_params("synthesis", sp).to_json()},
+          {"foot_cleanup", bind_params("foot cleanup", fp).to_json()},
           {"music", bind_params("music", mp).to_json()},
           {"rhythm_only", req.synth.rhythm_only},
           {"random_walk", req.synth.random_walk}};
@@ -91,9 +93,16 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                   {"energy_quiet_third_h_per_s", q.energy_quiet},
                   {"body_height_m", q.figures.body_height},
                   {"kinematic_beats_significant_s", q.figures.kinematic_beats_s},
+                  {"foot_slide_h_per_s", q.figures.foot_slide},
+                  {"root_speed_p999_h_per_s", q.figures.root_speed_p999},
+                  {"contacts_locked", res.footplant.contacts},
+                  {"largest_foot_correction_cm", 100 * res.footplant.max_correction_m},
+                  {"largest_root_drop_cm", 100 * res.footplant.max_root_drop_m},
                   {"library", {{"energy_h_per_s", res.library_figures.energy},
                                {"still_fraction", res.library_figures.still_fraction},
-                               {"repeat_fraction", res.library_figures.repeat_fraction}}}};
+                               {"repeat_fraction", res.library_figures.repeat_fraction},
+                               {"foot_slide_h_per_s", res.library_figures.foot_slide},
+                               {"root_speed_p999_h_per_s", res.library_figures.root_speed_p999}}}};
   r["graph"] = {{"clips", req.graph.library.clips.size()}, {"frames", req.graph.stats.frames},
                 {"transitions", req.graph.transitions.size()}, {"component_frames", req.graph.stats.component_frames}};
   r["parameters"] = parameters_json(req);

@@ -1,0 +1,46 @@
+// Foot contacts: per frame and foot, whether the foot is planted. A foot is near its floor when
+// the lower of its ankle and toe is within contact_height of that joint's floor (its 2nd
+// percentile height over the motion), and still when the ankle's horizontal speed is below
+// contact_speed; it leaves contact only when it rises above release_height or moves faster
+// than release_speed (hysteresis: one noisy frame does not toggle the label). Contacts shorter
+// than min_contact are dropped. Heights in body heights h, speeds in h/s.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "host/motion/motion.h"
+
+namespace dg {
+
+enum Foot : int { kLeftFoot = 0, kRightFoot = 1 };
+using FootContacts = std::array<std::vector<uint8_t>, 2>;  // per foot, per frame: 1 = planted
+
+struct FootContactParams {
+  double contact_height = 0.03;  // h above the floor to enter a contact (about 5 cm)
+  double release_height = 0.05;  // h to leave it
+  double contact_speed = 0.3;    // h/s horizontal ankle speed to enter
+  double release_speed = 0.6;    // h/s to leave
+  double min_contact = 0.1;      // s
+};
+
+FootContactParams foot_contact_params(const MotionParams& p);
+
+// `h` > 0 measures in that body height; 0 in the motion's own (body_height()).
+FootContacts detect_foot_contacts(const std::vector<Pose>& poses, double fps, double h = 0,
+                                  const FootContactParams& p = FootContactParams{});
+
+// The contacts as runs [begin, end] of frames, per foot.
+struct ContactRun {
+  int foot = 0;
+  int64_t begin = 0, end = 0;  // inclusive
+};
+std::vector<ContactRun> contact_runs(const FootContacts& contacts);
+
+// The ankle and toe joints of a foot.
+inline int ankle_of(int foot) { return foot == kLeftFoot ? kLAnkle : kRAnkle; }
+inline int toe_of(int foot) { return foot == kLeftFoot ? kLToe : kRToe; }
+inline int thigh_of(int foot) { return foot == kLeftFoot ? kLThigh : kRThigh; }
+inline int knee_of(int foot) { return foot == kLeftFoot ? kLKnee : kRKnee; }
+
+}  // namespace dg

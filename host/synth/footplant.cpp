@@ -1,0 +1,210 @@
+#include "host/synth/footplant.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dg {
+
+const std::vector<ParamDecl<FootplantParams>>& FootplantParams::params() {
+  static const std::vector<ParamDecl<FootplantParams>> table = {
+      {"no-foot-cleanup", "", 0, 0, &FootplantParams::no_foot_cleanup, "leave the feet as the graph plays them (to compare)"},
+      {"foot-blend", "s", 0.0, 2.0, &FootplantParams::foot_blend, "the corrections blend in and out over this at each contact's ends"},
+      {"foot-floor-height", "h", 0.0, 1.0, &FootplantParams::foot_floor_height,
+       "a contact label holds only where the dance's ankle is within this of its floor (its 2nd-percentile height)"},
+      {"foot-max-correction", "h", 0.0, 2.0, &FootplantParams::foot_max_correction,
+       "a hold that would move the ankle further than this lets go (fading out by twice it): where a transition sweeps the foot, it is not planted"},
+      {"foot-max-shift", "h", 0.0, 1.0, &FootplantParams::foot_max_shift,
+       "a contact whose foot wanders further than this (across a transition) is held as two, blended (holding one spot would stretch the leg)"},
+  };
+  return table;
+}
+
+FootContacts contacts_along(const MotionGraph& g, const Choreography& ch) {
+  FootContacts out;
+  const size_t n = ch.items.size();
+  auto label = [&](int clip, int64_t f, int foot) {
+    const auto& c = g.library.clips[clip].contacts[foot];
+    return !c.empty() && c[std::clamp<int64_t>(f, 0, static_cast<int64_t>(c.size()) - 1)] != 0;
+  };
+  for (int foot = 0; foot < 2; ++foot) {
+    out[foot].assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+      const PlayItem& it = ch.items[i];
+      if (it.frame >= 0) {
+        auto [clip, f] = g.library.locate(it.frame);
+        out[foot][i] = label(clip, f, foot);
+      } else {
+        const Transition& t = g.transitions[it.transition];
+        auto [ca, fa] = g.library.locate(t.from);
+        auto [cb, fb] = g.library.locate(t.to);
+        out[foot][i] = label(ca, fa + it.step, foot) || label(cb, fb - t.duration + it.step, foot);
+      }
+    }
+  }
+  return out;
+}
+
+void solve_leg(Pose& pose, const Pose& ref, int foot, const glm::dvec3& target) {
+  const int thigh = thigh_of(foot), knee = knee_of(foot), ankle = ankle_of(foot), toe = toe_of(foot);
+  const glm::dvec3 H0 = ref[thigh], K0 = ref[knee], A0 = ref[ankle];
+  const double l1 = glm::length(K0 - H0), l2 = glm::length(A0 - K0);
+  const glm::dvec3 H = pose[thigh];
+  const glm::dvec3 d = target - H;
+  const double D = glm::length(d);
+  if (D < 1e-9 || l1 < 1e-9 || l2 < 1e-9) return;
+  const glm::dvec3 u = d / D;
+  const double Dc = std::clamp(D, std::abs(l1 - l2) + 1e-9, (l1 + l2) * (1 - 1e-6));
+  // The swivel direction: where the knee points off the hip-ankle line in the reference pose.
+  const glm::dvec3 a0 = A0 - H0;
+  const double la0 = glm::length(a0);
+  glm::dvec3 pole = K0 - H0;
+  if (la0 > 1e-9) pole -= glm::dot(pole, a0 / la0) * (a0 / la0);
+  pole -= glm::dot(pole, u) * u;
+  if (glm::length(pole) < 1e-9) {  // a straight leg: bend the knee forward of the body
+    const glm::dvec3 fwd = glm::cross(ref[kRThigh] - ref[kLThigh], glm::dvec3(0, 1, 0));
+    pole = fwd - glm::dot(fwd, u) * u;
+    if (glm::length(pole) < 1e-9) return;
+  }
+  pole = glm::normalize(pole);
+  const double along = (l1 * l1 - l2 * l2 + Dc * Dc) / (2 * Dc);
+  const double perp = std::sqrt(std::max(0.0, l1 * l1 - along * along));
+  const glm::dvec3 A = H + Dc * u;
+  pose[knee] = H + along * u + perp * pole;
+  pose[toe] = ref[toe] + (A - ref[ankle]);
+  pose[ankle] = A;
+}
+
+namespace {
+
+// Splits a contact where its foot wanders more than `max_shift` (m, horizontally) from where the
+// piece began: across a transition the two ends' feet need not stand in one place, and holding
+// one spot would stretch the leg. Each piece is held at the mean of its horizontal positions.
+std::vector<ContactRun> held_pieces(const std::vector<OutputFrame>& frames, const ContactRun& r, double max_shift) {
+  std::vector<ContactRun> pieces;
+  const int ankle = ankle_of(r.foot);
+  int64_t begin = r.begin;
+  for (int64_t f = r.begin; f <= r.end; ++f) {
+    const glm::dvec3 d = frames[f].joints[ankle] - frames[begin].joints[ankle];
+    if (std::hypot(d.x, d.z) > max_shift) {
+      pieces.push_back({r.foot, begin, f - 1});
+      begin = f;
+    }
+  }
+  pieces.push_back({r.foot, begin, r.end});
+  return pieces;
+}
+
+// Per frame and foot: the locks that apply (weight 1 inside a held piece, a raised cosine over
+// the blend outside), summed, so that the target moves continuously between neighbouring pieces.
+struct FootLock {
+  double weight = 0;
+  glm::dvec3 weighted_at{0.0};  // sum of weight x held position
+  // Where the ankle goes; a lock that would move it further than `reach` lets go, fading out
+  // between reach and twice it (a transition that sweeps the foot far is not a planted foot).
+  glm::dvec3 target(const glm::dvec3& ankle, double reach) const {
+    if (weight <= 0) return ankle;
+    const glm::dvec3 at = weighted_at / weight;
+    const double dist = glm::length(at - ankle);
+    const double hold = reach > 0 ? std::clamp(2.0 - dist / reach, 0.0, 1.0) : 1.0;
+    return ankle + std::min(1.0, weight) * hold * (at - ankle);
+  }
+};
+
+std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& frames, const FootContacts& contacts,
+                                                int blend, double max_shift, int& held) {
+  const int64_t n = static_cast<int64_t>(frames.size());
+  std::vector<std::array<FootLock, 2>> locks(n);
+  held = 0;
+  for (const ContactRun& run : contact_runs(contacts))
+    for (const ContactRun& r : held_pieces(frames, run, max_shift)) {
+      ++held;
+      const int ankle = ankle_of(r.foot);
+      glm::dvec3 at(0.0);
+      for (int64_t f = r.begin; f <= r.end; ++f) at += frames[f].joints[ankle];
+      at /= double(r.end - r.begin + 1);
+      at.y = frames[r.begin].joints[ankle].y;  // a planted foot keeps the height it landed at
+      for (int64_t f = std::max<int64_t>(0, r.begin - blend); f <= std::min(n - 1, r.end + blend); ++f) {
+        const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
+        const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (blend + 1)));
+        locks[f][r.foot].weight += w;
+        locks[f][r.foot].weighted_at += w * at;
+      }
+    }
+  return locks;
+}
+
+// The least drop of the pelvis that lets each leg reach its target, blended over the frames
+// around (a triangular dilation, so that it eases in and out).
+std::vector<double> root_drops(const std::vector<OutputFrame>& frames, const std::vector<std::array<glm::dvec3, 2>>& targets,
+                               int blend) {
+  const int64_t n = static_cast<int64_t>(frames.size());
+  std::vector<double> need(n, 0.0);
+  for (int64_t f = 0; f < n; ++f)
+    for (int foot = 0; foot < 2; ++foot) {
+      const Pose& p = frames[f].joints;
+      const double reach = (glm::length(p[knee_of(foot)] - p[thigh_of(foot)]) + glm::length(p[ankle_of(foot)] - p[knee_of(foot)])) * 0.999;
+      const glm::dvec3 d = targets[f][foot] - p[thigh_of(foot)];
+      if (glm::length(d) <= reach) continue;
+      // Lowering by delta: |d + delta Y| = reach; the smaller root (or the closest approach).
+      const double disc = d.y * d.y - glm::dot(d, d) + reach * reach;
+      const double delta = disc >= 0 ? -d.y - std::sqrt(disc) : -d.y;
+      need[f] = std::max(need[f], std::max(0.0, delta));
+    }
+  std::vector<double> drop(n, 0.0);
+  for (int64_t f = 0; f < n; ++f) {
+    if (need[f] <= 0) continue;
+    for (int64_t g = std::max<int64_t>(0, f - blend); g <= std::min(n - 1, f + blend); ++g)
+      drop[g] = std::max(drop[g], need[f] * (1 - double(std::abs(g - f)) / (blend + 1)));
+  }
+  return drop;
+}
+
+}  // namespace
+
+FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootContacts& contacts, double fps,
+                                 const FootplantParams& p) {
+  FootplantReport rep;
+  validate_params("foot cleanup", p);
+  if (p.no_foot_cleanup || frames.empty()) return rep;
+  const int blend = static_cast<int>(std::lround(p.foot_blend * fps));
+  const std::vector<Pose> poses = joint_positions(frames);
+  double h = body_height(poses);
+  if (h <= 0) h = 1.7;
+  // A label holds only where the dance's own foot is on its floor: a transition may carry a
+  // planted label onto a foot that the blend lifts.
+  FootContacts held = contacts;
+  for (int foot = 0; foot < 2; ++foot) {
+    const int ankle = ankle_of(foot);
+    std::vector<double> y(poses.size());
+    for (size_t f = 0; f < poses.size(); ++f) y[f] = poses[f][ankle].y;
+    std::vector<double> sorted = y;
+    const size_t k = static_cast<size_t>(0.02 * double(sorted.size() - 1));
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<ptrdiff_t>(k), sorted.end());
+    for (size_t f = 0; f < y.size() && f < held[foot].size(); ++f)
+      if (y[f] > sorted[k] + p.foot_floor_height * h) held[foot][f] = 0;
+  }
+  const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, rep.contacts);
+  const int64_t n = static_cast<int64_t>(frames.size());
+  std::vector<std::array<glm::dvec3, 2>> targets(n);
+  for (int64_t f = 0; f < n; ++f)
+    for (int foot = 0; foot < 2; ++foot) {
+      targets[f][foot] = locks[f][foot].target(frames[f].joints[ankle_of(foot)], p.foot_max_correction * h);
+    }
+  const std::vector<double> drop = root_drops(frames, targets, blend);
+  for (int64_t f = 0; f < n; ++f) {
+    const bool locked = locks[f][0].weight > 0 || locks[f][1].weight > 0;
+    if (!locked && drop[f] <= 0) continue;
+    const Pose ref = frames[f].joints;
+    Pose& pose = frames[f].joints;
+    for (auto& j : pose) j.y -= drop[f];
+    for (int foot = 0; foot < 2; ++foot) {
+      solve_leg(pose, ref, foot, targets[f][foot]);
+      rep.max_correction_m = std::max(rep.max_correction_m, glm::length(pose[ankle_of(foot)] - ref[ankle_of(foot)]));
+    }
+    rep.max_root_drop_m = std::max(rep.max_root_drop_m, drop[f]);
+    frames[f].body = body_frame(pose.data());
+  }
+  return rep;
+}
+
+}  // namespace dg

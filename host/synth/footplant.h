@@ -1,0 +1,44 @@
+// Footplant cleanup after Kovar, Schreiner and Gleicher 2002 ("Footskate cleanup for motion
+// capture editing"): each contact's foot is held at one world position (the mean of its
+// horizontal positions, at its height where the contact starts), each leg is solved with
+// analytic two-bone IK (hip, knee, ankle) in the knee's own swivel plane, the pelvis is lowered
+// by the least amount that lets a leg reach, and the corrections blend in and out over
+// foot-blend at each contact's ends. Thigh and shin lengths are those the pose had before.
+#pragma once
+#include <vector>
+
+#include "host/motion/foot_contacts.h"
+#include "host/synth/pose_sequence.h"
+#include "host/util/params.h"
+
+namespace dg {
+
+struct FootplantParams {
+  bool no_foot_cleanup = false;
+  double foot_blend = 0.15;  // s
+  double foot_max_shift = 0.2;   // h
+  double foot_floor_height = 0.05;  // h
+  double foot_max_correction = 0.15;  // h
+  static const std::vector<ParamDecl<FootplantParams>>& params();
+};
+
+struct FootplantReport {
+  int contacts = 0;               // contacts (pieces of them) held
+  double max_correction_m = 0;    // the largest move of an ankle
+  double max_root_drop_m = 0;     // the most the pelvis was lowered
+};
+
+// The contact labels along a dance: a clip frame's own, and on a transition frame a contact
+// where both of its ends agree (Eq. 10 blends the two).
+FootContacts contacts_along(const MotionGraph& graph, const Choreography& choreo);
+
+FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootContacts& contacts, double fps,
+                                 const FootplantParams& params);
+
+// Two-bone IK on one leg of `pose`: the knee and ankle (and the toe, moved with the ankle) so that
+// the ankle reaches `target` from the pose's hip, with the thigh and shin lengths and the knee's
+// swivel direction of `reference` (the pose before the correction). Out of reach, the leg is
+// fully extended towards the target.
+void solve_leg(Pose& pose, const Pose& reference, int foot, const glm::dvec3& target);
+
+}  // namespace dg

@@ -1,0 +1,173 @@
+// Foot contacts and the footplant cleanup on hand-made poses: a drifting planted foot is held,
+// the legs keep their lengths and their knees bend smoothly, an unreachable hold lowers the
+// pelvis instead of stretching the leg, and a foot that never touches its floor has no contacts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "host/graph/motion_graph.h"
+#include "host/motion/figures.h"
+#include "host/motion/foot_contacts.h"
+#include "host/music/analysis.h"
+#include "host/synth/footplant.h"
+#include "tests/support/test_support.h"
+
+namespace dg {
+namespace {
+
+// A standing figure about 1.7 m tall, facing +Z, its pelvis at (x, 0.95, z).
+Pose standing(double x = 0, double z = 0) {
+  Pose p{};
+  auto at = [&](int j, double px, double py, double pz) { p[j] = glm::dvec3(x + px, py, z + pz); };
+  at(kHips, 0, 0.95, 0), at(kChest, 0, 1.25, 0), at(kNeck, 0, 1.5, 0), at(kHead, 0, 1.7, 0);
+  at(kLShoulder, 0.18, 1.45, 0), at(kLElbow, 0.2, 1.17, 0), at(kLWrist, 0.2, 0.92, 0);
+  at(kRShoulder, -0.18, 1.45, 0), at(kRElbow, -0.2, 1.17, 0), at(kRWrist, -0.2, 0.92, 0);
+  at(kLThigh, 0.1, 0.93, 0), at(kLKnee, 0.1, 0.5, 0.04), at(kLAnkle, 0.1, 0.08, 0), at(kLToe, 0.1, 0.02, 0.14);
+  at(kRThigh, -0.1, 0.93, 0), at(kRKnee, -0.1, 0.5, 0.04), at(kRAnkle, -0.1, 0.08, 0), at(kRToe, -0.1, 0.02, 0.14);
+  return p;
+}
+
+std::vector<OutputFrame> frames_of(const std::vector<Pose>& poses) {
+  std::vector<OutputFrame> out(poses.size());
+  for (size_t f = 0; f < poses.size(); ++f) out[f].joints = poses[f], out[f].body = body_frame(poses[f].data());
+  return out;
+}
+
+double leg_length(const Pose& p, int foot) {
+  return glm::length(p[knee_of(foot)] - p[thigh_of(foot)]) + glm::length(p[ankle_of(foot)] - p[knee_of(foot)]);
+}
+
+// The left foot is planted over frames 20..59 but its lower leg drifts 5 cm along X (as a
+// skating graph transition would play it); the right foot steps in the air meanwhile.
+std::vector<Pose> drifting_stance() {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 80; ++f) {
+    Pose p = standing();
+    const double drift = f < 20 ? 0.0 : (f > 59 ? 0.05 : 0.05 * (f - 20) / 39.0);
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += drift;
+    const double lift = 0.15 * std::max(0.0, std::sin(M_PI * (f - 20) / 40.0));
+    for (int j : {kRKnee, kRAnkle, kRToe}) p[j].y += lift, p[j].z += lift;
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+TEST(FootContacts, APlantedFootIsInContactAndALiftedOneIsNot) {
+  const FootContacts c = detect_foot_contacts(drifting_stance(), 30);
+  for (int f = 22; f < 58; ++f) EXPECT_TRUE(c[kLeftFoot][f]) << f;  // 5 cm in 1.3 s: slow enough
+  int right_up = 0;
+  for (int f = 30; f < 50; ++f) right_up += !c[kRightFoot][f];
+  EXPECT_EQ(right_up, 20) << "a foot over 8 cm (release-height, 0.05 h) up is in the air";
+  // Hysteresis: rising through contact-height (0.03 h, 5 cm) does not release the foot yet.
+  EXPECT_TRUE(c[kRightFoot][25]);
+}
+
+TEST(FootContacts, AFootThatNeverTouchesItsFloorHasNoContacts) {
+  // A swimming kick: both feet always move fast.
+  std::vector<Pose> poses;
+  for (int f = 0; f < 90; ++f) {
+    Pose p = standing();
+    for (int foot = 0; foot < 2; ++foot)
+      for (int j : {knee_of(foot), ankle_of(foot), toe_of(foot)}) p[j].x += 0.3 * std::sin(0.8 * f + foot * M_PI);
+    poses.push_back(p);
+  }
+  const FootContacts c = detect_foot_contacts(poses, 30);
+  EXPECT_TRUE(contact_runs(c).empty());
+}
+
+TEST(Footplant, ADriftingPlantedFootIsHeldAndTheLegsKeepTheirLengths) {
+  std::vector<Pose> poses = drifting_stance();
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 0);
+  c[kRightFoot].assign(poses.size(), 0);
+  for (int f = 20; f < 60; ++f) c[kLeftFoot][f] = 1;
+  FootplantParams p;
+  const FootplantReport r = clean_footplants(frames, c, 30, p);
+  EXPECT_EQ(r.contacts, 1);
+  const int blend = static_cast<int>(std::lround(p.foot_blend * 30));
+  // Held within 1 mm per frame between the blends (and over the whole contact, as it drifted 5 cm).
+  const glm::dvec3 held = frames[20].joints[kLAnkle];
+  for (int f = 20; f < 60; ++f) {
+    EXPECT_LT(glm::length(frames[f].joints[kLAnkle] - held), 1e-3) << f;
+    if (f > 20) EXPECT_LT(glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]), 1e-3) << f;
+  }
+  EXPECT_NEAR(held.x, 0.1 + 0.025, 2e-3);  // the mean of the drift
+  EXPECT_NEAR(held.y, 0.08, 1e-9);          // the height it landed at
+  double worst_knee_step = 0;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    for (int foot = 0; foot < 2; ++foot)
+      EXPECT_NEAR(leg_length(frames[f].joints, foot), leg_length(poses[f], foot), 0.01 * leg_length(poses[f], foot)) << f;
+    // The thigh and shin each keep their lengths, not only their sum.
+    EXPECT_NEAR(glm::length(frames[f].joints[kLKnee] - frames[f].joints[kLThigh]), glm::length(poses[f][kLKnee] - poses[f][kLThigh]), 1e-9);
+    if (f > 0) worst_knee_step = std::max(worst_knee_step, glm::length(frames[f].joints[kLKnee] - frames[f - 1].joints[kLKnee]));
+  }
+  // No pop: the knee moves smoothly (the foot's correction is at most 2.5 cm, blended over frames).
+  EXPECT_LT(worst_knee_step, 0.01);
+  // Outside the contact and its blends, nothing moves.
+  for (int f : {0, 20 - blend - 1, 60 + blend + 1, 79}) EXPECT_EQ(frames[f].joints[kLAnkle], poses[f][kLAnkle]) << f;
+}
+
+TEST(Footplant, AHoldOutOfReachLowersThePelvisInsteadOfStretchingTheLeg) {
+  // The whole figure rises 6 cm, legs straight, while the left foot is labelled planted: held at
+  // its landing height, the straight leg cannot reach it from the risen pelvis.
+  std::vector<Pose> poses;
+  for (int f = 0; f < 40; ++f) {
+    Pose p = standing();
+    p[kLKnee].z = 0.0;  // a straight left leg
+    const double rise = 0.06 * std::sin(M_PI * f / 39.0);
+    for (auto& j : p) j.y += rise;
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 1);
+  c[kRightFoot].assign(poses.size(), 0);
+  const FootplantReport r = clean_footplants(frames, c, 30, FootplantParams{});
+  EXPECT_GT(r.max_root_drop_m, 0.01);
+  for (size_t f = 0; f < frames.size(); ++f) {
+    EXPECT_LT(glm::length(frames[f].joints[kLAnkle] - poses[0][kLAnkle]), 1e-3) << f;
+    const double thigh = glm::length(poses[f][kLKnee] - poses[f][kLThigh]);
+    EXPECT_NEAR(glm::length(frames[f].joints[kLKnee] - frames[f].joints[kLThigh]), thigh, 1e-6) << f;
+    EXPECT_LE(frames[f].joints[kHips].y, poses[f][kHips].y + 1e-12) << f;
+  }
+  EXPECT_NEAR(r.max_root_drop_m, 0.06, 0.005);  // about what the rise asks for
+}
+
+TEST(Footplant, OffLeavesThePosesAlone) {
+  std::vector<Pose> poses = drifting_stance();
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootplantParams p;
+  p.no_foot_cleanup = true;
+  const FootplantReport r = clean_footplants(frames, detect_foot_contacts(poses, 30), 30, p);
+  EXPECT_EQ(r.contacts, 0);
+  for (size_t f = 0; f < frames.size(); ++f) EXPECT_EQ(frames[f].joints, poses[f]);
+}
+
+// On a real dance: the cleanup halves the foot slide measured from the output (issue 14's
+// definition), and every leg keeps its length within 1%.
+TEST(Footplant, ARealDanceSlidesLessAndKeepsItsLegs) {
+  DG_REQUIRE_DATA(data);
+  auto cpu = compute::make_cpu_backend();
+  MotionLibrary lib;
+  for (auto& f : find_bvh_files({data + "/bvh/cmu_05_dance_cc"})) lib.clips.push_back(load_motion_clip(f, MotionParams{}));
+  const MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
+  const MusicFeatures m = analyze_music_file(data + "/audio_beats/gtzan/disco.00002.wav", MusicParams{}, *cpu);
+  const Choreography ch = synthesize(g, m, SynthParams{}, *cpu);
+  const std::vector<OutputFrame> before = pose_sequence(g, ch);
+  std::vector<OutputFrame> after = before;
+  const FootplantReport r = clean_footplants(after, contacts_along(g, ch), 30, FootplantParams{});
+  const double h = g.library.clips[0].body_height;
+  const double slide_before = motion_figures(joint_positions(before), 30, h).foot_slide;
+  const double slide_after = motion_figures(joint_positions(after), 30, h).foot_slide;
+  std::cout << "foot slide " << slide_before << " h/s -> " << slide_after << " h/s, " << r.contacts
+            << " contacts held, largest correction " << 100 * r.max_correction_m << " cm\n";
+  EXPECT_LT(slide_after, 0.7 * slide_before);
+  EXPECT_GT(r.contacts, 10);
+  for (size_t f = 0; f < after.size(); ++f)
+    for (int foot = 0; foot < 2; ++foot)
+      ASSERT_NEAR(leg_length(after[f].joints, foot), leg_length(before[f].joints, foot), 0.01 * leg_length(before[f].joints, foot)) << f;
+}
+
+}  // namespace
+}  // namespace dg
