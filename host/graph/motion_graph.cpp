@@ -76,6 +76,7 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   require_keyframes(g.library, mp);
   validate_params("motion graph", p);
   g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
+  g.omega_tilt = max_tilt_speed(g.library, p.omega_percentile);
 
   Stopwatch watch;
   CandidateStats cs;
@@ -93,7 +94,8 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   // Transition durations (Eq. 10 and the angular-speed limit).
   const int tmin = std::max(2, static_cast<int>(std::lround(p.min_transition * mp.fps)));
   const int tmax = std::max(tmin, static_cast<int>(std::lround(p.max_transition * mp.fps)));
-  g.transitions = feasible_transitions(g.library, std::move(all), g.omega_max, p.max_out, tmin, tmax, &g.stats.too_fast);
+  g.transitions = feasible_transitions(g.library, std::move(all), g.omega_max, g.omega_tilt, p.max_out, tmin, tmax,
+                                       &g.stats.too_fast);
   g.stats.seconds_transitions = watch.lap();
   throw_if_interrupted();
 

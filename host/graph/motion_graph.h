@@ -30,6 +30,7 @@ struct MotionGraph {
   GraphParams params;
   MotionParams motion_params;
   std::array<double, kLinks> omega_max{};  // rad/s
+  double omega_tilt = 0;                   // rad/s: the body frame's tilt
   std::vector<Transition> transitions;     // sorted by (from, to)
   std::vector<uint32_t> out_begin;         // CSR over transitions by source frame (frames + 1)
   std::vector<uint8_t> in_component;       // per frame

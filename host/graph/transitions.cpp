@@ -41,6 +41,16 @@ std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double p
   return out;
 }
 
+double max_tilt_speed(const MotionLibrary& lib, double percentile) {
+  std::vector<double> w;
+  for (auto& c : lib.clips)
+    for (size_t f = 0; f + 1 < c.frames.size(); ++f) w.push_back(tilt_angle(c.frames[f].R, c.frames[f + 1].R) * c.fps);
+  if (w.empty()) return 0.5;
+  const size_t k = std::min(w.size() - 1, static_cast<size_t>(percentile / 100.0 * (w.size() - 1)));
+  std::nth_element(w.begin(), w.begin() + k, w.end());
+  return std::max(w[k], 0.5);
+}
+
 std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T) {
   auto [ca, fa] = lib.locate(a);
   auto [cb, fb] = lib.locate(b);
@@ -65,7 +75,7 @@ std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary
 }
 
 int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const std::array<double, kLinks>& omega_max,
-                        int tmin, int tmax) {
+                        double omega_tilt, int tmin, int tmax) {
   const double fps = lib.clips[lib.locate(a).first].fps;
   auto [ca, fa] = lib.locate(a);
   auto [cb, fb] = lib.locate(b);
@@ -73,6 +83,10 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const st
   double need = tmin;
   for (int l = 0; l < kLinks; ++l)
     need = std::max(need, angle(lib.clips[ca].links[fa][l], lib.clips[cb].links[fb][l]) * fps / omega_max[l]);
+  // The links are in the body frame, which the transition turns too: a 55-degree change of lean
+  // in 5 frames sweeps the feet half a metre per frame however slowly the links turn.
+  if (omega_tilt > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
+    need = std::max(need, 1.5 * tilt_angle(lib.clips[ca].frames[fa].R, lib.clips[cb].frames[fb].R) * fps / omega_tilt);
   for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T) {
     auto v = transition_links(lib, a, b, T);
     bool ok = true;
@@ -85,12 +99,12 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const st
 }
 
 std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> all,
-                                             const std::array<double, kLinks>& omega_max, int max_out, int tmin,
-                                             int tmax, int64_t* too_fast) {
+                                             const std::array<double, kLinks>& omega_max, double omega_tilt,
+                                             int max_out, int tmin, int tmax, int64_t* too_fast) {
   keep_top_k(all, max_out * 2);
 #pragma omp parallel for schedule(dynamic, 64)
   for (size_t i = 0; i < all.size(); ++i)
-    all[i].duration = static_cast<uint16_t>(transition_duration(lib, all[i].from, all[i].to, omega_max, tmin, tmax));
+    all[i].duration = static_cast<uint16_t>(transition_duration(lib, all[i].from, all[i].to, omega_max, omega_tilt, tmin, tmax));
   std::vector<Transition> feasible;
   int64_t slow = 0;
   for (auto& c : all) {

@@ -24,18 +24,21 @@ void keep_top_k(std::vector<Transition>& t, int k);
 // The `percentile` of each link's angular speed over the library (rad/s), at least 0.5 rad/s so
 // that a still library can still move.
 std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile);
+// The same for the body frame's tilt (tilt_angle() of body_model.h between frames), rad/s.
+double max_tilt_speed(const MotionLibrary& lib, double percentile);
 
 // Eq. 10 transition motion: link directions for f = 0..T (renormalised), from frame a to b.
 std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T);
-// The smallest duration in [tmin, tmax] frames whose angular speeds stay within omega_max, or 0.
+// The smallest duration in [tmin, tmax] frames whose angular speeds stay within omega_max, and
+// whose body tilt (blended by a smoothstep, at most 1.5 x its mean rate) within omega_tilt, or 0.
 int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const std::array<double, kLinks>& omega_max,
-                        int tmin, int tmax);
+                        double omega_tilt, int tmin, int tmax);
 
 // The candidates' durations (Eq. 10 and the angular-speed limit): of each source frame's
 // 2 x max_out most similar, the max_out most similar feasible ones. `too_fast` counts the
 // infeasible.
 std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> candidates,
-                                             const std::array<double, kLinks>& omega_max, int max_out, int tmin,
-                                             int tmax, int64_t* too_fast);
+                                             const std::array<double, kLinks>& omega_max, double omega_tilt,
+                                             int max_out, int tmin, int tmax, int64_t* too_fast);
 
 }  // namespace dg

@@ -216,6 +216,19 @@ glm::dvec3 from_world(const SkeletonMapping& m, const glm::dvec3& w) {
   return m.z_up ? glm::dvec3(q.x, -q.z, q.y) : q;
 }
 
+double yaw_of(const glm::dmat3& R) { return std::atan2(R[1].x, R[1].z); }
+
+glm::dmat3 yaw_matrix(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  return glm::dmat3(glm::dvec3(c, 0, -s), glm::dvec3(0, 1, 0), glm::dvec3(s, 0, c));
+}
+
+double tilt_angle(const glm::dmat3& Ra, const glm::dmat3& Rb) {
+  const glm::dmat3 a = yaw_matrix(-yaw_of(Ra)) * Ra, b = yaw_matrix(-yaw_of(Rb)) * Rb;
+  const glm::dmat3 d = glm::transpose(a) * b;
+  return std::acos(std::clamp((d[0][0] + d[1][1] + d[2][2] - 1) / 2, -1.0, 1.0));
+}
+
 BodyFrame body_frame(const glm::dvec3* j) {
   BodyFrame b;
   b.t = j[kHips];

@@ -55,4 +55,11 @@ struct BodyFrame {
 };
 BodyFrame body_frame(const glm::dvec3* joints);
 
+// Heading: the yaw of the frontal axis R[1] about Y, and the rotation about Y by an angle.
+double yaw_of(const glm::dmat3& R);
+glm::dmat3 yaw_matrix(double a);
+// The angle (rad) between two body frames once each one's heading is removed: how far the body
+// tilts (bends, leans) from one to the other, whichever way it faces.
+double tilt_angle(const glm::dmat3& Ra, const glm::dmat3& Rb);
+
 }  // namespace dg

@@ -7,14 +7,6 @@ namespace dg {
 
 namespace {
 
-double yaw_of(const glm::dmat3& R) {
-  const glm::dvec3 fwd = R[1];  // frontal axis
-  return std::atan2(fwd.x, fwd.z);
-}
-glm::dmat3 yaw_matrix(double a) {
-  const double c = std::cos(a), s = std::sin(a);
-  return glm::dmat3(glm::dvec3(c, 0, -s), glm::dvec3(0, 1, 0), glm::dvec3(s, 0, c));
-}
 double wrap(double a) {
   while (a > M_PI) a -= 2 * M_PI;
   while (a < -M_PI) a += 2 * M_PI;

@@ -215,7 +215,7 @@ TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
       }
     // And the duration is the shortest that does so.
     if (t.duration > 3) {
-      EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.omega_max, 3, t.duration - 1), 0);
+      EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.omega_max, g.omega_tilt, 3, t.duration - 1), 0);
     }
   }
 }
