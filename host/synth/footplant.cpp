@@ -133,8 +133,8 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
   return locks;
 }
 
-// The least drop of the pelvis that lets each leg reach its target, blended over the frames
-// around (a triangular dilation, so that it eases in and out).
+// The least drop of the pelvis that lets each leg reach its target, eased in and out over twice
+// the blend (a raised-cosine dilation: the pelvis must not add speed of its own).
 std::vector<double> root_drops(const std::vector<OutputFrame>& frames, const std::vector<std::array<glm::dvec3, 2>>& targets,
                                int blend) {
   const int64_t n = static_cast<int64_t>(frames.size());
@@ -151,10 +151,11 @@ std::vector<double> root_drops(const std::vector<OutputFrame>& frames, const std
       need[f] = std::max(need[f], std::max(0.0, delta));
     }
   std::vector<double> drop(n, 0.0);
+  const int ease = 2 * blend;
   for (int64_t f = 0; f < n; ++f) {
     if (need[f] <= 0) continue;
-    for (int64_t g = std::max<int64_t>(0, f - blend); g <= std::min(n - 1, f + blend); ++g)
-      drop[g] = std::max(drop[g], need[f] * (1 - double(std::abs(g - f)) / (blend + 1)));
+    for (int64_t g = std::max<int64_t>(0, f - ease); g <= std::min(n - 1, f + ease); ++g)
+      drop[g] = std::max(drop[g], need[f] * 0.5 * (1 + std::cos(M_PI * double(std::abs(g - f)) / (ease + 1))));
   }
   return drop;
 }
