@@ -111,6 +111,35 @@ double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) {
   return percentile_of(v, 0.999);
 }
 
+double physical_foot_contact(const std::vector<Pose>& poses, double fps) {
+  const size_t n = poses.size();
+  if (n < 3) return 0;
+  const double dt = 1 / fps;
+  std::vector<double> acc(n - 2);
+  for (size_t f = 0; f + 2 < n; ++f) {
+    const glm::dvec3 v0 = (poses[f + 1][kHips] - poses[f][kHips]) / dt, v1 = (poses[f + 2][kHips] - poses[f + 1][kHips]) / dt;
+    glm::dvec3 a = (v1 - v0) / dt;
+    a.y = std::max(a.y, 0.0);  // falling is free; only pushing up needs a foot
+    acc[f] = glm::length(a);
+  }
+  const double top = *std::max_element(acc.begin(), acc.end());
+  if (top <= 0) return 0;
+  double loss = 0;
+  for (size_t f = 0; f + 2 < n; ++f) {
+    double leg[2];
+    for (int side = 0; side < 2; ++side) {
+      double least = 1e300;
+      for (int j : {side == 0 ? kLAnkle : kRAnkle, side == 0 ? kLToe : kRToe}) {
+        const glm::dvec3 d = poses[f + 2][j] - poses[f + 1][j];
+        least = std::min(least, std::hypot(d.x, d.z));
+      }
+      leg[side] = least;
+    }
+    loss += leg[0] * leg[1] * acc[f] / top;
+  }
+  return loss / double(n - 2) * 10000;
+}
+
 }  // namespace
 
 MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
@@ -127,12 +156,14 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
   m.kinematic_beats_s = kinematic_beats(m.speed, fps, p);
   m.foot_slide = foot_slide(poses, fps, m.body_height, p);
   m.root_speed_p999 = root_speed_p999(poses, fps, m.body_height);
+  m.pfc = physical_foot_contact(poses, fps);
   return m;
 }
 
 MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_frames) {
   MotionFigures all;
   double frames = 0, repeat_frames = 0, h = 0;
+  int clips = 0;
   for (const MotionClip& c : lib.clips) {
     if (c.size() < 2) continue;
     const bool with_repeat = repeat_frames + c.size() <= repeat_budget_frames;
@@ -143,6 +174,8 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
     all.energy += m.energy * n;
     all.still_fraction += m.still_fraction * n;
     all.foot_slide += m.foot_slide * n;
+    all.pfc += m.pfc;  // eval_pfc.py: the mean over files
+    ++clips;
     all.root_speed_p999 = std::max(all.root_speed_p999, m.root_speed_p999);
     h += m.body_height * n;
     frames += n;
@@ -153,6 +186,7 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
   }
   if (frames > 0) all.energy /= frames, all.still_fraction /= frames, all.foot_slide /= frames, all.body_height = h / frames;
   if (repeat_frames > 0) all.repeat_fraction /= repeat_frames;
+  if (clips > 0) all.pfc /= clips;
   return all;
 }
 

@@ -10,7 +10,11 @@
 //   whose rise to the fastest speed within 0.5 s before and after is at least 0.1 h/s each;
 // - foot slide: the mean horizontal speed of an ankle while it is on the floor, i.e. within
 //   0.03 h above that ankle's 2nd-percentile height in the same motion (issue 14's definition);
-// - root speed: the 99.9th percentile of the speed of the hips' midpoint, h/s.
+// - root speed: the 99.9th percentile of the speed of the hips' midpoint, h/s;
+// - PFC, EDGE's Physical Foot Contact score (Tseng et al. 2023) as their eval_pfc.py computes it:
+//   per frame, the product of each leg's smaller horizontal displacement (ankle or toe, metres
+//   per frame) and the root's acceleration (its upward part clamped at 0, normalised by the
+//   motion's largest), averaged, times 10000. On the motion as given (dances and clips are 30 fps).
 #pragma once
 #include <vector>
 
@@ -30,6 +34,7 @@ struct MotionFigures {
   std::vector<double> kinematic_beats_s;
   double foot_slide = 0;        // h/s
   double root_speed_p999 = 0;   // h/s
+  double pfc = 0;               // EDGE's PFC (lower is better)
 };
 
 struct FigureParams {

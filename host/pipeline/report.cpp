@@ -95,6 +95,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                   {"kinematic_beats_significant_s", q.figures.kinematic_beats_s},
                   {"foot_slide_h_per_s", q.figures.foot_slide},
                   {"root_speed_p999_h_per_s", q.figures.root_speed_p999},
+                  {"pfc", q.figures.pfc},
                   {"contacts_locked", res.footplant.contacts},
                   {"largest_foot_correction_cm", 100 * res.footplant.max_correction_m},
                   {"largest_root_drop_cm", 100 * res.footplant.max_root_drop_m},
@@ -102,7 +103,8 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                                {"still_fraction", res.library_figures.still_fraction},
                                {"repeat_fraction", res.library_figures.repeat_fraction},
                                {"foot_slide_h_per_s", res.library_figures.foot_slide},
-                               {"root_speed_p999_h_per_s", res.library_figures.root_speed_p999}}}};
+                               {"root_speed_p999_h_per_s", res.library_figures.root_speed_p999},
+                               {"pfc", res.library_figures.pfc}}}};
   r["graph"] = {{"clips", req.graph.library.clips.size()}, {"frames", req.graph.stats.frames},
                 {"transitions", req.graph.transitions.size()}, {"component_frames", req.graph.stats.component_frames}};
   r["parameters"] = parameters_json(req);

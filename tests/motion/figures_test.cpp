@@ -41,6 +41,31 @@ TEST(Figures, StandingWithMocapNoiseIsStillAndHasNoBeats) {
   EXPECT_TRUE(m.kinematic_beats_s.empty());
 }
 
+// Foot slide, root speed and EDGE's PFC on a figure that bobs up and down (the root accelerates)
+// with planted feet, and the same figure skating its feet sideways.
+TEST(Figures, PlantedFeetDoNotSlideAndSkatingOnesDo) {
+  std::vector<Pose> planted, skating;
+  for (int f = 0; f < 120; ++f) {
+    Pose p = standing();
+    const double bob = 0.05 * std::sin(2 * M_PI * f / 30.0);
+    for (int j : {kHips, kChest, kNeck, kHead, kLThigh, kRThigh, kLElbow, kRElbow, kLWrist, kRWrist}) p[j].y += bob;
+    p[kLToe] = p[kLAnkle] + glm::dvec3(0, -0.08, 0.12), p[kRToe] = p[kRAnkle] + glm::dvec3(0, -0.08, 0.12);
+    planted.push_back(p);
+    const double skate = 0.02 * f;  // 0.6 m/s on both feet
+    for (int j : {kLKnee, kLAnkle, kLToe, kRKnee, kRAnkle, kRToe}) p[j].x += skate;
+    skating.push_back(p);
+  }
+  const MotionFigures a = motion_figures(planted, 30), b = motion_figures(skating, 30);
+  EXPECT_NEAR(a.foot_slide, 0.0, 1e-9);
+  EXPECT_NEAR(a.pfc, 0.0, 1e-9);
+  EXPECT_NEAR(b.foot_slide, 0.6 / b.body_height, 1e-6);
+  // Both legs slide 2 cm a frame: PFC = 0.02^2 x the mean normalised root acceleration (upward
+  // half of a sine: 1/pi) x 10000 = 1.27.
+  EXPECT_NEAR(b.pfc, 4.0 / M_PI, 0.1);
+  // The root's peak speed: 0.05 x 2 pi m/s at 1 Hz (central differences read a little less).
+  EXPECT_NEAR(a.root_speed_p999 * a.body_height, 0.05 * 2 * M_PI, 0.01);
+}
+
 TEST(Figures, EnergyIsTheMeanMajorJointSpeedAndLoopsRepeat) {
   // The wrists circle at 1 m/s on a 2 s loop: 2 of the 11 major joints move at 1 m/s.
   std::vector<Pose> poses;
