@@ -74,13 +74,6 @@ std::vector<double> kinematic_beats(const std::vector<double>& speed, double fps
   return beats;
 }
 
-double percentile_of(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const size_t k = static_cast<size_t>(q * double(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + static_cast<ptrdiff_t>(k), v.end());
-  return v[k];
-}
-
 double foot_slide(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
   const size_t n = poses.size();
   double slide = 0;
@@ -88,7 +81,7 @@ double foot_slide(const std::vector<Pose>& poses, double fps, double h, const Fi
   for (int ankle : {kLAnkle, kRAnkle}) {
     std::vector<double> y(n);
     for (size_t f = 0; f < n; ++f) y[f] = poses[f][ankle].y;
-    const double floor = percentile_of(y, 0.02);
+    const double floor = percentile(y, 0.02);
     for (size_t f = 0; f < n; ++f) {
       if (y[f] > floor + p.floor_height * h) continue;
       const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
@@ -108,7 +101,7 @@ double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) {
     const glm::dvec3 ra = 0.5 * (poses[a][kLThigh] + poses[a][kRThigh]), rb = 0.5 * (poses[b][kLThigh] + poses[b][kRThigh]);
     v[f] = glm::length(rb - ra) * fps / double(b - a) / h;
   }
-  return percentile_of(v, 0.999);
+  return percentile(v, 0.999);
 }
 
 double physical_foot_contact(const std::vector<Pose>& poses, double fps) {

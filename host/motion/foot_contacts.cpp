@@ -3,15 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/util/signal.h"
+
 namespace dg {
 namespace {
-
-double percentile_of(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const size_t k = static_cast<size_t>(q * double(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + static_cast<ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 }  // namespace
 
@@ -31,7 +26,7 @@ FootContacts detect_foot_contacts(const std::vector<Pose>& poses, double fps, do
     const int ankle = ankle_of(foot), toe = toe_of(foot);
     std::vector<double> ya(n), yt(n);
     for (size_t f = 0; f < n; ++f) ya[f] = poses[f][ankle].y, yt[f] = poses[f][toe].y;
-    const double floor_a = percentile_of(ya, 0.02), floor_t = percentile_of(yt, 0.02);
+    const double floor_a = percentile(ya, 0.02), floor_t = percentile(yt, 0.02);
     bool planted = false;
     for (size_t f = 0; f < n; ++f) {
       const double height = std::min(ya[f] - floor_a, yt[f] - floor_t) / h;

@@ -227,10 +227,7 @@ void mood_stage(MusicContext& c, const std::vector<float>& input, const Loudness
   mf.loudness = measured ? *measured : measure_loudness(input, c.p.sample_rate, 1, c.name);
   const std::vector<float>& D = mf.onset;
   if (D.empty()) return;
-  std::vector<float> sorted = D;
-  const size_t q = static_cast<size_t>(0.95 * double(sorted.size() - 1));
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<ptrdiff_t>(q), sorted.end());
-  const double bar = c.p.onset_threshold * sorted[q];
+  const double bar = c.p.onset_threshold * percentile(D, 0.95);
   const int64_t radius = std::max<int64_t>(1, std::lround(0.05 * mf.frame_rate));
   int64_t peaks = 0;
   for (int64_t t = 0; t < c.T; ++t) {

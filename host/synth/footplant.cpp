@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/util/signal.h"
+
 namespace dg {
 
 const std::vector<ParamDecl<FootplantParams>>& FootplantParams::params() {
@@ -178,11 +180,9 @@ FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootCon
     const int ankle = ankle_of(foot);
     std::vector<double> y(poses.size());
     for (size_t f = 0; f < poses.size(); ++f) y[f] = poses[f][ankle].y;
-    std::vector<double> sorted = y;
-    const size_t k = static_cast<size_t>(0.02 * double(sorted.size() - 1));
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<ptrdiff_t>(k), sorted.end());
+    const double floor = percentile(y, 0.02);
     for (size_t f = 0; f < y.size() && f < held[foot].size(); ++f)
-      if (y[f] > sorted[k] + p.foot_floor_height * h) held[foot][f] = 0;
+      if (y[f] > floor + p.foot_floor_height * h) held[foot][f] = 0;
   }
   const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, rep.contacts);
   const int64_t n = static_cast<int64_t>(frames.size());

@@ -1,6 +1,8 @@
 #include "host/util/signal.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace dg {
 
@@ -40,5 +42,18 @@ void moving_average(std::vector<float>& x, int half) {
   }
   x.swap(y);
 }
+
+namespace {
+template <typename T>
+double rank_percentile(std::vector<T>& v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = static_cast<size_t>(std::clamp(q, 0.0, 1.0) * double(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+}  // namespace
+
+double percentile(std::vector<double> v, double q) { return rank_percentile(v, q); }
+double percentile(std::vector<float> v, double q) { return rank_percentile(v, q); }
 
 }  // namespace dg
