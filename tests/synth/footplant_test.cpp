@@ -3,6 +3,9 @@
 // pelvis instead of stretching the leg, and a foot that never touches its floor has no contacts.
 #include <gtest/gtest.h>
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
 #include <cmath>
 
 #include "host/graph/motion_graph.h"
@@ -10,6 +13,8 @@
 #include "host/motion/foot_contacts.h"
 #include "host/music/analysis.h"
 #include "host/synth/footplant.h"
+#include "render/plot.h"
+#include "render/rasterizer.h"
 #include "tests/support/test_support.h"
 
 namespace dg {
@@ -142,6 +147,80 @@ TEST(Footplant, OffLeavesThePosesAlone) {
   const FootplantReport r = clean_footplants(frames, detect_foot_contacts(poses, 30), 30, p);
   EXPECT_EQ(r.contacts, 0);
   for (size_t f = 0; f < frames.size(); ++f) EXPECT_EQ(frames[f].joints, poses[f]);
+}
+
+// Two contacts of the same foot at places 12 cm apart, with a short step between: the ankle moves
+// from one hold to the other without a jump.
+TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 70; ++f) {
+    Pose p = standing();
+    // The source slides 12 cm over frames 30..39 (a transition between two stances).
+    const double x = f < 30 ? 0.0 : (f >= 40 ? 0.12 : 0.012 * (f - 30));
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += x + 0.002 * std::sin(f);  // and some mocap jitter
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 0);
+  c[kRightFoot].assign(poses.size(), 0);
+  for (int f = 0; f < 28; ++f) c[kLeftFoot][f] = 1;
+  for (int f = 42; f < 70; ++f) c[kLeftFoot][f] = 1;
+  clean_footplants(frames, c, 30, FootplantParams{});
+  double worst = 0;
+  for (size_t f = 1; f < frames.size(); ++f)
+    worst = std::max(worst, glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]));
+  // 12 cm over the 14 frames between the holds, eased: at most about twice the mean step.
+  EXPECT_LT(worst, 0.02);
+  EXPECT_LT(glm::length(frames[10].joints[kLAnkle] - frames[0].joints[kLAnkle]), 1e-3);
+  EXPECT_LT(glm::length(frames[60].joints[kLAnkle] - frames[69].joints[kLAnkle]), 1e-3);
+}
+
+// Golden images, kept after looking at them: five frames of a planted foot that drifts 15 cm,
+// overlaid (each pixel the darkest of the five), before and after the cleanup. Before, the left
+// foot is smeared along the floor; after, it stands in one place while the knee follows the hip.
+// Regenerate with DANCEGRAPH_UPDATE_GOLDEN=1 and look at them.
+TEST(Footplant, GoldenImagesOfAPlantedFootBeforeAndAfter) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 60; ++f) {
+    Pose p = standing();
+    const double drift = 0.15 * f / 59.0;
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += drift;
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> after = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 1);
+  c[kRightFoot].assign(poses.size(), 1);
+  clean_footplants(after, c, 30, FootplantParams{});
+  RenderOptions ro;
+  ro.width = 320;
+  ro.height = 180;
+  const Rasterizer r(ro);
+  const glm::dvec3 target(0.05, 0.45, 0), eye(0.05, 0.7, 2.2);
+  const bool update = std::getenv("DANCEGRAPH_UPDATE_GOLDEN") != nullptr;
+  const std::string dir = test::temp_dir("footplant-golden");
+  for (const auto& [name, seq] : {std::pair<const char*, std::vector<Pose>>{"footplant_before", poses},
+                                  std::pair<const char*, std::vector<Pose>>{"footplant_after", joint_positions(after)}}) {
+    std::vector<unsigned char> overlay(320 * 180 * 3, 255), rgb(320 * 180 * 3);
+    for (int f : {0, 15, 30, 45, 59}) {
+      r.render(seq[f], eye, target, 0.7, 0.0, rgb.data());
+      for (size_t i = 0; i < rgb.size(); ++i) overlay[i] = std::min(overlay[i], rgb[i]);
+    }
+    const std::string golden = std::string(DG_SOURCE_DIR) + "/tests/golden/" + name + ".png";
+    if (update) {
+      write_image(golden, 320, 180, overlay.data());
+      continue;
+    }
+    const std::string got = dir + "/" + name + ".png";
+    write_image(got, 320, 180, overlay.data());
+    OIIO::ImageBuf a(got), b(golden);
+    ASSERT_TRUE(b.read()) << "missing golden image " << golden;
+    // The renderer's tolerance (tests/render/rasterizer_test.cpp): a level or two of rounding.
+    auto cmp = OIIO::ImageBufAlgo::compare(a, b, 0.02f, 0.02f);
+    EXPECT_LE(cmp.nfail, 10u) << name << ": " << cmp.nfail << " pixels differ (max " << cmp.maxerror << ")";
+    EXPECT_LT(cmp.meanerror, 0.002) << name;
+  }
 }
 
 // On a real dance: the cleanup halves the foot slide measured from the output (issue 14's
