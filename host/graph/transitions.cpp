@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/util/signal.h"
+
 namespace dg {
 
 namespace {
@@ -33,10 +35,7 @@ std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double p
     std::vector<double> w;
     for (auto& c : lib.clips)
       for (size_t f = 0; f + 1 < c.size(); ++f) w.push_back(angle(c.links[f][l], c.links[f + 1][l]) * c.fps);
-    if (w.empty()) continue;
-    const size_t k = std::min(w.size() - 1, static_cast<size_t>(percentile / 100.0 * (w.size() - 1)));
-    std::nth_element(w.begin(), w.begin() + k, w.end());
-    out[l] = std::max(w[k], 0.5);
+    if (!w.empty()) out[l] = std::max(dg::percentile(std::move(w), percentile / 100.0), 0.5);
   }
   return out;
 }
@@ -45,10 +44,7 @@ double max_tilt_speed(const MotionLibrary& lib, double percentile) {
   std::vector<double> w;
   for (auto& c : lib.clips)
     for (size_t f = 0; f + 1 < c.frames.size(); ++f) w.push_back(tilt_angle(c.frames[f].R, c.frames[f + 1].R) * c.fps);
-  if (w.empty()) return 0.5;
-  const size_t k = std::min(w.size() - 1, static_cast<size_t>(percentile / 100.0 * (w.size() - 1)));
-  std::nth_element(w.begin(), w.begin() + k, w.end());
-  return std::max(w[k], 0.5);
+  return w.empty() ? 0.5 : std::max(dg::percentile(std::move(w), percentile / 100.0), 0.5);
 }
 
 std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T) {

@@ -31,9 +31,6 @@ struct CodecCloser {
 struct SwrCloser {
   void operator()(SwrContext* s) const { swr_free(&s); }
 };
-struct FrameCloser {
-  void operator()(AVFrame* f) const { av_frame_free(&f); }
-};
 struct PacketCloser {
   void operator()(AVPacket* p) const { av_packet_free(&p); }
 };

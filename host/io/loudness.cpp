@@ -26,9 +26,6 @@ namespace {
 struct GraphCloser {
   void operator()(AVFilterGraph* g) const { avfilter_graph_free(&g); }
 };
-struct FrameCloser {
-  void operator()(AVFrame* f) const { av_frame_free(&f); }
-};
 
 double metadata_value(const AVFrame* f, const char* key, double fallback) {
   const AVDictionaryEntry* e = av_dict_get(f->metadata, key, nullptr, 0);

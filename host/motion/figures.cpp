@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/motion/foot_contacts.h"
 #include "host/util/signal.h"
 
 namespace dg {
@@ -79,14 +80,11 @@ double foot_slide(const std::vector<Pose>& poses, double fps, double h, const Fi
   double slide = 0;
   size_t on_floor = 0;
   for (int ankle : {kLAnkle, kRAnkle}) {
-    std::vector<double> y(n);
-    for (size_t f = 0; f < n; ++f) y[f] = poses[f][ankle].y;
-    const double floor = percentile(y, 0.02);
+    const double floor = floor_height(poses, ankle);
+    const std::vector<double> speed = horizontal_speed(poses, ankle, fps);
     for (size_t f = 0; f < n; ++f) {
-      if (y[f] > floor + p.floor_height * h) continue;
-      const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-      const glm::dvec3 d = poses[b][ankle] - poses[a][ankle];
-      slide += std::hypot(d.x, d.z) * fps / double(b - a) / h;
+      if (poses[f][ankle].y > floor + p.floor_height * h) continue;
+      slide += speed[f] / h;
       ++on_floor;
     }
   }

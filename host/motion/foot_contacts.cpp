@@ -6,9 +6,23 @@
 #include "host/util/signal.h"
 
 namespace dg {
-namespace {
 
-}  // namespace
+double floor_height(const std::vector<Pose>& poses, int joint) {
+  std::vector<double> y(poses.size());
+  for (size_t f = 0; f < poses.size(); ++f) y[f] = poses[f][joint].y;
+  return percentile(std::move(y), 0.02);
+}
+
+std::vector<double> horizontal_speed(const std::vector<Pose>& poses, int joint, double fps) {
+  const size_t n = poses.size();
+  std::vector<double> v(n, 0.0);
+  for (size_t f = 0; f < n && n > 1; ++f) {
+    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+    const glm::dvec3 d = poses[b][joint] - poses[a][joint];
+    v[f] = std::hypot(d.x, d.z) * fps / double(b - a);
+  }
+  return v;
+}
 
 FootContactParams foot_contact_params(const MotionParams& p) {
   return {p.contact_height, p.release_height, p.contact_speed, p.release_speed, p.min_contact};
@@ -24,15 +38,12 @@ FootContacts detect_foot_contacts(const std::vector<Pose>& poses, double fps, do
     on.assign(n, 0);
     if (n < 2) continue;
     const int ankle = ankle_of(foot), toe = toe_of(foot);
-    std::vector<double> ya(n), yt(n);
-    for (size_t f = 0; f < n; ++f) ya[f] = poses[f][ankle].y, yt[f] = poses[f][toe].y;
-    const double floor_a = percentile(ya, 0.02), floor_t = percentile(yt, 0.02);
+    const double floor_a = floor_height(poses, ankle), floor_t = floor_height(poses, toe);
+    const std::vector<double> ankle_speed = horizontal_speed(poses, ankle, fps);
     bool planted = false;
     for (size_t f = 0; f < n; ++f) {
-      const double height = std::min(ya[f] - floor_a, yt[f] - floor_t) / h;
-      const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-      const glm::dvec3 d = poses[b][ankle] - poses[a][ankle];
-      const double speed = std::hypot(d.x, d.z) * fps / double(b - a) / h;
+      const double height = std::min(poses[f][ankle].y - floor_a, poses[f][toe].y - floor_t) / h;
+      const double speed = ankle_speed[f] / h;
       if (planted) planted = height <= p.release_height && speed <= p.release_speed;
       else planted = height <= p.contact_height && speed <= p.contact_speed;
       on[f] = planted;

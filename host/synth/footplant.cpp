@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "host/util/signal.h"
 
 namespace dg {
 
@@ -178,11 +177,9 @@ FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootCon
   FootContacts held = contacts;
   for (int foot = 0; foot < 2; ++foot) {
     const int ankle = ankle_of(foot);
-    std::vector<double> y(poses.size());
-    for (size_t f = 0; f < poses.size(); ++f) y[f] = poses[f][ankle].y;
-    const double floor = percentile(y, 0.02);
-    for (size_t f = 0; f < y.size() && f < held[foot].size(); ++f)
-      if (y[f] > floor + p.foot_floor_height * h) held[foot][f] = 0;
+    const double floor = floor_height(poses, ankle);
+    for (size_t f = 0; f < poses.size() && f < held[foot].size(); ++f)
+      if (poses[f][ankle].y > floor + p.foot_floor_height * h) held[foot][f] = 0;
   }
   const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, rep.contacts);
   const int64_t n = static_cast<int64_t>(frames.size());

@@ -36,7 +36,7 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
       {"mood-dense-onsets", "1/s", 0.0, 50.0, &SynthParams::mood_dense_onsets, "onset density of the liveliest mood"},
       {"mood-density-share", "", 0.0, 1.0, &SynthParams::mood_density_share, "share of onset density in the mood (the rest is loudness)"},
       {"energy-calm", "", 0.0, 1.0, &SynthParams::energy_calm,
-       "target percentile of the library's MC_intensity for the calmest mood; calmer frames count as this (calm is slow motion, not standing)"},
+       "target percentile of the library's motion energy for the calmest mood; in Eq. 12, frames of lower MC_intensity count as this (calm is slow motion, not standing)"},
       {"energy-lively", "", 0.0, 1.0, &SynthParams::energy_lively, "target percentile for the liveliest mood"},
       {"passage-gain", "", 0.0, 1.0, &SynthParams::passage_gain,
        "within the song, the target percentile rises this much per standard deviation of momentary loudness above its mean (louder passages, livelier motion)"},
@@ -103,7 +103,7 @@ namespace {
 // the song's energy target is on), with everything below `floor` counted as `floor`.
 class PercentileScale {
  public:
-  PercentileScale(const MotionGraph& g, std::vector<double> MotionClip::*feature, double floor) : calm_(floor) {
+  PercentileScale(const MotionGraph& g, std::vector<double> MotionClip::*feature, double floor) : floor_(floor) {
     const MotionLibrary& lib = g.library;
     for (size_t c = 0; c < lib.clips.size(); ++c) {
       const std::vector<double>& v = lib.clips[c].*feature;
@@ -119,10 +119,10 @@ class PercentileScale {
     const auto hi = std::upper_bound(lo, sorted_.end(), raw);
     return (double(lo - sorted_.begin()) + double(hi - sorted_.begin())) / (2.0 * sorted_.size());
   }
-  float scaled(double raw) const { return static_cast<float>(2 * std::max(calm_, percentile(raw)) - 1); }
+  float scaled(double raw) const { return static_cast<float>(2 * std::max(floor_, percentile(raw)) - 1); }
 
  private:
-  double calm_;
+  double floor_;
   std::vector<double> sorted_;
 };
 
@@ -174,7 +174,6 @@ class FeatureTimeline {
     return cached;
   }
   float scaled_intensity(double raw) const { return intensity_scale_.scaled(raw); }
-  float scaled_energy(double raw) const { return energy_scale_.scaled(raw); }
 
   std::vector<float> stop, intensity, energy;
   std::vector<float> reuse;  // the replay penalty of each entry (ReplayMemory writes the library's)
@@ -237,10 +236,12 @@ using Path = std::vector<PathItem>;
 // Whether a path plays one of its own clip frames twice (the replay memory sees only committed
 // frames, so a loop inside the window is caught here).
 bool replays_itself(const Path& path) {
-  for (size_t i = 0; i < path.size(); ++i)
-    for (size_t j = i + 1; j < path.size() && !path[i].transition; ++j)
+  for (size_t i = 0; i < path.size(); ++i) {
+    if (path[i].transition) continue;  // its start is a transition index, not a frame
+    for (size_t j = i + 1; j < path.size(); ++j)
       if (!path[j].transition && path[i].start < path[j].start + path[j].len && path[j].start < path[i].start + path[i].len)
         return true;
+  }
   return false;
 }
 
