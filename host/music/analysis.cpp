@@ -1,6 +1,7 @@
 #include "host/music/analysis.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -32,6 +33,13 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"intensity-smooth", "s", 0.0, 10.0, &MusicParams::intensity_smooth, "Gaussian smoothing of ASC_intensity"},
       {"intensity-range-db", "dB", 10.0, 200.0, &MusicParams::intensity_range_db, "ASC_intensity is floored this far below its maximum (silence does not dominate the scale)"},
       {"lowest-band-hz", "Hz", 20.0, 500.0, &MusicParams::lowest_band_hz, "upper edge of the novelty's lowest octave band (kick, bass)"},
+      {"low-band-hz", "Hz", 60.0, 1000.0, &MusicParams::low_band_hz, "upper edge of the kick-and-bass band that tells a beat from its off-beat"},
+      {"swing-share", "", 0.05, 1.0, &MusicParams::swing_share,
+       "an onset a third of a beat after the tracked beat, at least this share of the beat's and twice what lies two thirds after, marks the tracked beat a swung off-beat"},
+      {"chroma-min-hz", "Hz", 30.0, 1000.0, &MusicParams::chroma_min_hz, "lower edge of the beat-synchronous chroma (harmonic change at bar lines)"},
+      {"chroma-max-hz", "Hz", 200.0, 8000.0, &MusicParams::chroma_max_hz, "upper edge of the beat-synchronous chroma"},
+      {"meter-change-cost", "", 0.0, 1000.0, &MusicParams::meter_change_cost,
+       "the bar decoder's cost of a change of metre, in bars' worth of evidence x 2 (a clear bar scores about 2)"},
       {"novelty-mean-window", "s", 0.05, 2.0, &MusicParams::novelty_mean_window, "half-width of the moving mean the beat novelty is taken above"},
       {"onset-threshold", "", 0.01, 1.0, &MusicParams::onset_threshold,
        "onset density counts the peaks of D(t) above this fraction of its 95th percentile (relative, so a quiet song's onsets count)"},
@@ -42,7 +50,10 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
 }
 
 const std::vector<ParamRule>& MusicParams::param_rules() {
-  static const std::vector<ParamRule> rules = {{"tempo-min", "tempo-max"}, {"melody-min-hz", "melody-max-hz"}, {"local-tempo-min", "local-tempo-max"}};
+  static const std::vector<ParamRule> rules = {{"tempo-min", "tempo-max"},
+                                               {"melody-min-hz", "melody-max-hz"},
+                                               {"local-tempo-min", "local-tempo-max"},
+                                               {"chroma-min-hz", "chroma-max-hz"}};
   return rules;
 }
 
@@ -110,6 +121,8 @@ struct MusicContext {
   std::vector<float> power;         // T x F
   std::vector<float> band_novelty;  // D(t) and the per-octave novelty, equal parts
   std::vector<float> nov;           // beat-tracking novelty (unit standard deviation)
+  std::vector<float> low_band;      // the octave bands below low-band-hz, summed
+  std::vector<float> low_nov;       // its novelty (unit standard deviation)
   double period = 0;                // global beat period, frames
   std::vector<double> local_period; // per frame
   std::vector<int64_t> beat_frames;
@@ -117,7 +130,7 @@ struct MusicContext {
 
 MusicContext initialize_context(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
                                 const std::string& name) {
-  MusicContext c{p, backend, name, {}, {}, 0, 0, 0, {}, {}, {}, 0, {}, {}};
+  MusicContext c{p, backend, name, {}, {}, 0, 0, 0, {}, {}, {}, {}, {}, 0, {}, {}};
   MusicFeatures& mf = c.mf;
   mf.duration = double(input.size()) / p.sample_rate;
   validate_params("music analysis", p);
@@ -149,22 +162,26 @@ MusicContext initialize_context(const std::vector<float>& input, const MusicPara
 // bands. D(t) itself sums bins, so broadband noise (snares, hats: hundreds of bins) would
 // outweigh a kick drum or bass note (a few low bins); per-octave weighting hears both.
 std::vector<float> octave_band_novelty(const std::vector<float>& d, const std::vector<float>& onset, int64_t T, int F,
-                                       const MusicParams& p) {
+                                       const MusicParams& p, std::vector<float>& low_band) {
   std::vector<float> band_novelty(T, 0.0f);
+  low_band.assign(T, 0.0f);
   const double bin_hz0 = double(p.sample_rate) / p.nfft;
   std::vector<int> edges = {1};
   for (double f = p.lowest_band_hz; f < p.sample_rate / 2.0; f *= 2) edges.push_back(std::min(F, int(f / bin_hz0) + 1));
   edges.push_back(F);
+  const int low_edge = static_cast<int>(p.low_band_hz / bin_hz0) + 1;
   for (int64_t t = 0; t < T; ++t) {
     const float* row = d.data() + t * F;
-    double s = 0;
+    double s = 0, low = 0;
     for (size_t b = 0; b + 1 < edges.size(); ++b) {
       if (edges[b + 1] <= edges[b]) continue;
       double m = 0;
       for (int k = edges[b]; k < edges[b + 1]; ++k) m += row[k];
       s += m / (edges[b + 1] - edges[b]);
+      if (edges[b + 1] <= low_edge) low += m / (edges[b + 1] - edges[b]);
     }
     band_novelty[t] = static_cast<float>(s);
+    low_band[t] = static_cast<float>(low);
   }
   // Equal parts of the paper's D(t) and the per-octave novelty, each scaled to unit mean.
   double md = 0, mb = 0;
@@ -198,7 +215,7 @@ void spectral_stage(MusicContext& c) {
     compute::OnsetOutput out{d, c.mf.onset};
     c.backend.onset(in, out);
   }
-  c.band_novelty = octave_band_novelty(d, c.mf.onset, c.T, c.F, p);
+  c.band_novelty = octave_band_novelty(d, c.mf.onset, c.T, c.F, p, c.low_band);
 }
 
 // Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
@@ -293,17 +310,84 @@ std::vector<double> local_periods(const std::vector<float>& nov, double period, 
   return local_period;
 }
 
-// Beat interval from the autocorrelation of the novelty (Sec. III-A, Assumption 2), then the
-// local period around it.
+std::vector<int64_t> track_beat_frames(const std::vector<float>& nov, const std::vector<double>& local_period,
+                                       double tightness);
+
+// The pulse hierarchy's evidence for a beat period of L frames: the autocorrelation at 1, 2, 3
+// and 4 x L, each taken as the mean over the 2p-1 lags around p x L (the comb filter of Davies &
+// Plumbley 2007, whose widening teeth allow for the drift of longer periods). A beat period is
+// also a period of the half-bar and bar levels, so the true level collects evidence at every
+// multiple, where a 3:2 impostor (a syncopation's period) misses half of them. Multiples past the
+// reach of `r` are left out and the rest rescaled, so short songs still compare like with like.
+double comb_score(const std::vector<double>& r, double L) {
+  double s = 0;
+  int used = 0;
+  for (int p = 1; p <= 4; ++p) {
+    const long lo = std::lround(p * L - (p - 1)), hi = std::lround(p * L + (p - 1));
+    if (lo < 1 || hi >= static_cast<long>(r.size())) break;
+    double m = 0;
+    for (long l = lo; l <= hi; ++l) m += r[l];
+    s += m / double(hi - lo + 1);
+    ++used;
+  }
+  return used ? s * 4.0 / used : 0.0;
+}
+
+double log_normal_prior(double L, double centre, double width_octaves) {
+  const double oct = std::log2(L / centre) / width_octaves;
+  return std::exp(-0.5 * oct * oct);
+}
+
+// Beat interval (Sec. III-A, Assumption 2) over the metrical hierarchy: the best comb x prior
+// period, then its octave and 3:2 relatives (x 1/2, 2/3, 3/2, 2), each at its own comb peak, are
+// scored again by the comb, the prior and the beat tracker's own objective at that tempo (the
+// mean novelty at the beats it finds, square-rooted: a second opinion on the same evidence), and
+// the best is kept. Then the local period around it.
 void tempo_stage(MusicContext& c) {
   const MusicParams& p = c.p;
   const double fr = c.mf.frame_rate;
   c.nov = beat_novelty(c.band_novelty, fr, p);
+  c.low_nov = beat_novelty(c.low_band, fr, p);
   const double lo = 60.0 / p.tempo_max * fr, hi = 60.0 / p.tempo_min * fr;
   const double prior = 60.0 / p.tempo_prior * fr;
-  const int max_lag = static_cast<int>(std::min<double>(3 * hi + 2, c.T - 1));
+  const int max_lag = static_cast<int>(std::min<double>(4 * hi + 8, c.T - 1));
   auto r = autocorrelation(c.nov, 0, c.T, max_lag);
-  c.period = pick_period(r, lo, hi, prior, p.tempo_prior_width);
+  if (r[0] > 0)
+    for (double& v : r) v /= r[0];
+  auto score_of = [&](double L) { return comb_score(r, L) * log_normal_prior(L, prior, p.tempo_prior_width); };
+  const int first = std::max(2, static_cast<int>(std::floor(lo))), last = std::min(static_cast<int>(std::ceil(hi)), max_lag);
+  double best = prior, best_value = -1;
+  for (int L = first; L <= last; ++L)
+    if (const double sc = score_of(L); sc > best_value) best_value = sc, best = L;
+  struct Candidate { double period, score; };
+  std::vector<Candidate> candidates;
+  for (double ratio : {1.0, 0.5, 2.0 / 3.0, 1.5, 2.0}) {
+    const double target = best / ratio;
+    // The relative's own comb peak within 4 % (tempo estimates of related levels are not exact).
+    int at = -1;
+    double comb_at = -1;
+    for (int L = static_cast<int>(std::floor(target * 0.96)); L <= static_cast<int>(std::ceil(target * 1.04)); ++L) {
+      if (L < first || L > last) continue;
+      if (const double cs = comb_score(r, L); cs > comb_at) comb_at = cs, at = L;
+    }
+    if (at < 0 || comb_at <= 0) continue;
+    const std::vector<double> steady(c.T, double(at));
+    const auto beats = track_beat_frames(c.nov, steady, p.tightness);
+    double sum = 0;
+    int n = 0;
+    for (int64_t b : beats)
+      if (b > fr && b < c.T - fr) sum += c.nov[b], ++n;
+    const double dp_mean = n ? sum / n : 0;
+    candidates.push_back({double(at), score_of(at) * std::sqrt(std::max(0.0, dp_mean))});
+  }
+  int chosen = static_cast<int>(best);
+  double chosen_score = -1;
+  for (const Candidate& k : candidates)
+    if (k.score > chosen_score) chosen_score = k.score, chosen = static_cast<int>(k.period);
+  // Sub-frame period from the comb x prior curve around the chosen lag.
+  std::vector<double> curve(static_cast<size_t>(last) + 2, 0.0);
+  for (int L = std::max(first, chosen - 1); L <= std::min(last, chosen + 1); ++L) curve[L] = score_of(L);
+  c.period = (chosen > first && chosen < last) ? parabolic_peak(curve, chosen) : chosen;
   c.mf.tempo_bpm = 60.0 * fr / c.period;
   c.local_period = local_periods(c.nov, c.period, fr, p);
 }
@@ -366,9 +450,78 @@ void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<floa
   beat_frames = std::vector<int64_t>(beat_frames.begin() + a, beat_frames.begin() + b);
 }
 
+// The mean over beats of `x`'s peak near each beat + phase x its inter-beat interval, within a
+// 24th of the interval (a sub-beat position, tempo drift allowed for).
+double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& beats, double phase) {
+  const int64_t T = static_cast<int64_t>(x.size());
+  double s = 0;
+  int n = 0;
+  for (size_t i = 0; i + 1 < beats.size(); ++i) {
+    const double P = double(beats[i + 1] - beats[i]);
+    const int64_t centre = beats[i] + std::lround(phase * P), w = std::max<int64_t>(1, std::lround(P / 24));
+    float m = 0;
+    for (int64_t u = std::max<int64_t>(0, centre - w); u <= std::min(T - 1, centre + w); ++u) m = std::max(m, x[u]);
+    s += m;
+    ++n;
+  }
+  return n ? s / n : 0.0;
+}
+
+// The tracker finds the right period but may ride an off-beat, which repeats at the same period.
+// Two metrical facts tell it. A swung beat divides long-short (two thirds, then one): a strong
+// onset a third of a beat after the tracked one, where two thirds after there is little, means
+// the tracked pulse is the swung eighth, and the beat is that later onset. With straight
+// subdivisions the beat and the off-beat half a period away are told apart by the kick and bass
+// (the low band) together with the full novelty: the beat is the phase where they are stronger,
+// taken as the sum of the two ratios. Returns the phase moved by, as a fraction of a beat.
+double correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
+  if (beats.size() < 4) return 0;
+  const double on = beat_profile(c.nov, beats, 0), third = beat_profile(c.nov, beats, 1.0 / 3);
+  const double two_thirds = beat_profile(c.nov, beats, 2.0 / 3), half = beat_profile(c.nov, beats, 0.5);
+  const double low_on = beat_profile(c.low_nov, beats, 0), low_half = beat_profile(c.low_nov, beats, 0.5);
+  double shift = 0;
+  if (on > 0 && third >= c.p.swing_share * on && third >= 2 * two_thirds) shift = 1.0 / 3;
+  else if (on > 0 && low_on > 0 && half / on + low_half / low_on > 2) shift = 0.5;
+  if (shift == 0) return 0;
+  const int64_t T = c.T;
+  std::vector<int64_t> moved;
+  // The beat before the first tracked one, now that the pulse moves later.
+  const double P0 = double(beats[1] - beats[0]);
+  if (beats[0] - std::lround((1 - shift) * P0) >= 0) moved.push_back(beats[0] - std::lround((1 - shift) * P0));
+  for (size_t i = 0; i < beats.size(); ++i) {
+    const double P = double(i + 1 < beats.size() ? beats[i + 1] - beats[i] : beats[i] - beats[i - 1]);
+    moved.push_back(beats[i] + std::lround(shift * P));
+  }
+  // Each moved beat onto the novelty's peak within a twelfth of a beat.
+  std::vector<int64_t> out;
+  for (size_t i = 0; i < moved.size(); ++i) {
+    const double P = double(i + 1 < moved.size() ? moved[i + 1] - moved[i] : moved[i] - moved[i - 1]);
+    const int64_t w = std::max<int64_t>(1, std::lround(P / 12));
+    int64_t at = moved[i];
+    float m = -1;
+    for (int64_t u = std::max<int64_t>(0, moved[i] - w); u <= std::min(T - 1, moved[i] + w); ++u)
+      if (c.nov[u] > m) m = c.nov[u], at = u;
+    if (moved[i] < T && (out.empty() || at > out.back())) out.push_back(at);
+  }
+  beats = std::move(out);
+  return shift;
+}
+
+// Simple or compound: a beat divided in three carries onsets at both its thirds, each at least
+// swing-share of the beat's own and more than at its half; one divided in two does not, and nor
+// does a swung one (a long-short division: only the later third sounds).
+int beat_subdivision(const std::vector<int64_t>& beats, const std::vector<float>& nov, double share) {
+  const double on = beat_profile(nov, beats, 0), half = beat_profile(nov, beats, 0.5);
+  const double third = beat_profile(nov, beats, 1.0 / 3), two_thirds = beat_profile(nov, beats, 2.0 / 3);
+  const double weaker = std::min(third, two_thirds);
+  return on > 0 && weaker >= share * on && weaker > half ? 3 : 2;
+}
+
 void beats_stage(MusicContext& c) {
   c.beat_frames = track_beat_frames(c.nov, c.local_period, c.p.tightness);
+  correct_beat_phase(c.beat_frames, c);
   trim_silent_beats(c.beat_frames, c.nov);
+  c.mf.subdivision = beat_subdivision(c.beat_frames, c.nov, c.p.swing_share);
   std::vector<double> novd(c.nov.begin(), c.nov.end());
   for (auto f : c.beat_frames) {
     const double ft = parabolic_peak(novd, static_cast<int>(f));
@@ -414,42 +567,184 @@ std::vector<double> chord_changes(const MusicContext& c) {
   return change;
 }
 
-// Bar structure (Assumption 3): the meter and phase whose beats carry the most chord change.
+// Harmonic change at each beat: one minus the cosine between the chroma (pitch classes of the
+// log-compressed power between chroma-min and chroma-max Hz) of the strip the beat opens and of
+// the strip before it. Chords change at bar lines more than inside bars.
+std::vector<double> chroma_changes(const MusicContext& c) {
+  const MusicParams& p = c.p;
+  const std::vector<double>& beats = c.mf.beats;
+  const int64_t T = c.T;
+  const int F = c.F;
+  const int k0 = std::max(1, static_cast<int>(std::ceil(p.chroma_min_hz / c.bin_hz)));
+  const int k1 = std::min(F - 1, static_cast<int>(std::floor(p.chroma_max_hz / c.bin_hz)));
+  std::vector<int> pitch_class(static_cast<size_t>(k1) + 1, 0);
+  for (int k = k0; k <= k1; ++k)
+    pitch_class[k] = static_cast<int>(((std::lround(12 * std::log2(k * c.bin_hz / 440.0)) % 12) + 12) % 12);
+  double mean_power = 0;
+  for (int64_t t = 0; t < T; ++t)
+    for (int k = k0; k <= k1; ++k) mean_power += c.power[t * F + k];
+  mean_power = mean_power / std::max<double>(1, double(T) * (k1 - k0 + 1)) + 1e-20;
+  auto frame_of = [&](double time) {
+    return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
+  };
+  std::vector<std::array<double, 12>> chroma(beats.size());
+  for (size_t b = 0; b < beats.size(); ++b) {
+    const int64_t f0 = frame_of(beats[b]);
+    const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
+    std::array<double, 12> v{};
+    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
+      for (int k = k0; k <= k1; ++k) v[pitch_class[k]] += std::log1p(c.power[t * F + k] / mean_power);
+    double norm = 0;
+    for (double x : v) norm += x * x;
+    norm = std::sqrt(norm) + 1e-12;
+    for (double& x : v) x /= norm;
+    chroma[b] = v;
+  }
+  std::vector<double> change(beats.size(), 0.0);
+  for (size_t b = 1; b < beats.size(); ++b) {
+    double dot = 0;
+    for (int q = 0; q < 12; ++q) dot += chroma[b][q] * chroma[b - 1][q];
+    change[b] = 1 - dot;
+  }
+  if (beats.size() > 1) change[0] = change[1];
+  return change;
+}
+
+std::vector<double> standardised(const std::vector<double>& v) {
+  double mean = 0, var = 0;
+  for (double x : v) mean += x;
+  mean /= std::max<size_t>(1, v.size());
+  for (double x : v) var += (x - mean) * (x - mean);
+  const double sd = std::sqrt(var / std::max<size_t>(1, v.size()));
+  std::vector<double> z(v.size(), 0.0);
+  if (sd > 0)
+    for (size_t i = 0; i < v.size(); ++i) z[i] = (v[i] - mean) / sd;
+  return z;
+}
+
+// A metre's accent template over its bar: the metrical grid of Lerdahl & Jackendoff (1983), one
+// dot per level a position starts (3/4: 2 1 1; 4/4: 3 1 2 1), centred and scaled to unit RMS per
+// beat so that metres of different lengths score on one scale.
+std::vector<double> accent_template(int meter) {
+  std::vector<double> g = meter == 3 ? std::vector<double>{2, 1, 1} : std::vector<double>{3, 1, 2, 1};
+  double mean = 0, ss = 0;
+  for (double x : g) mean += x / g.size();
+  for (double& x : g) x -= mean, ss += x * x;
+  for (double& x : g) x *= std::sqrt(g.size() / ss);
+  return g;
+}
+
+struct BarPath {
+  std::vector<int> meter, position;  // per beat; position 0 is the downbeat
+  double end_score[7] = {};          // the best path's score ending in each state: metre 3 at 0-2, metre 4 at 3-6
+};
+
+// Bar phase and metre over the song by dynamic programming (a Viterbi decoding over the states
+// (metre, position in bar)): each beat's bar-line evidence is scored against the metre's accent
+// template, positions advance one per beat, and a bar may be followed by one of another metre at
+// meter-change-cost, so a change inside a song is followed rather than averaged.
+BarPath decode_bars(const std::vector<double>& evidence, double change_cost) {
+  const int meters[] = {3, 4};
+  std::vector<std::pair<int, int>> states;  // (meter, position)
+  for (int m : meters)
+    for (int k = 0; k < m; ++k) states.push_back({m, k});
+  const int S = static_cast<int>(states.size());
+  std::vector<std::vector<double>> templates(5);
+  for (int m : meters) templates[m] = accent_template(m);
+  auto index = [&](int m, int k) { return (m == 3 ? 0 : 3) + k; };
+  const size_t n = evidence.size();
+  std::vector<double> score(S), next(S);
+  std::vector<int> back(n * S, -1);
+  for (int j = 0; j < S; ++j) score[j] = templates[states[j].first][states[j].second] * evidence[0];
+  for (size_t i = 1; i < n; ++i) {
+    for (int j = 0; j < S; ++j) {
+      const auto [m, k] = states[j];
+      int from = -1;
+      double best = -1e300;
+      if (k > 0) {
+        from = index(m, k - 1);
+        best = score[from];
+      } else {
+        for (int mm : meters) {
+          const double v = score[index(mm, mm - 1)] - (mm == m ? 0.0 : change_cost);
+          if (v > best) best = v, from = index(mm, mm - 1);
+        }
+      }
+      next[j] = best + templates[m][k] * evidence[i];
+      back[i * S + j] = from;
+    }
+    std::swap(score, next);
+  }
+  int j = static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());
+  BarPath path;
+  std::copy(score.begin(), score.end(), path.end_score);
+  path.meter.resize(n);
+  path.position.resize(n);
+  for (size_t i = n; i-- > 0;) {
+    path.meter[i] = states[j].first;
+    path.position[i] = states[j].second;
+    if (i > 0) j = back[i * S + j];
+  }
+  return path;
+}
+
+// Bar structure (Assumption 3): the bar lines are where the harmony changes. Each beat's evidence
+// is its chord change (Eq. 5-6) plus its chroma change, each standardised over the song. (The
+// kick-and-bass onset strength at the beat was tried as a third term and lowered the downbeat F
+// of both evaluation sets: kicks fall on beats 1 and 3 alike, and on every beat in dance music;
+// the low band serves the beat phase instead.) The
+// decoder above finds the metre (3 or 4) and phase. A bar of four whose third beat carries as much
+// evidence as its first is two bars of two (2/4, or 6/8 where the beat divides in three): nothing
+// then says the bar spans four beats.
 void bars_stage(MusicContext& c) {
   MusicFeatures& mf = c.mf;
   mf.chord_change = chord_changes(c);
   const size_t n = mf.beats.size();
-  double mean = 0, var = 0;
-  for (double v : mf.chord_change) mean += v;
-  mean /= n;
-  for (double v : mf.chord_change) var += (v - mean) * (v - mean);
-  const double sd = std::sqrt(var / n) + 1e-12;
-  double best_score = -1e300;
-  int best_m = 4, best_phase = 0;
-  for (int m : {4, 3}) {
-    for (int ph = 0; ph < m; ++ph) {
-      double a = 0, o = 0;
-      int na = 0, no = 0;
-      for (size_t i = 1; i < n; ++i) {
-        if (static_cast<int>(i % m) == ph) a += mf.chord_change[i], ++na;
-        else o += mf.chord_change[i], ++no;
+  const std::vector<double> chord = standardised(mf.chord_change), chroma = standardised(chroma_changes(c));
+  std::vector<double> evidence(n);
+  for (size_t i = 0; i < n; ++i) evidence[i] = chord[i] + chroma[i];
+  BarPath path = decode_bars(evidence, c.p.meter_change_cost);
+  // Runs of metre 4 whose third beats are as strong as their first become metre 2.
+  for (size_t a = 0; a < n;) {
+    size_t b = a;
+    while (b < n && path.meter[b] == path.meter[a]) ++b;
+    if (path.meter[a] == 4) {
+      double first = 0, third = 0;
+      int nf = 0, nt = 0;
+      for (size_t i = a; i < b; ++i) {
+        if (path.position[i] == 0) first += evidence[i], ++nf;
+        if (path.position[i] == 2) third += evidence[i], ++nt;
       }
-      if (!na || !no) continue;
-      // Standardised contrast, scaled by sqrt(bars) so the two meters compare fairly.
-      const double sc = (a / na - o / no) / sd * std::sqrt(double(na));
-      if (sc > best_score + 1e-9) {
-        best_score = sc;
-        best_m = m;
-        best_phase = ph;
-      }
+      if (nf && nt && third / nt >= first / nf)
+        for (size_t i = a; i < b; ++i) path.meter[i] = 2, path.position[i] %= 2;
     }
+    a = b;
   }
-  mf.meter = best_m;
+  std::vector<int> count(5, 0);
+  for (int m : path.meter) ++count[m];
+  mf.meter = static_cast<int>(std::max_element(count.begin(), count.end()) - count.begin());
+  // Confidence: the normalised margin of the chosen phase (the last beat's state) over the best
+  // other phase of the same metre, against the spread of all end states.
+  {
+    const int m = path.meter[n - 1], k = path.position[n - 1];
+    const double* end = path.end_score;
+    const double worst = *std::min_element(end, end + 7);
+    double chosen = -1e300, second = -1e300;
+    for (int q = 0; q < (m == 3 ? 3 : 4); ++q) {
+      const double v = end[(m == 3 ? 0 : 3) + q];
+      const bool same_phase = m == 2 ? q % 2 == k : q == k;
+      if (same_phase) chosen = std::max(chosen, v);
+      else second = std::max(second, v);
+    }
+    mf.downbeat_confidence = chosen > worst ? std::clamp((chosen - second) / (chosen - worst), 0.0, 1.0) : 0.0;
+  }
   mf.beat_in_bar.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    mf.beat_in_bar[i] = static_cast<int>(((static_cast<int>(i) - best_phase) % best_m + best_m) % best_m) + 1;
-    if (mf.beat_in_bar[i] == 1) mf.downbeats.push_back(mf.beats[i]);
+    mf.beat_in_bar[i] = path.position[i] + 1;
+    if (path.position[i] == 0) mf.downbeats.push_back(mf.beats[i]);
   }
+  double mean = 0;
+  for (double v : mf.chord_change) mean += v / n;
   mf.asc_beat.resize(n);
   const double m = mean > 0 ? mean : 1;
   const double floor = c.p.beat_floor;

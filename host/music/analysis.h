@@ -17,10 +17,13 @@ struct MusicParams {
   int hop = 128;                // STFT hop
   double tempo_min = 55;        // BPM
   double tempo_max = 215;       // BPM
-  // The log-normal tempo prior of Ellis (2007), with its published centre and width (librosa's
-  // start_bpm = 120, std_bpm = 1 octave).
+  // The tempo is the level whose pulse hierarchy best explains the novelty (a comb over 1-4 x the
+  // period, Davies & Plumbley 2007), weighted by a log-normal prior (Ellis 2007) centred on the
+  // 2 Hz resonance of tapping (120 BPM, van Noorden & Moelants 1999). Its width, 0.7 octave, is
+  // the half-width of the 70-180 BPM band a dancer steps in comfortably: within the band the comb
+  // decides; the prior breaks the near-ties between octave levels.
   double tempo_prior = 120;     // BPM: centre of the log-normal tempo prior (octave errors)
-  double tempo_prior_width = 1.0;  // octaves
+  double tempo_prior_width = 0.7;  // octaves
   double tempo_window = 8;      // s: window of the local tempo estimate (tempo changes)
   double local_tempo_min = 0.8;   // the local period is searched in [min, max] x the global one
   double local_tempo_max = 1.25;
@@ -32,6 +35,11 @@ struct MusicParams {
   double intensity_smooth = 0.5;  // s
   double intensity_range_db = 80; // dB: ASC_intensity is floored this far below its maximum
   double lowest_band_hz = 60;     // Hz: upper edge of the lowest octave band of the novelty
+  double low_band_hz = 250;       // Hz: upper edge of the kick-and-bass band that tells a beat from its off-beat
+  double swing_share = 0.25;      // an onset a third of a beat after the tracked one, this strong (x the beat's), marks it a swung off-beat
+  double chroma_min_hz = 100;     // Hz: band of the beat-synchronous chroma (harmonic change at bar lines)
+  double chroma_max_hz = 2000;
+  double meter_change_cost = 8;   // the bar decoder's price of a change of metre: the evidence of four clear bars
   double novelty_mean_window = 0.25;  // s: half-width of the local mean removed from the novelty
   double onset_threshold = 0.3;   // onset density counts peaks of D(t) above this x its 95th percentile
   double beat_floor = 0.5;      // ASC_beat at a beat without chord change (mean over beats is 1)
@@ -43,7 +51,10 @@ struct MusicParams {
 struct MusicFeatures {
   double duration = 0;
   double tempo_bpm = 0;
-  int meter = 4;
+  int meter = 4;                     // beats per bar (the most common one where the metre changes)
+  int subdivision = 2;               // 2: simple metre; 3: compound (6/8 is meter 2, subdivision 3)
+  // The bar decoder's normalised margin of the chosen bar phase over the second-best one, in [0, 1].
+  double downbeat_confidence = 0;
   std::vector<double> beats;         // s
   std::vector<int> beat_in_bar;      // 1 = downbeat
   std::vector<double> downbeats;     // s

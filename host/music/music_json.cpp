@@ -10,6 +10,9 @@ nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps) {
   j["silent"] = mf.silent;
   j["tempo_bpm"] = mf.tempo_bpm;
   j["meter"] = mf.meter;
+  j["subdivision"] = mf.subdivision;
+  j["downbeat_confidence"] = mf.downbeat_confidence;
+  j["downbeat_confidence_is"] = "normalised margin of the chosen bar phase over the second best: (best - second) / (best - worst) of the bar decoder's scores";
   j["beats_s"] = mf.beats;
   j["beat_in_bar"] = mf.beat_in_bar;
   j["downbeats_s"] = mf.downbeats;
