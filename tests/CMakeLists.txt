@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 # One folder per layer, mirroring the source tree; support/ holds the shared helpers.
 file(GLOB_RECURSE DG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(FILTER DG_TEST_SOURCES EXCLUDE REGEX "/fuzz/")
-add_executable(dancegraph_tests ${DG_TEST_SOURCES} support/test_support.cpp support/test_signals.cpp)
+add_executable(dancegraph_tests ${DG_TEST_SOURCES} support/test_support.cpp support/test_signals.cpp support/midi_truth.cpp)
 target_compile_options(dancegraph_tests PRIVATE ${DG_WARNINGS})
 target_link_libraries(dancegraph_tests PRIVATE dancegraph_lib PkgConfig::OIIO GTest::gtest GTest::gtest_main)
 target_include_directories(dancegraph_tests PRIVATE ${CMAKE_SOURCE_DIR})

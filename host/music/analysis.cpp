@@ -36,6 +36,8 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"low-band-hz", "Hz", 60.0, 1000.0, &MusicParams::low_band_hz, "upper edge of the kick-and-bass band that tells a beat from its off-beat"},
       {"swing-share", "", 0.05, 1.0, &MusicParams::swing_share,
        "an onset a third of a beat after the tracked beat, at least this share of the beat's and twice what lies two thirds after, marks the tracked beat a swung off-beat"},
+      {"subdivision-floor", "", 0.0, 1.0, &MusicParams::subdivision_floor,
+       "a beat counts as divided in three when both its thirds carry at least this share of its own onset (less is the beat's decay)"},
       {"chroma-min-hz", "Hz", 30.0, 1000.0, &MusicParams::chroma_min_hz, "lower edge of the beat-synchronous chroma (harmonic change at bar lines)"},
       {"chroma-max-hz", "Hz", 200.0, 8000.0, &MusicParams::chroma_max_hz, "upper edge of the beat-synchronous chroma"},
       {"meter-change-cost", "", 0.0, 1000.0, &MusicParams::meter_change_cost,
@@ -450,6 +452,49 @@ void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<floa
   beat_frames = std::vector<int64_t>(beat_frames.begin() + a, beat_frames.begin() + b);
 }
 
+// Harmonic change at each beat: one minus the cosine between the chroma (pitch classes of the
+// log-compressed power between chroma-min and chroma-max Hz) of the strip the beat opens and of
+// the strip before it. Chords change on beats rather than between them, and at bar lines more
+// than inside bars.
+std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
+  const MusicParams& p = c.p;
+  const int64_t T = c.T;
+  const int F = c.F;
+  const int k0 = std::max(1, static_cast<int>(std::ceil(p.chroma_min_hz / c.bin_hz)));
+  const int k1 = std::min(F - 1, static_cast<int>(std::floor(p.chroma_max_hz / c.bin_hz)));
+  std::vector<int> pitch_class(static_cast<size_t>(k1) + 1, 0);
+  for (int k = k0; k <= k1; ++k)
+    pitch_class[k] = static_cast<int>(((std::lround(12 * std::log2(k * c.bin_hz / 440.0)) % 12) + 12) % 12);
+  double mean_power = 0;
+  for (int64_t t = 0; t < T; ++t)
+    for (int k = k0; k <= k1; ++k) mean_power += c.power[t * F + k];
+  mean_power = mean_power / std::max<double>(1, double(T) * (k1 - k0 + 1)) + 1e-20;
+  auto frame_of = [&](double time) {
+    return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
+  };
+  std::vector<std::array<double, 12>> chroma(beats.size());
+  for (size_t b = 0; b < beats.size(); ++b) {
+    const int64_t f0 = frame_of(beats[b]);
+    const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
+    std::array<double, 12> v{};
+    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
+      for (int k = k0; k <= k1; ++k) v[pitch_class[k]] += std::log1p(c.power[t * F + k] / mean_power);
+    double norm = 0;
+    for (double x : v) norm += x * x;
+    norm = std::sqrt(norm) + 1e-12;
+    for (double& x : v) x /= norm;
+    chroma[b] = v;
+  }
+  std::vector<double> change(beats.size(), 0.0);
+  for (size_t b = 1; b < beats.size(); ++b) {
+    double dot = 0;
+    for (int q = 0; q < 12; ++q) dot += chroma[b][q] * chroma[b - 1][q];
+    change[b] = 1 - dot;
+  }
+  if (beats.size() > 1) change[0] = change[1];
+  return change;
+}
+
 // The mean over beats of `x`'s peak near each beat + phase x its inter-beat interval, within a
 // 24th of the interval (a sub-beat position, tempo drift allowed for).
 double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& beats, double phase) {
@@ -472,16 +517,31 @@ double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& bea
 // onset a third of a beat after the tracked one, where two thirds after there is little, means
 // the tracked pulse is the swung eighth, and the beat is that later onset. With straight
 // subdivisions the beat and the off-beat half a period away are told apart by the kick and bass
-// (the low band) together with the full novelty: the beat is the phase where they are stronger,
-// taken as the sum of the two ratios. Returns the phase moved by, as a fraction of a beat.
+// (the low band), the full novelty and the harmony (chords change on beats): the beat is the
+// phase that holds the larger share of the three together (each share: the phase's value over
+// the sum at both phases). Returns the phase moved by, as a fraction of a beat.
 double correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
   if (beats.size() < 4) return 0;
   const double on = beat_profile(c.nov, beats, 0), third = beat_profile(c.nov, beats, 1.0 / 3);
   const double two_thirds = beat_profile(c.nov, beats, 2.0 / 3), half = beat_profile(c.nov, beats, 0.5);
   const double low_on = beat_profile(c.low_nov, beats, 0), low_half = beat_profile(c.low_nov, beats, 0.5);
   double shift = 0;
-  if (on > 0 && third >= c.p.swing_share * on && third >= 2 * two_thirds) shift = 1.0 / 3;
-  else if (on > 0 && low_on > 0 && half / on + low_half / low_on > 2) shift = 0.5;
+  if (on > 0 && third >= c.p.swing_share * on && third >= 2 * two_thirds) {
+    shift = 1.0 / 3;
+  } else if (on + half > 0 && low_on + low_half > 0) {
+    // The harmonic change at the beats and at the half-way points.
+    std::vector<double> at_beat, at_half;
+    for (size_t i = 0; i + 1 < beats.size(); ++i) {
+      at_beat.push_back(onset_frame_time(double(beats[i]), c.p));
+      at_half.push_back(onset_frame_time(0.5 * double(beats[i] + beats[i + 1]), c.p));
+    }
+    double harm_on = 0, harm_half = 0;
+    for (double v : chroma_changes(c, at_beat)) harm_on += v;
+    for (double v : chroma_changes(c, at_half)) harm_half += v;
+    const double share = half / (on + half) + low_half / (low_on + low_half) +
+                         (harm_on + harm_half > 0 ? harm_half / (harm_on + harm_half) : 0.5);
+    if (share > 1.5) shift = 0.5;
+  }
   if (shift == 0) return 0;
   const int64_t T = c.T;
   std::vector<int64_t> moved;
@@ -507,21 +567,22 @@ double correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
   return shift;
 }
 
-// Simple or compound: a beat divided in three carries onsets at both its thirds, each at least
-// swing-share of the beat's own and more than at its half; one divided in two does not, and nor
-// does a swung one (a long-short division: only the later third sounds).
-int beat_subdivision(const std::vector<int64_t>& beats, const std::vector<float>& nov, double share) {
+// Simple or compound: a beat divided in three carries onsets at both its thirds, alike (each at
+// least half the other: a swung beat, long-short, sounds only the later third), above the
+// subdivision floor (a share of the beat's own onset: less is the beat's decay), and more than
+// twice what sounds at its half.
+int beat_subdivision(const std::vector<int64_t>& beats, const std::vector<float>& nov, double floor_share) {
   const double on = beat_profile(nov, beats, 0), half = beat_profile(nov, beats, 0.5);
   const double third = beat_profile(nov, beats, 1.0 / 3), two_thirds = beat_profile(nov, beats, 2.0 / 3);
-  const double weaker = std::min(third, two_thirds);
-  return on > 0 && weaker >= share * on && weaker > half ? 3 : 2;
+  const double weaker = std::min(third, two_thirds), stronger = std::max(third, two_thirds);
+  return on > 0 && weaker >= 0.5 * stronger && weaker >= floor_share * on && weaker > 2 * half ? 3 : 2;
 }
 
 void beats_stage(MusicContext& c) {
   c.beat_frames = track_beat_frames(c.nov, c.local_period, c.p.tightness);
   correct_beat_phase(c.beat_frames, c);
   trim_silent_beats(c.beat_frames, c.nov);
-  c.mf.subdivision = beat_subdivision(c.beat_frames, c.nov, c.p.swing_share);
+  c.mf.subdivision = beat_subdivision(c.beat_frames, c.nov, c.p.subdivision_floor);
   std::vector<double> novd(c.nov.begin(), c.nov.end());
   for (auto f : c.beat_frames) {
     const double ft = parabolic_peak(novd, static_cast<int>(f));
@@ -562,49 +623,6 @@ std::vector<double> chord_changes(const MusicContext& c) {
     double s = 0;
     for (int k = 0; k <= chord_hi; ++k) s += std::max(0.0, ppeak[b][k] - ppeak[b - 1][k]);
     change[b] = s;
-  }
-  if (beats.size() > 1) change[0] = change[1];
-  return change;
-}
-
-// Harmonic change at each beat: one minus the cosine between the chroma (pitch classes of the
-// log-compressed power between chroma-min and chroma-max Hz) of the strip the beat opens and of
-// the strip before it. Chords change at bar lines more than inside bars.
-std::vector<double> chroma_changes(const MusicContext& c) {
-  const MusicParams& p = c.p;
-  const std::vector<double>& beats = c.mf.beats;
-  const int64_t T = c.T;
-  const int F = c.F;
-  const int k0 = std::max(1, static_cast<int>(std::ceil(p.chroma_min_hz / c.bin_hz)));
-  const int k1 = std::min(F - 1, static_cast<int>(std::floor(p.chroma_max_hz / c.bin_hz)));
-  std::vector<int> pitch_class(static_cast<size_t>(k1) + 1, 0);
-  for (int k = k0; k <= k1; ++k)
-    pitch_class[k] = static_cast<int>(((std::lround(12 * std::log2(k * c.bin_hz / 440.0)) % 12) + 12) % 12);
-  double mean_power = 0;
-  for (int64_t t = 0; t < T; ++t)
-    for (int k = k0; k <= k1; ++k) mean_power += c.power[t * F + k];
-  mean_power = mean_power / std::max<double>(1, double(T) * (k1 - k0 + 1)) + 1e-20;
-  auto frame_of = [&](double time) {
-    return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
-  };
-  std::vector<std::array<double, 12>> chroma(beats.size());
-  for (size_t b = 0; b < beats.size(); ++b) {
-    const int64_t f0 = frame_of(beats[b]);
-    const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
-    std::array<double, 12> v{};
-    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
-      for (int k = k0; k <= k1; ++k) v[pitch_class[k]] += std::log1p(c.power[t * F + k] / mean_power);
-    double norm = 0;
-    for (double x : v) norm += x * x;
-    norm = std::sqrt(norm) + 1e-12;
-    for (double& x : v) x /= norm;
-    chroma[b] = v;
-  }
-  std::vector<double> change(beats.size(), 0.0);
-  for (size_t b = 1; b < beats.size(); ++b) {
-    double dot = 0;
-    for (int q = 0; q < 12; ++q) dot += chroma[b][q] * chroma[b - 1][q];
-    change[b] = 1 - dot;
   }
   if (beats.size() > 1) change[0] = change[1];
   return change;
@@ -700,23 +718,26 @@ void bars_stage(MusicContext& c) {
   MusicFeatures& mf = c.mf;
   mf.chord_change = chord_changes(c);
   const size_t n = mf.beats.size();
-  const std::vector<double> chord = standardised(mf.chord_change), chroma = standardised(chroma_changes(c));
+  const std::vector<double> chord = standardised(mf.chord_change), chroma = standardised(chroma_changes(c, mf.beats));
   std::vector<double> evidence(n);
   for (size_t i = 0; i < n; ++i) evidence[i] = chord[i] + chroma[i];
+  evidence[0] = 0;  // the first beat has no strip before it to change from: no evidence either way
   BarPath path = decode_bars(evidence, c.p.meter_change_cost);
-  // Runs of metre 4 whose third beats are as strong as their first become metre 2.
+  // Runs of metre 4 whose third beats rise from the even beats' level at least three quarters of
+  // the way to the first beats' are bars of two: the third beat then opens a bar as the first does.
+  // (The 3 1 2 1 template puts a four-beat bar's half-bar half way, two bars of two all the way;
+  // three quarters is the boundary between the two.)
   for (size_t a = 0; a < n;) {
     size_t b = a;
     while (b < n && path.meter[b] == path.meter[a]) ++b;
     if (path.meter[a] == 4) {
-      double first = 0, third = 0;
-      int nf = 0, nt = 0;
-      for (size_t i = a; i < b; ++i) {
-        if (path.position[i] == 0) first += evidence[i], ++nf;
-        if (path.position[i] == 2) third += evidence[i], ++nt;
+      double sum[4] = {}, count[4] = {};
+      for (size_t i = a; i < b; ++i) sum[path.position[i]] += evidence[i], ++count[path.position[i]];
+      if (count[0] >= 2 && count[2] >= 2 && count[1] + count[3] >= 2) {
+        const double first = sum[0] / count[0], third = sum[2] / count[2], even = (sum[1] + sum[3]) / (count[1] + count[3]);
+        if (first > even && third - even >= 0.75 * (first - even))
+          for (size_t i = a; i < b; ++i) path.meter[i] = 2, path.position[i] %= 2;
       }
-      if (nf && nt && third / nt >= first / nf)
-        for (size_t i = a; i < b; ++i) path.meter[i] = 2, path.position[i] %= 2;
     }
     a = b;
   }

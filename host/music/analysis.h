@@ -37,6 +37,7 @@ struct MusicParams {
   double lowest_band_hz = 60;     // Hz: upper edge of the lowest octave band of the novelty
   double low_band_hz = 250;       // Hz: upper edge of the kick-and-bass band that tells a beat from its off-beat
   double swing_share = 0.25;      // an onset a third of a beat after the tracked one, this strong (x the beat's), marks it a swung off-beat
+  double subdivision_floor = 0.05;  // both thirds of a compound beat carry at least this share of its onset
   double chroma_min_hz = 100;     // Hz: band of the beat-synchronous chroma (harmonic change at bar lines)
   double chroma_max_hz = 2000;
   double meter_change_cost = 8;   // the bar decoder's price of a change of metre: the evidence of four clear bars

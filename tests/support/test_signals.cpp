@@ -61,6 +61,118 @@ std::vector<float> chord_song(double bpm, int meter, int bars, int rate, std::ve
   return out;
 }
 
+namespace {
+
+double midi_hz(int n) { return 440.0 * std::pow(2.0, (n - 69) / 12.0); }
+
+// Mixes sounds into a buffer; normalises to a peak of 0.8 on output.
+struct Mixer {
+  int rate;
+  std::vector<double> x;
+  Mixer(double length, int r) : rate(r), x(static_cast<size_t>(length * r), 0.0) {}
+  template <class F>
+  void add(double t0, double dur, F&& f) {
+    const size_t a = static_cast<size_t>(std::max(0.0, t0) * rate), b = std::min(x.size(), static_cast<size_t>((t0 + dur) * rate));
+    for (size_t i = a; i < b; ++i) x[i] += f(double(i - a) / rate);
+  }
+  void kick(double t, double gain) {
+    add(t, 0.25, [&](double u) { return gain * std::exp(-u * 14) * std::sin(2 * M_PI * (50 + 90 * std::exp(-u * 30)) * u); });
+  }
+  void hat(double t, double gain, double decay) {
+    // Deterministic noise: a sum of high partials with scrambled phases.
+    add(t, 0.08, [&](double u) {
+      double v = 0;
+      for (int k = 0; k < 12; ++k) v += std::sin(2 * M_PI * (5000 + 731.0 * k) * u + 1.7 * k * k);
+      return gain * std::exp(-u * decay) * v / 12;
+    });
+  }
+  void tone(double t, double dur, int note, double gain, int harmonics, double decay) {
+    add(t, dur, [&](double u) {
+      double v = 0;
+      for (int h = 1; h <= harmonics; ++h) v += std::sin(2 * M_PI * midi_hz(note) * h * u) / h;
+      // A 10 ms attack and release: a tone cut off mid-wave would click like an onset.
+      return gain * std::min({1.0, u / 0.01, (dur - u) / 0.01}) * std::exp(-u * decay) * v;
+    });
+  }
+  std::vector<float> out() const {
+    double peak = 1e-9;
+    for (double v : x) peak = std::max(peak, std::abs(v));
+    std::vector<float> o(x.size());
+    for (size_t i = 0; i < x.size(); ++i) o[i] = static_cast<float>(0.8 * x[i] / peak);
+    return o;
+  }
+};
+
+const int kRoots[4] = {48, 45, 41, 43};
+const int kChords[4][3] = {{60, 64, 67}, {57, 60, 64}, {53, 57, 60}, {55, 59, 62}};
+
+}  // namespace
+
+MetreSong metre_song(double bpm, const std::vector<MetreSection>& sections, int rate) {
+  const double beat = 60.0 / bpm, start = 0.5;
+  double length = start + 1.0;
+  for (const MetreSection& s : sections) length += s.bars * s.beats_per_bar * beat;
+  Mixer m(length, rate);
+  MetreSong song;
+  double t = start;
+  int bar_index = 0;
+  for (const MetreSection& s : sections) {
+    for (int bar = 0; bar < s.bars; ++bar, ++bar_index) {
+      const int c = bar_index % 4;
+      for (int q = 0; q < s.beats_per_bar; ++q, t += beat) {
+        song.beats.push_back(t);
+        if (q == 0) song.downbeats.push_back(t);
+        m.kick(t, q == 0 ? 0.9 : 0.5);
+        m.tone(t, beat, kRoots[c], 0.2, 3, 3);
+        for (int k = 0; k < 3; ++k) m.tone(t, beat, kChords[c][k], 0.07, 1, 2);
+        for (int d = 0; d < s.subdivision; ++d) m.hat(t + d * beat / s.subdivision, d == 0 ? 0.25 : 0.18, 60);
+      }
+    }
+  }
+  song.samples = m.out();
+  return song;
+}
+
+MetreSong offbeat_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm, start = 0.5;
+  Mixer m(start + bars * 4 * beat + 1.0, rate);
+  MetreSong song;
+  for (int i = 0; i < bars * 4; ++i) {
+    const double t = start + i * beat;
+    const int c = (i / 4) % 4;
+    song.beats.push_back(t);
+    if (i % 4 == 0) song.downbeats.push_back(t);
+    m.kick(t, 0.6);
+    m.tone(t, beat, kRoots[c], 0.15, 3, 3);
+    // The off-beat: a loud open hat and a bright chord stab.
+    m.hat(t + beat / 2, 0.9, 15);
+    for (int k = 0; k < 3; ++k) m.tone(t + beat / 2, 0.12, kChords[c][k] + 12, 0.25, 4, 25);
+  }
+  song.samples = m.out();
+  return song;
+}
+
+MetreSong hemiola_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm, start = 0.5;
+  const double length = start + bars * 4 * beat + 1.0;
+  Mixer m(length, rate);
+  MetreSong song;
+  for (int i = 0; i < bars * 4; ++i) {
+    const double t = start + i * beat;
+    const int c = (i / 4) % 4;
+    song.beats.push_back(t);
+    if (i % 4 == 0) song.downbeats.push_back(t);
+    m.kick(t, 0.7);
+    m.tone(t, beat, kRoots[c], 0.2, 3, 3);
+    for (int k = 0; k < 3; ++k) m.tone(t, beat, kChords[c][k], 0.07, 1, 2);
+  }
+  // Three strokes every two beats, as loud as the kicks: a woodblock-like tone.
+  for (double t = start; t < start + bars * 4 * beat - 0.01; t += 2 * beat / 3)
+    m.tone(t, 0.1, 84, 0.5, 2, 40);
+  song.samples = m.out();
+  return song;
+}
+
 double beat_f_measure(const std::vector<double>& ref, const std::vector<double>& est, double window) {
   if (ref.empty() || est.empty()) return 0;
   // Greedy one-to-one matching in time order (equivalent to mir_eval's for well-separated beats).

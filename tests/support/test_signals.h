@@ -12,6 +12,25 @@ std::vector<double> ramp_beats(double bpm0, double bpm1, double t0, double lengt
 // `meter` beats: the bar lines are audible only through the chord changes.
 std::vector<float> chord_song(double bpm, int meter, int bars, int rate, std::vector<double>* beats,
                               std::vector<double>* downbeats);
+// A song of sections in given metres at `bpm` (the beat: a quarter in x/4, a dotted quarter in
+// 6/8): a kick and a bass note on every beat, the downbeat's kick louder (an accented downbeat), a
+// hi-hat tick on every subdivision, and a new chord on every bar.
+struct MetreSection {
+  int beats_per_bar = 4;
+  int subdivision = 2;  // 2: simple; 3: compound
+  int bars = 8;
+};
+struct MetreSong {
+  std::vector<float> samples;
+  std::vector<double> beats, downbeats;
+};
+MetreSong metre_song(double bpm, const std::vector<MetreSection>& sections, int rate);
+// Four-on-the-floor with the loudest onsets on the off-beat (an open hi-hat and a chord stab half
+// a beat after each beat, as in house or ska), the kick and bass on the beat.
+MetreSong offbeat_song(double bpm, int bars, int rate);
+// A 3:2 polyrhythm: the stated pulse at `bpm` (kick and bass, chords changing every four beats)
+// against a brighter, equally loud pulse three times per two beats.
+MetreSong hemiola_song(double bpm, int bars, int rate);
 // mir_eval's beat F-measure (one-to-one matching within +-window).
 double beat_f_measure(const std::vector<double>& reference, const std::vector<double>& estimated, double window = 0.07);
 

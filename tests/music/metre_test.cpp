@@ -1,0 +1,183 @@
+// The metrical level, beat phase, downbeats and metre: synthetic songs with exact answers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "host/io/audio.h"
+#include "host/music/analysis.h"
+#include "tests/support/midi_truth.h"
+#include "tests/support/test_signals.h"
+#include "tests/support/test_support.h"
+
+namespace dg {
+namespace {
+
+MusicFeatures analyse(const std::vector<float>& x) {
+  auto cpu = compute::make_cpu_backend();
+  return analyze_music(x, MusicParams{}, *cpu, "test");
+}
+
+// The largest distance from a truth time (after `from` s) to the nearest estimate.
+double worst_miss(const std::vector<double>& truth, const std::vector<double>& est, double from = 0) {
+  double worst = 0;
+  for (double t : truth) {
+    if (t < from) continue;
+    double d = 1e9;
+    for (double e : est) d = std::min(d, std::abs(e - t));
+    worst = std::max(worst, d);
+  }
+  return worst;
+}
+
+struct MetreCase {
+  int beats_per_bar, subdivision;
+  double bpm;
+  int meter, subdivision_out;  // what the json says: 6/8 is 2 beats of 3
+};
+
+class AccentedMetre : public ::testing::TestWithParam<MetreCase> {};
+
+// Every downbeat within 20 ms (after the first bar, where the decoder has no past), no extra
+// downbeat, and the metre and subdivision right.
+TEST_P(AccentedMetre, MetreAndEveryDownbeatWithinTwentyMilliseconds) {
+  const MetreCase c = GetParam();
+  const auto song = test::metre_song(c.bpm, {{c.beats_per_bar, c.subdivision, 12}}, 22050);
+  const MusicFeatures mf = analyse(song.samples);
+  EXPECT_NEAR(mf.tempo_bpm, c.bpm, 0.02 * c.bpm);
+  EXPECT_EQ(mf.meter, c.meter);
+  EXPECT_EQ(mf.subdivision, c.subdivision_out);
+  EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
+  EXPECT_LE(worst_miss(song.downbeats, mf.downbeats, song.downbeats[1] - 0.01), 0.020);
+  EXPECT_LE(worst_miss(mf.downbeats, song.downbeats), 0.020);
+  EXPECT_GT(mf.downbeat_confidence, 0.2);
+  EXPECT_LE(mf.downbeat_confidence, 1.0);
+}
+INSTANTIATE_TEST_SUITE_P(Metres, AccentedMetre,
+                         ::testing::Values(MetreCase{3, 2, 100, 3, 2}, MetreCase{4, 2, 120, 4, 2},
+                                           MetreCase{2, 3, 100, 2, 3}, MetreCase{4, 2, 95, 4, 2}),
+                         [](const auto& test_info) {
+                           const MetreCase& c = test_info.param;
+                           return c.subdivision == 3 ? std::string("SixEight") : std::to_string(c.beats_per_bar) + "_4_at_" +
+                                                                                     std::to_string(int(c.bpm));
+                         });
+
+// A change from 4/4 to 3/4 part way is followed: each section's downbeats and bar lengths.
+TEST(Metre, AChangeFromFourToThreeIsFollowed) {
+  const auto song = test::metre_song(110, {{4, 2, 8}, {3, 2, 12}}, 22050);
+  const MusicFeatures mf = analyse(song.samples);
+  ASSERT_EQ(mf.beats.size(), mf.beat_in_bar.size());
+  EXPECT_LE(worst_miss(song.downbeats, mf.downbeats, song.downbeats[1] - 0.01), 0.020);
+  EXPECT_LE(worst_miss(mf.downbeats, song.downbeats), 0.020);
+  const double change = song.downbeats[8];
+  int bar_before = 0, bar_after = 0;  // the longest bar (highest beat_in_bar) in each section
+  for (size_t i = 0; i < mf.beats.size(); ++i) {
+    if (mf.beats[i] < change - 0.1) bar_before = std::max(bar_before, mf.beat_in_bar[i]);
+    else bar_after = std::max(bar_after, mf.beat_in_bar[i]);
+  }
+  EXPECT_EQ(bar_before, 4);
+  EXPECT_EQ(bar_after, 3);
+  EXPECT_EQ(mf.meter, 3);  // the most common: 36 beats in bars of 3 against 32 in bars of 4
+}
+
+// The loudest onsets on the off-beat, the kick and bass on the beat: the beats land on the beat.
+TEST(Metre, LoudOffBeatsDoNotPullTheBeatOffTheKick) {
+  const auto song = test::offbeat_song(124, 12, 22050);
+  const MusicFeatures mf = analyse(song.samples);
+  EXPECT_NEAR(mf.tempo_bpm, 124, 2.5);
+  EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
+  EXPECT_LE(worst_miss(mf.beats, song.beats), 0.020);
+}
+
+// Three strokes against two beats, as loud as the pulse: the stated pulse, not the hemiola's.
+TEST(Metre, AThreeAgainstTwoPolyrhythmKeepsTheStatedPulse) {
+  const auto song = test::hemiola_song(100, 12, 22050);
+  const MusicFeatures mf = analyse(song.samples);
+  EXPECT_NEAR(mf.tempo_bpm, 100, 2);
+  EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
+  EXPECT_LE(worst_miss(mf.beats, song.beats), 0.020);
+  EXPECT_EQ(mf.meter, 4);
+}
+
+// Beat F at the annotated level; for a beat faster than 180 BPM or slower than 70 BPM, the better
+// of that level and its half or double (a dancer may step at either).
+double beat_f_any_dance_level(const std::vector<double>& ref, const std::vector<double>& est) {
+  double f = test::beat_f_measure(ref, est);
+  if (ref.size() < 2) return f;
+  std::vector<double> gaps;
+  for (size_t i = 1; i < ref.size(); ++i) gaps.push_back(ref[i] - ref[i - 1]);
+  std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
+  const double bpm = 60 / gaps[gaps.size() / 2];
+  if (bpm > 180)
+    for (int phase : {0, 1}) {
+      std::vector<double> half;
+      for (size_t i = phase; i < ref.size(); i += 2) half.push_back(ref[i]);
+      f = std::max(f, test::beat_f_measure(half, est));
+    }
+  if (bpm < 70) {
+    std::vector<double> twice;
+    for (size_t i = 0; i < ref.size(); ++i) {
+      twice.push_back(ref[i]);
+      if (i + 1 < ref.size()) twice.push_back(0.5 * (ref[i] + ref[i + 1]));
+    }
+    f = std::max(f, test::beat_f_measure(twice, est));
+  }
+  return f;
+}
+
+// The shared MIDI files rendered with fluidsynth, their exact beats and bars from the tempo map
+// (scripts/eval-beats measures the same set, with mir_eval). Files outside the supported metres
+// (5/4) and the human-timed Groove performance are reported, not counted.
+// Issue 15's targets are beat F 0.90 and downbeat F 0.85. The floors below are what the analysis
+// reaches today (measured 0.877 and 0.522 on these 22.05 kHz renders), held so that they do not
+// slip while the gap is worked on.
+TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
+  DG_REQUIRE_DATA(data);
+  if (std::system("command -v fluidsynth > /dev/null") != 0 || !std::filesystem::exists("/usr/share/sounds/sf2/FluidR3_GM.sf2")) {
+    if (test::in_ci()) FAIL() << "fluidsynth or its General MIDI soundfont is missing";
+    GTEST_SKIP() << "fluidsynth not installed";
+  }
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (auto& e : fs::recursive_directory_iterator(data + "/midi"))
+    if (e.path().extension() == ".mid") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  const std::string dir = test::temp_dir("midi-renders");
+  auto cpu = compute::make_cpu_backend();
+  double beat_sum = 0, down_sum = 0;
+  int counted = 0, metre_right = 0;
+  for (const fs::path& mid : files) {
+    const test::MidiTruth truth = test::read_midi_truth(mid.string());
+    const bool counts = truth.one_metre && truth.meter >= 2 && truth.meter <= 4 && mid.string().find("/groove/") == std::string::npos;
+    const std::string wav = dir + "/" + mid.stem().string() + ".wav";
+    const std::string cmd = "fluidsynth -ni -q /usr/share/sounds/sf2/FluidR3_GM.sf2 '" + mid.string() + "' -F '" + wav + "' -r 22050 > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << mid;
+    // The tempo map's length, not the render's (fluidsynth adds a reverb tail); two minutes at most.
+    const double crop = std::min(truth.length + 0.5, 120.0);
+    Audio a = decode_audio(wav, 22050, 1);
+    a.samples.resize(std::min<size_t>(a.samples.size(), static_cast<size_t>(crop * 22050)));
+    const MusicFeatures mf = analyze_music(a.samples, MusicParams{}, *cpu, wav);
+    std::vector<double> beats, downbeats;
+    for (double t : truth.beats) if (t <= crop) beats.push_back(t);
+    for (double t : truth.downbeats) if (t <= crop) downbeats.push_back(t);
+    const double bf = beat_f_any_dance_level(beats, mf.beats), df = test::beat_f_measure(downbeats, mf.downbeats);
+    const bool metre_ok = mf.meter == truth.meter && mf.subdivision == truth.subdivision;
+    std::printf("%-40s beat F %.3f  downbeat F %.3f  metre %d/%d (%d/%d)%s\n", mid.filename().c_str(), bf, df, mf.meter,
+                mf.subdivision, truth.meter, truth.subdivision, counts ? "" : "  not counted");
+    if (!counts) continue;
+    ++counted;
+    beat_sum += bf, down_sum += df, metre_right += metre_ok;
+    if (truth.meter == 3 || truth.subdivision == 3) {
+      EXPECT_TRUE(metre_ok) << mid << ": a triple or compound metre missed";
+    }
+  }
+  ASSERT_GE(counted, 10);
+  std::printf("MIDI renders: %d counted, beat F %.3f, downbeat F %.3f, metre right %d\n", counted, beat_sum / counted,
+              down_sum / counted, metre_right);
+  EXPECT_GE(beat_sum / counted, 0.86);
+  EXPECT_GE(down_sum / counted, 0.50);
+}
+
+}  // namespace
+}  // namespace dg
