@@ -125,6 +125,7 @@ struct MusicContext {
   std::vector<float> nov;           // beat-tracking novelty (unit standard deviation)
   std::vector<float> low_band;      // the octave bands below low-band-hz, summed
   std::vector<float> low_nov;       // its novelty (unit standard deviation)
+  std::vector<std::array<float, 12>> frame_chroma;  // T x 12 pitch classes
   double period = 0;                // global beat period, frames
   std::vector<double> local_period; // per frame
   std::vector<int64_t> beat_frames;
@@ -132,7 +133,7 @@ struct MusicContext {
 
 MusicContext initialize_context(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
                                 const std::string& name) {
-  MusicContext c{p, backend, name, {}, {}, 0, 0, 0, {}, {}, {}, {}, {}, 0, {}, {}};
+  MusicContext c{p, backend, name, {}, {}, 0, 0, 0, {}, {}, {}, {}, {}, {}, 0, {}, {}};
   MusicFeatures& mf = c.mf;
   mf.duration = double(input.size()) / p.sample_rate;
   validate_params("music analysis", p);
@@ -218,6 +219,30 @@ void spectral_stage(MusicContext& c) {
     c.backend.onset(in, out);
   }
   c.band_novelty = octave_band_novelty(d, c.mf.onset, c.T, c.F, p, c.low_band);
+}
+
+// The chroma of every frame: the log-compressed power between chroma-min and chroma-max Hz (over
+// the song's mean power there), folded onto the twelve pitch classes. The harmonic-change measures
+// sum it over strips.
+void chroma_stage(MusicContext& c) {
+  const MusicParams& p = c.p;
+  const int64_t T = c.T;
+  const int F = c.F;
+  const int k0 = std::max(1, static_cast<int>(std::ceil(p.chroma_min_hz / c.bin_hz)));
+  const int k1 = std::min(F - 1, static_cast<int>(std::floor(p.chroma_max_hz / c.bin_hz)));
+  std::vector<int> pitch_class(static_cast<size_t>(k1) + 1, 0);
+  for (int k = k0; k <= k1; ++k)
+    pitch_class[k] = static_cast<int>(((std::lround(12 * std::log2(k * c.bin_hz / 440.0)) % 12) + 12) % 12);
+  double mean_power = 0;
+  for (int64_t t = 0; t < T; ++t)
+    for (int k = k0; k <= k1; ++k) mean_power += c.power[t * F + k];
+  mean_power = mean_power / std::max<double>(1, double(T) * (k1 - k0 + 1)) + 1e-20;
+  c.frame_chroma.assign(T, {});
+  for (int64_t t = 0; t < T; ++t) {
+    std::array<double, 12> v{};
+    for (int k = k0; k <= k1; ++k) v[pitch_class[k]] += std::log1p(c.power[t * F + k] / mean_power);
+    for (int q = 0; q < 12; ++q) c.frame_chroma[t][q] = static_cast<float>(v[q]);
+  }
 }
 
 // Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
@@ -402,14 +427,18 @@ std::vector<int64_t> track_beat_frames(const std::vector<float>& nov, const std:
   const int64_t T = static_cast<int64_t>(nov.size());
   std::vector<double> score(T);
   std::vector<int64_t> back(T, -1);
+  // log(gap / P) = log(gap) - log(P), with log(gap) from a table: the inner loop takes no logarithm.
+  std::vector<double> log_gap(1, 0.0);
   for (int64_t t = 0; t < T; ++t) {
     const double P = local_period[t];
+    const double log_p = std::log(P);
     const int64_t from = t - static_cast<int64_t>(std::round(2.0 * P));
     const int64_t to = t - static_cast<int64_t>(std::round(0.5 * P));
+    while (static_cast<int64_t>(log_gap.size()) <= t - std::max<int64_t>(0, from)) log_gap.push_back(std::log(double(log_gap.size())));
     double bv = 0;
     int64_t bi = -1;
     for (int64_t u = std::max<int64_t>(0, from); u <= to; ++u) {
-      const double lr = std::log((t - u) / P);
+      const double lr = log_gap[t - u] - log_p;
       const double v = score[u] - tightness * lr * lr;
       if (bi < 0 || v > bv) {
         bv = v;
@@ -459,16 +488,6 @@ void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<floa
 std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
   const MusicParams& p = c.p;
   const int64_t T = c.T;
-  const int F = c.F;
-  const int k0 = std::max(1, static_cast<int>(std::ceil(p.chroma_min_hz / c.bin_hz)));
-  const int k1 = std::min(F - 1, static_cast<int>(std::floor(p.chroma_max_hz / c.bin_hz)));
-  std::vector<int> pitch_class(static_cast<size_t>(k1) + 1, 0);
-  for (int k = k0; k <= k1; ++k)
-    pitch_class[k] = static_cast<int>(((std::lround(12 * std::log2(k * c.bin_hz / 440.0)) % 12) + 12) % 12);
-  double mean_power = 0;
-  for (int64_t t = 0; t < T; ++t)
-    for (int k = k0; k <= k1; ++k) mean_power += c.power[t * F + k];
-  mean_power = mean_power / std::max<double>(1, double(T) * (k1 - k0 + 1)) + 1e-20;
   auto frame_of = [&](double time) {
     return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
   };
@@ -478,7 +497,7 @@ std::vector<double> chroma_changes(const MusicContext& c, const std::vector<doub
     const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
     std::array<double, 12> v{};
     for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
-      for (int k = k0; k <= k1; ++k) v[pitch_class[k]] += std::log1p(c.power[t * F + k] / mean_power);
+      for (int q = 0; q < 12; ++q) v[q] += c.frame_chroma[t][q];
     double norm = 0;
     for (double x : v) norm += x * x;
     norm = std::sqrt(norm) + 1e-12;
@@ -783,6 +802,7 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   mood_stage(c, input, measured);
   if (c.mf.silent) return std::move(c.mf);
   tempo_stage(c);
+  chroma_stage(c);
   throw_if_interrupted();
   beats_stage(c);
   if (c.mf.beats.size() < 2) return std::move(c.mf);
