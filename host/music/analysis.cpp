@@ -725,6 +725,18 @@ BarPath decode_bars(const std::vector<double>& evidence, double change_cost) {
   return path;
 }
 
+// Whether, over the beats [a, b) decoded in bars of four, `v` at the third beats rises from its
+// level at the even beats at least three quarters of the way to its level at the first beats. The
+// 3 1 2 1 template puts a four-beat bar's half-bar half way, two bars of two all the way; three
+// quarters is the boundary between the two.
+bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t a, size_t b) {
+  double sum[4] = {}, count[4] = {};
+  for (size_t i = a; i < b; ++i) sum[path.position[i]] += v[i], ++count[path.position[i]];
+  if (count[0] < 2 || count[2] < 2 || count[1] + count[3] < 2) return false;
+  const double first = sum[0] / count[0], third = sum[2] / count[2], even = (sum[1] + sum[3]) / (count[1] + count[3]);
+  return first > even && third - even >= 0.75 * (first - even);
+}
+
 // Bar structure (Assumption 3): the bar lines are where the harmony changes. Each beat's evidence
 // is its chord change (Eq. 5-6) plus its chroma change, each standardised over the song. (The
 // kick-and-bass onset strength at the beat was tried as a third term and lowered the downbeat F
@@ -742,21 +754,22 @@ void bars_stage(MusicContext& c) {
   for (size_t i = 0; i < n; ++i) evidence[i] = chord[i] + chroma[i];
   evidence[0] = 0;  // the first beat has no strip before it to change from: no evidence either way
   BarPath path = decode_bars(evidence, c.p.meter_change_cost);
-  // Runs of metre 4 whose third beats rise from the even beats' level at least three quarters of
-  // the way to the first beats' are bars of two: the third beat then opens a bar as the first does.
-  // (The 3 1 2 1 template puts a four-beat bar's half-bar half way, two bars of two all the way;
-  // three quarters is the boundary between the two.)
+  // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the
+  // kick-and-bass accent alike, are bars of two.
+  std::vector<double> accent(n);
+  for (size_t i = 0; i < n; ++i) {
+    const int64_t f = std::clamp<int64_t>(std::llround((mf.beats[i] - mf.frame_time0) * mf.frame_rate), 0, c.T - 1);
+    const int64_t w = std::lround(0.04 * mf.frame_rate);
+    float peak = 0;
+    for (int64_t u = std::max<int64_t>(0, f - w); u <= std::min<int64_t>(c.T - 1, f + w); ++u) peak = std::max(peak, c.low_nov[u]);
+    accent[i] = peak;
+  }
   for (size_t a = 0; a < n;) {
     size_t b = a;
     while (b < n && path.meter[b] == path.meter[a]) ++b;
     if (path.meter[a] == 4) {
-      double sum[4] = {}, count[4] = {};
-      for (size_t i = a; i < b; ++i) sum[path.position[i]] += evidence[i], ++count[path.position[i]];
-      if (count[0] >= 2 && count[2] >= 2 && count[1] + count[3] >= 2) {
-        const double first = sum[0] / count[0], third = sum[2] / count[2], even = (sum[1] + sum[3]) / (count[1] + count[3]);
-        if (first > even && third - even >= 0.75 * (first - even))
-          for (size_t i = a; i < b; ++i) path.meter[i] = 2, path.position[i] %= 2;
-      }
+      if (third_opens_a_bar(path, evidence, a, b) && third_opens_a_bar(path, accent, a, b))
+        for (size_t i = a; i < b; ++i) path.meter[i] = 2, path.position[i] %= 2;
     }
     a = b;
   }
