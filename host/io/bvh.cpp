@@ -237,6 +237,18 @@ static const char* channel_name(BvhChannel c) {
   return names[static_cast<int>(c)];
 }
 
+namespace {
+
+// A value as BVH writes it: six decimals, or for a magnitude too large for fixed notation to fit
+// a line (1e308 would take 300 digits), %.17g, which every BVH reader parses.
+std::string bvh_number(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, std::abs(v) < 1e15 ? "%.6f" : "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
 std::string format_bvh(const BvhClip& clip) {
   std::string out = "HIERARCHY\n";
   char buf[256];
@@ -247,16 +259,14 @@ std::string format_bvh(const BvhClip& clip) {
     const std::string ind(depth, '\t');
     const BvhJoint& jt = clip.joints[j];
     out += ind + (depth == 0 ? "ROOT " : "JOINT ") + jt.name + "\n" + ind + "{\n";
-    std::snprintf(buf, sizeof buf, "%s\tOFFSET %.6f %.6f %.6f\n", ind.c_str(), jt.offset.x, jt.offset.y, jt.offset.z);
-    out += buf;
+    out += ind + "\tOFFSET " + bvh_number(jt.offset.x) + " " + bvh_number(jt.offset.y) + " " + bvh_number(jt.offset.z) + "\n";
     out += ind + "\tCHANNELS " + std::to_string(jt.channels.size());
     for (auto c : jt.channels) out += std::string(" ") + channel_name(c);
     out += "\n";
     for (int c : children[j]) self(self, c, depth + 1);
     if (jt.has_end_site) {
-      std::snprintf(buf, sizeof buf, "%s\tEnd Site\n%s\t{\n%s\t\tOFFSET %.6f %.6f %.6f\n%s\t}\n", ind.c_str(), ind.c_str(),
-                    ind.c_str(), jt.end_offset.x, jt.end_offset.y, jt.end_offset.z, ind.c_str());
-      out += buf;
+      out += ind + "\tEnd Site\n" + ind + "\t{\n" + ind + "\t\tOFFSET " + bvh_number(jt.end_offset.x) + " " +
+             bvh_number(jt.end_offset.y) + " " + bvh_number(jt.end_offset.z) + "\n" + ind + "\t}\n";
     }
     out += ind + "}\n";
   };
@@ -265,8 +275,8 @@ std::string format_bvh(const BvhClip& clip) {
   out += buf;
   for (int64_t f = 0; f < clip.frames; ++f) {
     for (int c = 0; c < clip.channels; ++c) {
-      std::snprintf(buf, sizeof buf, c ? " %.6f" : "%.6f", clip.motion[f * clip.channels + c]);
-      out += buf;
+      if (c) out += ' ';
+      out += bvh_number(clip.motion[f * clip.channels + c]);
     }
     out += "\n";
   }

@@ -183,6 +183,11 @@ SkeletonMapping map_skeleton(const BvhClip& clip, const std::map<std::string, st
   // Up axis and units from the rest pose.
   std::vector<glm::dmat4> world;
   forward_kinematics(clip, 0, world, true);
+  // Offsets so large that the rest pose overflows: refused, naming the first such joint.
+  for (size_t j = 0; j < world.size(); ++j)
+    if (!std::isfinite(glm::length(glm::dvec3(world[j][3]) - glm::dvec3(world[0][3]))))
+      throw input_error(clip.path + ": joint " + clip.joints[j].name +
+                        " lies a non-finite distance from the root in the rest pose (its offsets overflow): an implausible skeleton");
   auto pos = [&](int k) { return glm::dvec3(world[m.joint[k]][3]); };
   const glm::dvec3 up = pos(kHead) - pos(kHips);
   m.z_up = std::abs(up.z) > std::abs(up.y) && std::abs(up.z) > std::abs(up.x);

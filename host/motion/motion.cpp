@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -205,6 +206,36 @@ void derive_from_poses(MotionClip& c, const MotionParams& p) {
   compute_motion_features(c, p);
 }
 
+namespace {
+
+// An implausible skeleton is refused rather than analysed into silent garbage: every joint (and
+// end site) of every frame must have a finite position, within 100 m of the root in the detected
+// unit (no body is larger; offsets like 1e38 would overflow every figure after them), and the
+// root within 1000 km of the origin.
+void check_plausible_frame(const BvhClip& bvh, const std::vector<glm::dmat4>& world, double scale, int64_t frame) {
+  const glm::dvec3 root(world[0][3]);
+  auto refuse = [&](size_t j, const std::string& why) {
+    throw input_error(bvh.path + ": frame " + std::to_string(frame) + ": joint " + bvh.joints[j].name + " " + why +
+                      ": an implausible skeleton");
+  };
+  for (size_t j = 0; j < world.size(); ++j) {
+    for (int end = 0; end < (bvh.joints[j].has_end_site ? 2 : 1); ++end) {
+      const glm::dvec3 q = end ? glm::dvec3(world[j] * glm::dvec4(bvh.joints[j].end_offset, 1.0)) : glm::dvec3(world[j][3]);
+      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
+        refuse(j, std::string(end ? "(its end site) " : "") + "has a non-finite position (its offsets or channels overflow)");
+      const double d = glm::length(q - root) * scale;
+      if (!(d <= 100)) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "lies %.3g m from the root in the detected unit, more than 100 m", d);
+        refuse(j, std::string(end ? "(its end site) " : "") + buf);
+      }
+    }
+  }
+  if (!(glm::length(root) * scale <= 1e6)) refuse(0, "(the root) lies more than 1000 km from the origin");
+}
+
+}  // namespace
+
 MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& p) {
   MotionClip c;
   c.name = name;
@@ -220,6 +251,7 @@ MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash,
   for (int64_t f = 0; f < bvh.frames; ++f) {
     if (f % 512 == 0) throw_if_interrupted();
     forward_kinematics(bvh, f, world);
+    check_plausible_frame(bvh, world, c.mapping.scale, f);
     for (int k = 0; k < kModelJoints; ++k) src[f][k] = to_world(c.mapping, glm::dvec3(world[c.mapping.joint[k]][3]));
   }
   // Resample to p.fps by linear interpolation of positions.

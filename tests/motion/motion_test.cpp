@@ -206,5 +206,47 @@ TEST(Motion, UserMappingOverridesNames) {
   EXPECT_THROW(read_mapping_file(dir + "/bad.json"), Error);
 }
 
+// A skeleton with 1e38 offsets, one joint thrown 1e38 away, a translation that overflows: each is
+// refused, naming the file, the joint and the frame, instead of feeding garbage to the figures.
+TEST(Motion, ImplausibleSkeletonsAreRefusedNamingTheJoint) {
+  auto lib = assets::make_demo_motion_library();
+  auto expect_refused = [](BvhClip c, const std::string& joint, const std::string& why) {
+    try {
+      BvhClip parsed = parse_bvh(format_bvh(c), "huge.bvh");
+      make_motion_clip(parsed, "huge", 0, MotionParams{});
+      FAIL() << "accepted an implausible skeleton (" << why << ")";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(e.kind(), ErrorKind::Input) << m;
+      EXPECT_NE(m.find("huge.bvh"), std::string::npos) << m;
+      EXPECT_NE(m.find("implausible skeleton"), std::string::npos) << m;
+      EXPECT_NE(m.find("joint " + joint), std::string::npos) << m;
+      EXPECT_NE(m.find(why), std::string::npos) << m;
+    }
+  };
+  BvhClip all = lib[0].bvh;
+  for (auto& j : all.joints) j.offset *= 1e38, j.end_offset *= 1e38;
+  // Every offset 1e38: the kinematics overflow (or the skeleton is 1e35 m tall in millimetres).
+  try {
+    make_motion_clip(parse_bvh(format_bvh(all), "huge.bvh"), "huge", 0, MotionParams{});
+    FAIL() << "accepted 1e38 offsets";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("implausible skeleton"), std::string::npos) << e.what();
+  }
+  BvhClip one = lib[0].bvh;
+  const int hand = one.find("LeftHand");
+  ASSERT_GE(hand, 0);
+  one.joints[hand].offset *= 1e38;
+  expect_refused(one, "LeftHand", "more than 100 m");
+  BvhClip overflowing = lib[0].bvh;
+  overflowing.joints[1].offset = glm::dvec3(1e308, 1e308, 0);
+  expect_refused(overflowing, overflowing.joints[1].name, "non-finite");
+  BvhClip flung = lib[0].bvh;
+  flung.frames = 2;
+  flung.motion.assign(2 * flung.channels, 0.0);
+  flung.motion[flung.channels] = 1e300;  // the root's X in frame 1
+  expect_refused(flung, flung.joints[0].name, "1000 km");
+}
+
 }  // namespace
 }  // namespace dg
