@@ -51,7 +51,7 @@ void write_image(const std::string& path, int width, int height, const unsigned 
   if (std::filesystem::exists(p, ec0) && !std::filesystem::is_regular_file(p, ec0))
     throw output_error(path + ": exists and is not a regular file");
   const DgOiioWriteRgb8 write = oiio_writer();
-  const std::string tmp = temporary_path(path);
+  const std::string tmp = begin_partial(path);
   char error[512] = "";
   if (!write(path.c_str(), tmp.c_str(), width, height, rgb, error, sizeof error)) {
     std::filesystem::remove(tmp, ec0);

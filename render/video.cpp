@@ -126,7 +126,7 @@ VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, const A
   const fs::path parent = fs::path(path).parent_path();
   if (!parent.empty() && !fs::is_directory(parent, ec)) throw output_error(path + ": folder " + parent.string() + " does not exist");
   if (o.width % 2 || o.height % 2) throw usage_error("video width and height must be even");
-  m.temp = temporary_path(path);
+  m.temp = begin_partial(path);
   av_log_set_level(AV_LOG_ERROR);
   int r = avformat_alloc_output_context2(&m.fmt, nullptr, "mp4", m.temp.c_str());
   if (r < 0 || !m.fmt) m.fail("cannot create an MP4 muxer", r);

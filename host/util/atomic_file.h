@@ -22,9 +22,18 @@ class AtomicFile {
   bool committed_ = false;
 };
 
-// The one temporary-file name of every output: beside the target, hidden, with this process's id
-// and the target's file name (so its extension, which some writers read), ".tmp-PID-NAME".
+// The one temporary-file name of every output: beside the target, hidden, marked partial, with
+// this process's id and the target's file name (so its extension, which some writers read):
+// ".partial-PID-NAME".
 std::string temporary_path(const std::string& target);
+
+// temporary_path(target), after removing from the target's folder the partial files whose writers
+// no longer run (a run killed with SIGKILL cannot remove its own; a live writer's is kept).
+std::string begin_partial(const std::string& target);
+
+// Removes from `folder` the ".partial-PID-*" files whose process PID no longer exists; returns how
+// many. (A PID reused since by an unrelated process keeps its file until that process ends.)
+int remove_stale_partials(const std::string& folder);
 
 // Writes a whole string atomically.
 void write_file_atomic(const std::string& path, const std::string& contents);

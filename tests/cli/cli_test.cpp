@@ -112,7 +112,7 @@ TEST_F(Cli, UnwritableOutputsExitFourAndLeaveNothing) {
   std::string msg((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(msg.find("write failed"), std::string::npos) << msg;
   EXPECT_FALSE(fs::exists(target));
-  for (auto& e : fs::directory_iterator(d())) EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+  for (auto& e : fs::directory_iterator(d())) EXPECT_EQ(e.path().string().find(".partial-"), std::string::npos) << e.path();
 }
 
 TEST_F(Cli, SilenceIsAMessageAndExitZero) {

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "assets/demo_motion.h"
+#include "host/io/audio.h"
 #include "host/util/error.h"
 #include "host/motion/motion.h"
 #include "host/synth/synthesis.h"
@@ -46,7 +47,7 @@ TEST(Video, InterruptedRunLeavesNoPartialFile) {
   pclose(f);
   // Interrupt once the video's temporary file exists (inside rendering), however fast the
   // machine: a fixed delay could outlast the whole run.
-  const std::string video_temp = dir + "/.tmp-" + std::to_string(pid) + "-demo.mp4";  // VideoWriter's name for it
+  const std::string video_temp = dir + "/.partial-" + std::to_string(pid) + "-demo.mp4";  // VideoWriter's name for it
   auto has_temp = [&] { return std::filesystem::exists(video_temp); };
   for (int i = 0; i < 6000 && !has_temp() && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(has_temp()) << "the demo never started writing its video";
@@ -54,7 +55,37 @@ TEST(Video, InterruptedRunLeavesNoPartialFile) {
   for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_FALSE(std::filesystem::exists(dir + "/demo.mp4"));
   for (auto& e : std::filesystem::directory_iterator(dir))
-    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
+}
+
+// Killed outright (SIGKILL: nothing can clean up), a run leaves only its partial file, named as
+// partial and for its process; the next run writing into that folder removes it.
+TEST(Video, AKilledRunLeavesOnlyItsNamedPartialWhichTheNextRunRemoves) {
+  const std::string dir = test::temp_dir("sigkill");
+  const std::string cmd = std::string(DG_BINARY) + " demo -o " + dir + "/demo.mp4 --quiet > /dev/null 2>&1 & echo $!";
+  FILE* f = popen(cmd.c_str(), "r");
+  int pid = 0;
+  ASSERT_EQ(fscanf(f, "%d", &pid), 1);
+  pclose(f);
+  const std::string video_temp = dir + "/.partial-" + std::to_string(pid) + "-demo.mp4";
+  for (int i = 0; i < 6000 && !std::filesystem::exists(video_temp) && kill(pid, 0) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(std::filesystem::exists(video_temp)) << "the demo never started writing its video";
+  kill(pid, SIGKILL);
+  for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/demo.mp4"));
+  EXPECT_TRUE(std::filesystem::exists(video_temp)) << "a SIGKILLed writer cannot remove its partial";
+  // The next run into the folder.
+  std::vector<double> clicks;
+  for (double t = 0.5; t < 5.5; t += 0.5) clicks.push_back(t);
+  std::vector<float> song(22050 * 6, 0.0f);
+  for (double t : clicks)
+    for (int k = 0; k < 200; ++k) song[static_cast<size_t>(t * 22050) + k] = 0.8f * std::sin(k * 0.3f) * std::exp(-k / 60.0f);
+  write_wav(dir + "/clicks.wav", song, 22050, 1);
+  const std::string next = std::string(DG_BINARY) + " beats " + dir + "/clicks.wav -o " + dir + "/beats.txt --quiet";
+  ASSERT_EQ(std::system(next.c_str()), 0);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/beats.txt"));
+  EXPECT_FALSE(std::filesystem::exists(video_temp)) << "the next run removes a dead writer's partial";
 }
 
 

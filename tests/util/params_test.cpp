@@ -125,8 +125,8 @@ TEST(Util, LocationSaysFileAndLineOrTime) {
 
 TEST(Util, TemporaryPathIsHiddenBesideTheTargetWithPidAndName) {
   const std::string pid = std::to_string(::getpid());
-  EXPECT_EQ(temporary_path("out/dance.mp4"), "out/.tmp-" + pid + "-dance.mp4");
-  EXPECT_EQ(temporary_path("plot.png"), ".tmp-" + pid + "-plot.png");
+  EXPECT_EQ(temporary_path("out/dance.mp4"), "out/.partial-" + pid + "-dance.mp4");
+  EXPECT_EQ(temporary_path("plot.png"), ".partial-" + pid + "-plot.png");
 }
 
 TEST(Util, StopwatchLapRestartsTheCount) {
