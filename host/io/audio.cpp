@@ -12,6 +12,7 @@ extern "C" {
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 
 #include "host/util/error.h"
@@ -84,14 +85,17 @@ std::unique_ptr<AVCodecContext, CodecCloser> open_decoder(const std::string& pat
   return dec;
 }
 
-// Decoded frames to interleaved float at the output rate and channels. The resampler is set up
-// for the stream's declared format, rate and channels, and again whenever a decoded frame differs
-// from them: a stream may change mid-way (a fuzzed MPEG-1 file switched layouts, and swr read a
-// channel plane the frame did not have).
+// Decoded frames to interleaved float at the output rate and channels, handed to a sink chunk by
+// chunk (non-finite samples as silence, magnitudes bounded). The resampler is set up for the
+// stream's declared format, rate and channels, and again whenever a decoded frame differs from
+// them: a stream may change mid-way (a fuzzed MPEG-1 file switched layouts, and swr read a channel
+// plane the frame did not have).
 class Resampler {
  public:
-  Resampler(const std::string& path, Audio& out) : path_(path), out_(out) {
-    av_channel_layout_default(&out_layout_, out.channels);
+  using Sink = std::function<void(const float*, size_t)>;
+  Resampler(const std::string& path, int rate, int channels, Sink sink, std::vector<std::string>& warnings)
+      : path_(path), rate_out_(rate), channels_out_(channels), sink_(std::move(sink)), warnings_(warnings) {
+    av_channel_layout_default(&out_layout_, channels);
   }
   void setup(int format, int rate, const AVChannelLayout& layout) {
     // Zeroed first: av_channel_layout_copy() uninitialises its destination, and stack garbage
@@ -100,7 +104,7 @@ class Resampler {
     if (layout.order == AV_CHANNEL_ORDER_UNSPEC) av_channel_layout_default(&in_layout, layout.nb_channels);
     else av_channel_layout_copy(&in_layout, &layout);
     SwrContext* raw = nullptr;
-    const int e = swr_alloc_set_opts2(&raw, &out_layout_, AV_SAMPLE_FMT_FLT, out_.sample_rate, &in_layout,
+    const int e = swr_alloc_set_opts2(&raw, &out_layout_, AV_SAMPLE_FMT_FLT, rate_out_, &in_layout,
                                       static_cast<AVSampleFormat>(format), rate, 0, nullptr);
     av_channel_layout_uninit(&in_layout);
     swr_.reset(raw);
@@ -113,7 +117,7 @@ class Resampler {
     if (f && (f->format != format_ || f->sample_rate != rate_ || f->ch_layout.nb_channels != channels_)) {
       if (f->sample_rate < 1000 || f->sample_rate > 768000 || f->ch_layout.nb_channels < 1 ||
           f->ch_layout.nb_channels > 64 || f->format < 0) {
-        if (!warned_) out_.warnings.push_back(path_ + ": implausible audio frame at " + std::to_string(at_seconds) + " s; skipped");
+        if (!warned_) warnings_.push_back(path_ + ": implausible audio frame at " + std::to_string(at_seconds) + " s; skipped");
         warned_ = true;
         return false;
       }
@@ -123,26 +127,37 @@ class Resampler {
     resample(f);
     return true;
   }
+  size_t frames_out() const { return frames_out_; }
 
  private:
   // swr writes into a reused scratch buffer (sized for the largest frame seen), and only what it
-  // produced is appended: resizing the output up to swr's bound and back zero-filled every frame.
+  // produced goes to the sink.
   void resample(const AVFrame* f) {
     const int in_n = f ? f->nb_samples : 0;
     const int max_out = swr_get_out_samples(swr_.get(), in_n);
     if (max_out <= 0) return;
-    const size_t bound = static_cast<size_t>(max_out) * out_.channels;
+    const size_t bound = static_cast<size_t>(max_out) * channels_out_;
     if (chunk_.size() < bound) chunk_.resize(bound);
     uint8_t* dst = reinterpret_cast<uint8_t*>(chunk_.data());
     const int got = swr_convert(swr_.get(), &dst, max_out, f ? const_cast<const uint8_t**>(f->extended_data) : nullptr, in_n);
-    if (got > 0) out_.samples.insert(out_.samples.end(), chunk_.begin(), chunk_.begin() + static_cast<ptrdiff_t>(got) * out_.channels);
+    if (got <= 0) return;
+    // Float streams may carry anything: non-finite samples become silence, and magnitudes are
+    // bounded (36 dB above full scale) so that the power spectrogram cannot overflow float.
+    const size_t n = static_cast<size_t>(got) * channels_out_;
+    for (size_t i = 0; i < n; ++i)
+      chunk_[i] = std::isfinite(chunk_[i]) ? std::clamp(chunk_[i], -kMaxSampleMagnitude, kMaxSampleMagnitude) : 0.0f;
+    sink_(chunk_.data(), static_cast<size_t>(got));
+    frames_out_ += static_cast<size_t>(got);
   }
   const std::string& path_;
-  Audio& out_;
+  int rate_out_, channels_out_;
+  Sink sink_;
+  std::vector<std::string>& warnings_;
   AVChannelLayout out_layout_{};
   std::unique_ptr<SwrContext, SwrCloser> swr_;
   int format_ = -1, rate_ = 0, channels_ = 0;
   bool warned_ = false;
+  size_t frames_out_ = 0;
   std::vector<float> chunk_;
 };
 
@@ -150,21 +165,21 @@ class Resampler {
 // is a warning (the audio decoded so far is kept), never silent garbage.
 class DecodeLoop {
  public:
-  DecodeLoop(const std::string& path, AVFormatContext* fmt, AVCodecContext* dec, int stream, Resampler& resampler,
-             Audio& out)
-      : path_(path), fmt_(fmt), dec_(dec), stream_(stream), rs_(resampler), out_(out) {}
+  DecodeLoop(const std::string& path, AVFormatContext* fmt, AVCodecContext* dec, int stream,
+             std::vector<std::unique_ptr<Resampler>>& resamplers, std::vector<std::string>& warnings)
+      : path_(path), fmt_(fmt), dec_(dec), stream_(stream), rs_(resamplers), warnings_(warnings) {}
   bool run() {
     while (read_packet()) {
     }
     avcodec_send_packet(dec_, nullptr);
     drain();
-    rs_.convert(nullptr, seconds_);  // flush the resampler
+    for (auto& r : rs_) r->convert(nullptr, seconds_);  // flush the resamplers
     return broken_;
   }
 
  private:
   void warn(const std::string& what) {
-    out_.warnings.push_back(Location{path_, 0, seconds_}.str() + ": " + what);
+    warnings_.push_back(Location{path_, 0, seconds_}.str() + ": " + what);
     broken_ = true;
   }
   bool read_packet() {
@@ -189,7 +204,8 @@ class DecodeLoop {
       const int r = avcodec_receive_frame(dec_, frame_.get());
       if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return true;
       if (r < 0) return false;
-      if (!rs_.convert(frame_.get(), seconds_)) broken_ = true;
+      for (auto& resampler : rs_)
+        if (!resampler->convert(frame_.get(), seconds_)) broken_ = true;
       seconds_ += double(frame_->nb_samples) / dec_->sample_rate;
       av_frame_unref(frame_.get());
     }
@@ -198,8 +214,8 @@ class DecodeLoop {
   AVFormatContext* fmt_;
   AVCodecContext* dec_;
   int stream_;
-  Resampler& rs_;
-  Audio& out_;
+  std::vector<std::unique_ptr<Resampler>>& rs_;
+  std::vector<std::string>& warnings_;
   std::unique_ptr<AVFrame, FrameCloser> frame_{av_frame_alloc()};
   std::unique_ptr<AVPacket, PacketCloser> pkt_{av_packet_alloc()};
   double seconds_ = 0;
@@ -208,22 +224,34 @@ class DecodeLoop {
 
 }  // namespace
 
-Audio decode_audio(const std::string& path, int sample_rate, int channels) {
+std::vector<std::string> decode_audio_blocks(const std::string& path, std::vector<AudioSink>& sinks) {
   auto fmt = open_container(path);
   int stream = -1;
   auto dec = open_decoder(path, fmt.get(), stream);
+  std::vector<std::string> warnings;
+  std::vector<std::unique_ptr<Resampler>> resamplers;
+  for (AudioSink& s : sinks) {
+    s.rate = s.sample_rate > 0 ? s.sample_rate : dec->sample_rate;
+    s.layout_channels = s.channels > 0 ? s.channels : std::min(2, dec->ch_layout.nb_channels);
+    resamplers.push_back(std::make_unique<Resampler>(path, s.rate, s.layout_channels, s.take, warnings));
+    resamplers.back()->setup(dec->sample_fmt, dec->sample_rate, dec->ch_layout);
+  }
+  const bool broken = DecodeLoop(path, fmt.get(), dec.get(), stream, resamplers, warnings).run();
+  for (const auto& r : resamplers)
+    if (r->frames_out() == 0)
+      throw input_error(path + ": no audio could be decoded" + (broken ? " (the stream is corrupt from the start)" : ""));
+  return warnings;
+}
+
+Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   Audio out;
-  out.sample_rate = sample_rate > 0 ? sample_rate : dec->sample_rate;
-  out.channels = channels > 0 ? channels : std::min(2, dec->ch_layout.nb_channels);
-  Resampler resampler(path, out);
-  resampler.setup(dec->sample_fmt, dec->sample_rate, dec->ch_layout);
-  const bool broken = DecodeLoop(path, fmt.get(), dec.get(), stream, resampler, out).run();
-  // Float streams may carry anything: non-finite samples become silence, and magnitudes are bounded
-  // (36 dB above full scale) so that the power spectrogram cannot overflow float.
-  for (float& v : out.samples)
-    v = std::isfinite(v) ? std::clamp(v, -kMaxSampleMagnitude, kMaxSampleMagnitude) : 0.0f;
-  if (out.samples.empty())
-    throw input_error(path + ": no audio could be decoded" + (broken ? " (the stream is corrupt from the start)" : ""));
+  std::vector<AudioSink> sinks(1);
+  sinks[0].sample_rate = sample_rate;
+  sinks[0].channels = channels;
+  sinks[0].take = [&](const float* x, size_t frames) { out.samples.insert(out.samples.end(), x, x + frames * sinks[0].layout_channels); };
+  out.warnings = decode_audio_blocks(path, sinks);
+  out.sample_rate = sinks[0].rate;
+  out.channels = sinks[0].layout_channels;
   return out;
 }
 

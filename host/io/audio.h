@@ -1,6 +1,7 @@
 // Audio decoding through FFmpeg's libraries: any container and codec they read, any rate and
 // channel count, resampled (libswresample) to float PCM at the requested rate.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,19 @@ struct Audio {
 // sample_rate = 0 keeps the source rate. Throws dg::Error(Input) naming the file and, for a
 // stream that breaks before anything decodes, the time.
 Audio decode_audio(const std::string& path, int sample_rate, int channels);
+
+// One pass over a file's audio stream, delivering its samples block by block to every sink at the
+// sink's rate and channels (0: the source's rate; 0 channels: its layout, at most 2; 1: mono), so
+// that a long song need not be held. Each block is interleaved float, finite and within
+// +-kMaxSampleMagnitude. Returns the warnings (where a corrupt stream stopped); throws like
+// decode_audio.
+struct AudioSink {
+  int sample_rate = 0;
+  int channels = 0;
+  std::function<void(const float* interleaved, size_t frames)> take;
+  int rate = 0, layout_channels = 0;  // what the blocks carry, set before the first block
+};
+std::vector<std::string> decode_audio_blocks(const std::string& path, std::vector<AudioSink>& sinks);
 
 // Writes 16-bit PCM WAV (used for the demo song and tests). Throws dg::Error(Output).
 void write_wav(const std::string& path, const std::vector<float>& interleaved, int sample_rate, int channels);

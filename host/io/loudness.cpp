@@ -35,11 +35,13 @@ double metadata_value(const AVFrame* f, const char* key, double fallback) {
   return (end != e->value && std::isfinite(v)) ? v : fallback;
 }
 
+}  // namespace
+
 // abuffer -> ebur128 (metadata=1: 100 ms frames that carry M, I and LRA) -> abuffersink; the
 // graph inserts the resampler to the 48 kHz double format the meter takes.
-class LoudnessMeter {
+class LoudnessMeter::Graph {
  public:
-  LoudnessMeter(int sample_rate, int channels, const std::string& name) : name_(name), graph_(avfilter_graph_alloc()) {
+  Graph(int sample_rate, int channels, const std::string& name) : name_(name), graph_(avfilter_graph_alloc()) {
     av_log_set_level(AV_LOG_FATAL);  // the meter logs its summary at INFO on close
     if (!graph_) fail("cannot allocate the filter graph", AVERROR(ENOMEM));
     const std::string args = "time_base=1/" + std::to_string(sample_rate) + ":sample_rate=" + std::to_string(sample_rate) +
@@ -103,7 +105,27 @@ class LoudnessMeter {
   Loudness out_;
 };
 
-}  // namespace
+LoudnessMeter::LoudnessMeter(int sample_rate, int channels, const std::string& name)
+    : sample_rate_(sample_rate), channels_(channels) {
+  if (channels != 1 && channels != 2) throw internal_error(name + ": loudness meter takes 1 or 2 channels, not " + std::to_string(channels));
+  graph_ = std::make_unique<Graph>(sample_rate, channels, name);
+}
+
+LoudnessMeter::~LoudnessMeter() = default;
+
+void LoudnessMeter::push(const float* interleaved, size_t frames) {
+  constexpr size_t kBlock = 4096;
+  for (size_t at = 0; at < frames; at += kBlock) {
+    if ((blocks_++ % 64) == 0) throw_if_interrupted();  // a 3-hour song takes seconds to measure
+    const int n = static_cast<int>(std::min(kBlock, frames - at));
+    graph_->push(interleaved + at * channels_, n, channels_, sample_rate_);
+  }
+}
+
+Loudness LoudnessMeter::finish() {
+  graph_->finish();
+  return graph_->result();
+}
 
 double Loudness::momentary_at(double t) const {
   if (momentary_lufs.empty()) return kFloorLufs;
@@ -116,17 +138,9 @@ double Loudness::momentary_at(double t) const {
 }
 
 Loudness measure_loudness(const std::vector<float>& interleaved, int sample_rate, int channels, const std::string& name) {
-  if (channels != 1 && channels != 2) throw internal_error(name + ": loudness meter takes 1 or 2 channels, not " + std::to_string(channels));
   LoudnessMeter meter(sample_rate, channels, name);
-  const size_t frames = interleaved.size() / channels;
-  constexpr size_t kBlock = 4096;
-  for (size_t at = 0; at < frames; at += kBlock) {
-    if ((at / kBlock) % 64 == 0) throw_if_interrupted();  // a 3-hour song takes seconds to measure
-    const int n = static_cast<int>(std::min(kBlock, frames - at));
-    meter.push(interleaved.data() + at * channels, n, channels, sample_rate);
-  }
-  meter.finish();
-  return meter.result();
+  meter.push(interleaved.data(), interleaved.size() / std::max(1, channels));
+  return meter.finish();
 }
 
 }  // namespace dg

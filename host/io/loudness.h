@@ -1,6 +1,8 @@
 // Loudness after ITU-R BS.1770 / EBU R128, measured by libavfilter's ebur128 filter: the
 // integrated loudness of a whole song and its momentary loudness (400 ms windows every 100 ms).
 #pragma once
+#include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,8 +18,26 @@ struct Loudness {
   double momentary_at(double t) const;
 };
 
-// `interleaved` holds `channels` (1 or 2) float channels at `sample_rate`; `name` names the
-// source in errors. Throws dg::Error(Internal) if libavfilter cannot build the meter.
+// The meter fed block by block, so that a long song need not be held: push() interleaved frames
+// of `channels` (1 or 2) at `sample_rate`, in any block sizes, then finish() once. `name` names
+// the source in errors; throws dg::Error(Internal) if libavfilter cannot build the meter.
+class LoudnessMeter {
+ public:
+  LoudnessMeter(int sample_rate, int channels, const std::string& name);
+  ~LoudnessMeter();
+  LoudnessMeter(const LoudnessMeter&) = delete;
+  LoudnessMeter& operator=(const LoudnessMeter&) = delete;
+  void push(const float* interleaved, size_t frames);
+  Loudness finish();
+
+ private:
+  class Graph;
+  std::unique_ptr<Graph> graph_;
+  int sample_rate_, channels_;
+  size_t blocks_ = 0;
+};
+
+// The whole of `interleaved` through a LoudnessMeter.
 Loudness measure_loudness(const std::vector<float>& interleaved, int sample_rate, int channels, const std::string& name);
 
 }  // namespace dg

@@ -95,7 +95,9 @@ TEST(Footplant, ADriftingPlantedFootIsHeldAndTheLegsKeepTheirLengths) {
   const glm::dvec3 held = frames[20].joints[kLAnkle];
   for (int f = 20; f < 60; ++f) {
     EXPECT_LT(glm::length(frames[f].joints[kLAnkle] - held), 1e-3) << f;
-    if (f > 20) EXPECT_LT(glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]), 1e-3) << f;
+    if (f > 20) {
+      EXPECT_LT(glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]), 1e-3) << f;
+    }
   }
   EXPECT_NEAR(held.x, 0.1 + 0.025, 2e-3);  // the mean of the drift
   EXPECT_NEAR(held.y, 0.08, 1e-9);          // the height it landed at
