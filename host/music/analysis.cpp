@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <array>
+#include <functional>
+#include <memory>
 #include <cmath>
 #include <numeric>
 
 #include "host/util/error.h"
+#include "host/music/frame_curves.h"
 #include "host/io/audio.h"
 #include "host/util/interrupt.h"
 #include "host/util/large_pages.h"
@@ -47,6 +50,10 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
        "onset density counts the peaks of D(t) above this fraction of its 95th percentile (relative, so a quiet song's onsets count)"},
       {"beat-floor", "", 0.0, 1.0, &MusicParams::beat_floor, "ASC_beat of a beat without chord change"},
       {"min-duration", "s", 0.5, 60.0, &MusicParams::min_duration, "shortest song analysed"},
+      {"block-frames", "frames", 16, 1 << 20, &MusicParams::block_frames,
+       "the spectral stages run over blocks of this many frames: their memory, never their results"},
+      {"chroma-reference-db", "dB", -120.0, 0.0, &MusicParams::chroma_reference_db,
+       "the chroma's log compression is relative to the bin power of a sine this far below the song's peak"},
   };
   return table;
 }
@@ -116,149 +123,82 @@ struct MusicContext {
   compute::Backend& backend;
   const std::string& name;
   MusicFeatures mf;
-  std::vector<float> x;             // the song, peak-normalised
+  int64_t samples = 0;              // of the song at the analysis rate
+  double peak = 0;                  // its peak (the analysis divides by it)
   int64_t T = 0;                    // onset frames
   int F = 0;                        // spectrum bins
   double bin_hz = 0;
-  std::vector<float> power;         // T x F
+  FrameCurves curves;               // the spectral stages' per-frame results
   std::vector<float> band_novelty;  // D(t) and the per-octave novelty, equal parts
   std::vector<float> nov;           // beat-tracking novelty (unit standard deviation)
-  std::vector<float> low_band;      // the octave bands below low-band-hz, summed
-  std::vector<float> low_nov;       // its novelty (unit standard deviation)
-  std::vector<std::array<float, 12>> frame_chroma;  // T x 12 pitch classes
+  std::vector<float> low_nov;       // the kick-and-bass band's novelty (unit standard deviation)
   double period = 0;                // global beat period, frames
   std::vector<double> local_period; // per frame
   std::vector<int64_t> beat_frames;
 };
 
-MusicContext initialize_context(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
-                                const std::string& name) {
-  MusicContext c{p, backend, name, {}, {}, 0, 0, 0, {}, {}, {}, {}, {}, {}, 0, {}, {}};
+// The song's level, from a first pass over it: the analysis normalises the peak so that the log
+// compressions do not depend on it.
+struct SongLevel {
+  int64_t samples = 0;
+  double peak = 0, energy = 0;
+  void add(const float* x, size_t n) {
+    for (size_t i = 0; i < n; ++i) {
+      peak = std::max(peak, double(std::abs(x[i])));
+      energy += double(x[i]) * x[i];
+    }
+    samples += static_cast<int64_t>(n);
+  }
+};
+
+MusicContext initialize_context(const SongLevel& level, const MusicParams& p, compute::Backend& backend, const std::string& name) {
+  MusicContext c{p, backend, name, {}, 0, 0, 0, 0, 0, {}, {}, {}, {}, 0, {}, {}};
   MusicFeatures& mf = c.mf;
-  mf.duration = double(input.size()) / p.sample_rate;
+  mf.duration = double(level.samples) / p.sample_rate;
   validate_params("music analysis", p);
   if (mf.duration < p.min_duration)
     throw input_error(name + ": too short to analyse (" + std::to_string(mf.duration) + " s; at least " +
                       std::to_string(p.min_duration) + " s needed)");
   mf.frame_rate = double(p.sample_rate) / p.hop;
   mf.frame_time0 = onset_frame_time(0, p);
-
-  // Normalise the level so that the log compression below does not depend on it.
-  double peak = 0, energy = 0;
-  for (float v : input) {
-    peak = std::max(peak, double(std::abs(v)));
-    energy += double(v) * v;
-  }
-  const double rms = std::sqrt(energy / std::max<size_t>(1, input.size()));
+  const double rms = std::sqrt(level.energy / std::max<int64_t>(1, level.samples));
   if (rms < 1e-4) {
     mf.silent = true;
     mf.warnings.push_back(name + ": the song is silent (RMS " + std::to_string(20 * std::log10(rms + 1e-12)) +
                           " dBFS): no beats");
   }
-  c.x = input;
-  if (peak > 0)
-    for (float& v : c.x) v = static_cast<float>(v / peak);
+  c.samples = level.samples;
+  c.peak = level.peak;
+  c.T = compute::spectrogram_frames(c.samples, p.nfft, p.hop);
+  c.F = p.nfft / 2 + 1;
+  c.bin_hz = double(p.sample_rate) / p.nfft;
   return c;
 }
 
-// Beat-tracking novelty: the d(t,f) of Eq. 3 averaged within octave bands, then summed over
-// bands. D(t) itself sums bins, so broadband noise (snares, hats: hundreds of bins) would
-// outweigh a kick drum or bass note (a few low bins); per-octave weighting hears both.
-std::vector<float> octave_band_novelty(const std::vector<float>& d, const std::vector<float>& onset, int64_t T, int F,
-                                       const MusicParams& p, std::vector<float>& low_band) {
-  std::vector<float> band_novelty(T, 0.0f);
-  low_band.assign(T, 0.0f);
-  const double bin_hz0 = double(p.sample_rate) / p.nfft;
-  std::vector<int> edges = {1};
-  for (double f = p.lowest_band_hz; f < p.sample_rate / 2.0; f *= 2) edges.push_back(std::min(F, int(f / bin_hz0) + 1));
-  edges.push_back(F);
-  const int low_edge = static_cast<int>(p.low_band_hz / bin_hz0) + 1;
-  for (int64_t t = 0; t < T; ++t) {
-    const float* row = d.data() + t * F;
-    double s = 0, low = 0;
-    for (size_t b = 0; b + 1 < edges.size(); ++b) {
-      if (edges[b + 1] <= edges[b]) continue;
-      double m = 0;
-      for (int k = edges[b]; k < edges[b + 1]; ++k) m += row[k];
-      s += m / (edges[b + 1] - edges[b]);
-      if (edges[b + 1] <= low_edge) low += m / (edges[b + 1] - edges[b]);
-    }
-    band_novelty[t] = static_cast<float>(s);
-    low_band[t] = static_cast<float>(low);
-  }
-  // Equal parts of the paper's D(t) and the per-octave novelty, each scaled to unit mean.
+// Power spectrogram and onset components (Eq. 3-4) on the backend, block by block (`feed` hands
+// the song's samples, in order, to the block stage), then the band novelty: equal parts of the
+// paper's D(t) and the per-octave novelty, each scaled to unit mean.
+void spectral_stage(MusicContext& c, const std::function<void(SpectralBlocks&)>& feed) {
+  SpectralBlocks blocks(c.p, c.backend, c.samples, c.peak);
+  feed(blocks);
+  c.curves = blocks.finish();
+  const int64_t T = c.T;
+  c.mf.onset = c.curves.onset;
+  const std::vector<float>& onset = c.mf.onset;
+  const std::vector<float>& band = c.curves.band;
   double md = 0, mb = 0;
-  for (int64_t t = 0; t < T; ++t) md += onset[t], mb += band_novelty[t];
+  for (int64_t t = 0; t < T; ++t) md += onset[t], mb += band[t];
   md = md > 0 ? T / md : 0;
   mb = mb > 0 ? T / mb : 0;
-  for (int64_t t = 0; t < T; ++t) band_novelty[t] = static_cast<float>(band_novelty[t] * mb + onset[t] * md);
-  return band_novelty;
+  c.band_novelty.assign(T, 0.0f);
+  for (int64_t t = 0; t < T; ++t) c.band_novelty[t] = static_cast<float>(band[t] * mb + onset[t] * md);
 }
 
-// Power spectrogram and onset components (Eq. 3-4) on the backend, and the band novelty.
-void spectral_stage(MusicContext& c) {
-  const MusicParams& p = c.p;
-  c.T = compute::spectrogram_frames(c.x.size(), p.nfft, p.hop);
-  c.F = p.nfft / 2 + 1;
-  c.bin_hz = double(p.sample_rate) / p.nfft;
-  c.power = large_vector<float>(static_cast<size_t>(c.T) * c.F);
-  {
-    compute::SpectrogramInput in{c.x, p.nfft, p.hop, c.T};
-    compute::SpectrogramOutput out{c.power};
-    c.backend.spectrogram(in, out);
-  }
-  // Onsets on log-compressed power: Eq. 3's comparisons are unchanged (log is monotonic), and
-  // the increases no longer depend on the loudness of the instrument that makes them.
-  std::vector<float> logp = large_vector<float>(c.power.size());
-  for (size_t i = 0; i < c.power.size(); ++i) logp[i] = std::log1p(c.power[i]);
-  c.mf.onset.assign(c.T, 0.0f);
-  std::vector<float> d = large_vector<float>(static_cast<size_t>(c.T) * c.F);
-  {
-    compute::OnsetInput in{logp, c.T, c.F};
-    compute::OnsetOutput out{d, c.mf.onset};
-    c.backend.onset(in, out);
-  }
-  c.band_novelty = octave_band_novelty(d, c.mf.onset, c.T, c.F, p, c.low_band);
-}
-
-// The chroma of every frame: the log-compressed power between chroma-min and chroma-max Hz (over
-// the song's mean power there), folded onto the twelve pitch classes. The harmonic-change measures
-// sum it over strips.
-void chroma_stage(MusicContext& c) {
-  const MusicParams& p = c.p;
-  const int64_t T = c.T;
-  const int F = c.F;
-  const int k0 = std::max(1, static_cast<int>(std::ceil(p.chroma_min_hz / c.bin_hz)));
-  const int k1 = std::min(F - 1, static_cast<int>(std::floor(p.chroma_max_hz / c.bin_hz)));
-  std::vector<int> pitch_class(static_cast<size_t>(k1) + 1, 0);
-  for (int k = k0; k <= k1; ++k)
-    pitch_class[k] = static_cast<int>(((std::lround(12 * std::log2(k * c.bin_hz / 440.0)) % 12) + 12) % 12);
-  double mean_power = 0;
-  for (int64_t t = 0; t < T; ++t)
-    for (int k = k0; k <= k1; ++k) mean_power += c.power[t * F + k];
-  mean_power = mean_power / std::max<double>(1, double(T) * (k1 - k0 + 1)) + 1e-20;
-  c.frame_chroma.assign(T, {});
-  for (int64_t t = 0; t < T; ++t) {
-    std::array<double, 12> v{};
-    for (int k = k0; k <= k1; ++k) v[pitch_class[k]] += std::log1p(c.power[t * F + k] / mean_power);
-    for (int q = 0; q < 12; ++q) c.frame_chroma[t][q] = static_cast<float>(v[q]);
-  }
-}
-
-// Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
+// Melody intensity (Eq. 7), floored at intensity-range-db below its maximum and smoothed.
 void intensity_stage(MusicContext& c) {
   const MusicParams& p = c.p;
-  const int mel_lo = std::max(1, int(std::ceil(p.melody_min_hz / c.bin_hz)));
-  const int mel_hi = std::min(c.F - 2, int(std::floor(p.melody_max_hz / c.bin_hz)));
   std::vector<float>& intensity = c.mf.intensity;
-  intensity.assign(c.T, 0.0f);
-  for (int64_t t = 0; t < c.T; ++t) {
-    const float* row = c.power.data() + t * c.F;
-    double s = 0;
-    for (int k = mel_lo; k <= mel_hi; ++k)
-      if (row[k] > row[k - 1] && row[k] >= row[k + 1]) s += row[k];
-    intensity[t] = static_cast<float>(10.0 * std::log10(s + 1e-6));
-  }
+  intensity = c.curves.melody_db;
   const float top = *std::max_element(intensity.begin(), intensity.end());
   for (float& v : intensity) v = std::max(v, top - static_cast<float>(p.intensity_range_db));
   gaussian_smooth(intensity, p.intensity_smooth * c.mf.frame_rate);
@@ -266,9 +206,9 @@ void intensity_stage(MusicContext& c) {
 
 // The song's mood: its loudness (BS.1770, on the source where the caller measured it) and its
 // onset density, the peaks of D(t) at least 50 ms apart above onset-threshold x its 95th percentile.
-void mood_stage(MusicContext& c, const std::vector<float>& input, const Loudness* measured) {
+void mood_stage(MusicContext& c, const Loudness& loudness) {
   MusicFeatures& mf = c.mf;
-  mf.loudness = measured ? *measured : measure_loudness(input, c.p.sample_rate, 1, c.name);
+  mf.loudness = loudness;
   const std::vector<float>& D = mf.onset;
   if (D.empty()) return;
   const double bar = c.p.onset_threshold * percentile(D, 0.95);
@@ -374,7 +314,7 @@ void tempo_stage(MusicContext& c) {
   const MusicParams& p = c.p;
   const double fr = c.mf.frame_rate;
   c.nov = beat_novelty(c.band_novelty, fr, p);
-  c.low_nov = beat_novelty(c.low_band, fr, p);
+  c.low_nov = beat_novelty(c.curves.low_band, fr, p);
   const double lo = 60.0 / p.tempo_max * fr, hi = 60.0 / p.tempo_min * fr;
   const double prior = 60.0 / p.tempo_prior * fr;
   const int max_lag = static_cast<int>(std::min<double>(4 * hi + 8, c.T - 1));
@@ -497,7 +437,7 @@ std::vector<double> chroma_changes(const MusicContext& c, const std::vector<doub
     const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
     std::array<double, 12> v{};
     for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
-      for (int q = 0; q < 12; ++q) v[q] += c.frame_chroma[t][q];
+      for (int q = 0; q < 12; ++q) v[q] += c.curves.chroma[t][q];
     double norm = 0;
     for (double x : v) norm += x * x;
     norm = std::sqrt(norm) + 1e-12;
@@ -627,11 +567,9 @@ std::vector<double> chord_changes(const MusicContext& c) {
     const int64_t f0 = frame_of(beats[b]);
     const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
     std::vector<double> hist(chord_hi + 2, 0.0);
-    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t) {
-      const float* row = c.power.data() + t * F;
-      for (int k = 1; k <= chord_hi; ++k)
-        if (row[k] > row[k - 1] && row[k] >= row[k + 1]) hist[k] += row[k];
-    }
+    const FrameCurves& fc = c.curves;
+    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
+      for (uint32_t i = fc.chord_peak_start[t]; i < fc.chord_peak_start[t + 1]; ++i) hist[fc.chord_peak_bin[i]] += fc.chord_peak_power[i];
     const double total = std::accumulate(hist.begin(), hist.end(), 0.0);
     if (total <= 0) continue;
     for (int k = 1; k <= chord_hi; ++k)
@@ -806,16 +744,15 @@ void bars_stage(MusicContext& c) {
 
 }  // namespace
 
-MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
-                            const std::string& name, const Loudness* measured) {
-  MusicContext c = initialize_context(input, p, backend, name);
-  spectral_stage(c);
+namespace {
+
+// The stages after the spectral ones: they read the per-frame curves only.
+MusicFeatures finish_analysis(MusicContext& c, const Loudness& loudness) {
   throw_if_interrupted();
   intensity_stage(c);
-  mood_stage(c, input, measured);
+  mood_stage(c, loudness);
   if (c.mf.silent) return std::move(c.mf);
   tempo_stage(c);
-  chroma_stage(c);
   throw_if_interrupted();
   beats_stage(c);
   if (c.mf.beats.size() < 2) return std::move(c.mf);
@@ -824,17 +761,46 @@ MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& 
   return std::move(c.mf);
 }
 
+}  // namespace
+
+MusicFeatures analyze_music(const std::vector<float>& input, const MusicParams& p, compute::Backend& backend,
+                            const std::string& name, const Loudness* measured) {
+  SongLevel level;
+  level.add(input.data(), input.size());
+  MusicContext c = initialize_context(level, p, backend, name);
+  spectral_stage(c, [&](SpectralBlocks& blocks) { blocks.push(input.data(), input.size()); });
+  const Loudness loudness = measured ? *measured : measure_loudness(input, p.sample_rate, 1, name);
+  return finish_analysis(c, loudness);
+}
+
 MusicFeatures analyze_music_file(const std::string& path, const MusicParams& params, compute::Backend& backend) {
-  // Loudness on the source's own channels and rate, as BS.1770 measures it (a mono downmix reads
-  // 3-6 dB lower, depending on how alike the channels are).
-  Loudness loudness;
-  {
-    const Audio source = decode_audio(path, 0, 0);
-    loudness = measure_loudness(source.samples, source.sample_rate, source.channels, path);
-  }
-  Audio a = decode_audio(path, params.sample_rate, 1);
-  MusicFeatures mf = analyze_music(a.samples, params, backend, path, &loudness);
-  mf.warnings.insert(mf.warnings.begin(), a.warnings.begin(), a.warnings.end());
+  // First pass: the loudness on the source's own channels and rate, as BS.1770 measures it (a mono
+  // downmix reads 3-6 dB lower, depending on how alike the channels are), and the level of the
+  // analysis signal. Nothing of the song is held.
+  SongLevel level;
+  std::unique_ptr<LoudnessMeter> meter;
+  std::vector<AudioSink> first(2);
+  first[0].take = [&](const float* x, size_t frames) {
+    if (!meter) meter = std::make_unique<LoudnessMeter>(first[0].rate, first[0].layout_channels, path);
+    meter->push(x, frames);
+  };
+  first[1].sample_rate = params.sample_rate;
+  first[1].channels = 1;
+  first[1].take = [&](const float* x, size_t frames) { level.add(x, frames); };
+  std::vector<std::string> warnings = decode_audio_blocks(path, first);
+  const Loudness loudness = meter->finish();
+  MusicContext c = initialize_context(level, params, backend, path);
+  // Second pass: the spectral stages, block by block.
+  spectral_stage(c, [&](SpectralBlocks& blocks) {
+    std::vector<AudioSink> second(1);
+    second[0].sample_rate = params.sample_rate;
+    second[0].channels = 1;
+    second[0].take = [&](const float* x, size_t frames) { blocks.push(x, frames); };
+    decode_audio_blocks(path, second);  // the same stream again: its warnings are the first pass's
+  });
+  MusicFeatures mf = finish_analysis(c, loudness);
+  warnings.erase(std::unique(warnings.begin(), warnings.end()), warnings.end());
+  mf.warnings.insert(mf.warnings.begin(), warnings.begin(), warnings.end());
   return mf;
 }
 

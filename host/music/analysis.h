@@ -45,6 +45,8 @@ struct MusicParams {
   double onset_threshold = 0.3;   // onset density counts peaks of D(t) above this x its 95th percentile
   double beat_floor = 0.5;      // ASC_beat at a beat without chord change (mean over beats is 1)
   double min_duration = 2;      // s: shorter songs are refused
+  int block_frames = 4096;      // the spectral stages run over blocks of this many frames (memory, not results)
+  double chroma_reference_db = -30;  // dB below the song's peak: the chroma's log compression is relative to a sine this loud
   static const std::vector<ParamDecl<MusicParams>>& params();
   static const std::vector<ParamRule>& param_rules();
 };

@@ -1,0 +1,57 @@
+// The spectral stages of the music analysis in blocks of frames: each block's power spectrogram
+// and onset components (Eq. 3-4) on the compute backend, reduced at once to the few numbers per
+// frame that the later stages read. Neither the spectrogram nor d(t,f) is ever held whole, so a
+// three-hour song costs a few hundred bytes per frame, and the result does not depend on the
+// block size (frame t reads samples [t hop, t hop + nfft) and Eq. 3 reads frames t - 1 to t + 1:
+// each block is computed with one frame of margin on either side).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "compute/backend.h"
+#include "host/music/analysis.h"
+
+namespace dg {
+
+struct FrameCurves {
+  int64_t frames = 0;
+  std::vector<float> onset;      // D(t), Eq. 4
+  std::vector<float> band;       // d(t, f) averaged within each octave band, summed over bands
+  std::vector<float> low_band;   // the same over the octave bands below low-band-hz
+  std::vector<float> melody_db;  // Eq. 7: 10 log10 of the summed spectral peaks in the melody band
+  std::vector<std::array<float, 12>> chroma;  // log-compressed power folded onto pitch classes
+  // The spectral peaks below chord-max-hz (Eq. 5-6's histograms), frame by frame: frame t's are
+  // entries [chord_peak_start[t], chord_peak_start[t + 1]), in increasing bin.
+  std::vector<uint32_t> chord_peak_start;
+  std::vector<uint16_t> chord_peak_bin;
+  std::vector<float> chord_peak_power;
+};
+
+// Fed the song's mono samples in order, in any pieces; `total_samples` and `peak` (what the
+// samples are divided by; 0: left as they are) come from a first pass over it.
+class SpectralBlocks {
+ public:
+  SpectralBlocks(const MusicParams& p, compute::Backend& backend, int64_t total_samples, double peak);
+  void push(const float* mono, size_t n);
+  FrameCurves finish();
+
+ private:
+  void process(int64_t t0, int64_t t1);
+  const MusicParams& p_;
+  compute::Backend& backend_;
+  double peak_;
+  int64_t total_, frames_;
+  int bins_;
+  std::vector<float> buffer_;  // samples from buffer_start_ on, scaled
+  int64_t buffer_start_ = 0;
+  int64_t next_frame_ = 0;
+  std::vector<int> band_edges_;
+  int low_edge_, melody_lo_, melody_hi_, chroma_lo_, chroma_hi_, chord_hi_;
+  std::vector<int> pitch_class_;
+  double chroma_reference_;
+  std::vector<float> power_, log_power_, d_, total_block_;
+  FrameCurves curves_;
+};
+
+}  // namespace dg
