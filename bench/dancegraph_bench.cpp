@@ -1,8 +1,12 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
-// VkFFT) vs FFTW. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N]
+// VkFFT) vs FFTW; long: dancegraph beats on a 10-minute and a 3-hour song, time per minute and
+// peak memory side by side. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]
 #include <cblas.h>
 #include <fftw3.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +20,7 @@
 
 #include "compute/backend.h"
 #include "host/util/error.h"
+#include "host/io/audio.h"
 #include "host/pipeline/dance_pipeline.h"
 #include "assets/demo_motion.h"
 #include "assets/demo_song.h"
@@ -338,6 +343,66 @@ void bench_e2e(const std::string& song, const std::string& clips_dir) {
   std::remove(mp4.c_str());
 }
 
+// A real song looped to `minutes`, written as 44.1 kHz stereo 16-bit WAV block by block (a 3-hour
+// file is 1.9 GB; it is never held).
+void write_looped_wav(const std::string& song, double minutes, const std::string& path) {
+  const dg::Audio a = dg::decode_audio(song, 44100, 2);
+  std::vector<int16_t> pcm(a.samples.size());
+  for (size_t i = 0; i < pcm.size(); ++i) pcm[i] = static_cast<int16_t>(std::lround(std::clamp(a.samples[i], -1.0f, 1.0f) * 32767));
+  const uint64_t frames = static_cast<uint64_t>(minutes * 60 * 44100), bytes = frames * 4;
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw std::runtime_error(path + ": cannot write");
+  auto u32 = [&](uint32_t v) { std::fwrite(&v, 4, 1, f); };
+  auto u16 = [&](uint16_t v) { std::fwrite(&v, 2, 1, f); };
+  std::fwrite("RIFF", 1, 4, f), u32(static_cast<uint32_t>(36 + bytes)), std::fwrite("WAVEfmt ", 1, 8, f), u32(16), u16(1), u16(2);
+  u32(44100), u32(44100 * 4), u16(4), u16(16), std::fwrite("data", 1, 4, f), u32(static_cast<uint32_t>(bytes));
+  for (uint64_t done = 0; done < frames;) {
+    const uint64_t n = std::min<uint64_t>(frames - done, pcm.size() / 2);
+    std::fwrite(pcm.data(), 4, n, f);
+    done += n;
+  }
+  std::fclose(f);
+}
+
+// One `dancegraph beats` run in a child process: its wall time and its own peak RSS (wait4).
+std::pair<double, double> run_beats(const std::string& wav) {
+  const auto t0 = Clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string out = wav + ".beats.txt";
+    execl(DG_BINARY, DG_BINARY, "beats", wav.c_str(), "--backend", "cpu", "--quiet", "-o", out.c_str(), nullptr);
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  std::remove((wav + ".beats.txt").c_str());
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("dancegraph beats failed on " + wav);
+  return {std::chrono::duration<double>(Clock::now() - t0).count(), usage.ru_maxrss / 1024.0};
+}
+
+// Long inputs: dancegraph beats on a 10-minute song and on a long one (3 hours by default), both
+// a real song looped, 44.1 kHz stereo. Memory is flat when the long run's peak is close to the
+// short one's; the target is at most 1 GB and 0.6 s per minute of audio.
+void bench_long(const std::string& song, double long_minutes) {
+  if (!std::filesystem::exists(song)) {
+    std::printf("long: skipped (%s not found)\n", song.c_str());
+    return;
+  }
+  const auto tmp = std::filesystem::temp_directory_path();
+  std::printf("== long inputs: dancegraph beats (CPU backend), %s looped, 44.1 kHz stereo WAV\n", song.c_str());
+  double short_peak = 0;
+  for (double minutes : {10.0, long_minutes}) {
+    const std::string wav = (tmp / ("dancegraph-bench-long-" + std::to_string(int(minutes)) + ".wav")).string();
+    write_looped_wav(song, minutes, wav);
+    const auto [wall, peak_mb] = run_beats(wav);
+    std::remove(wav.c_str());
+    if (minutes == 10.0) short_peak = peak_mb;
+    std::printf("%6.0f min: wall %7.1f s = %.3f s per minute of audio; peak RSS %7.0f MB (x %.2f the 10-minute run's)\n", minutes,
+                wall, wall / minutes, peak_mb, peak_mb / short_peak);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -346,6 +411,7 @@ int main(int argc, char** argv) {
   std::string clips = "../shared/data/bvh/cmu_05_dance_cc";
   std::string song = "../shared/data/audio_beats/gtzan/pop.00001.wav";
   int tile = 0, reps = 3;
+  double long_minutes = 180;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--n" && i + 1 < argc) n = std::atoll(argv[++i]);
@@ -355,9 +421,10 @@ int main(int argc, char** argv) {
     else if (a == "--song" && i + 1 < argc) song = argv[++i];
     else if (a == "--tile" && i + 1 < argc) tile = std::atoi(argv[++i]);
     else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
-    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "all") what = a;
+    else if (a == "--long-minutes" && i + 1 < argc) long_minutes = std::atof(argv[++i]);
+    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "long" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]\n");
       return 2;
     }
   }
@@ -366,5 +433,6 @@ int main(int argc, char** argv) {
   if (what == "all" || what == "render") bench_render();
   if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile, std::max(1, reps));
   if (what == "all" || what == "e2e") bench_e2e(song, clips);
+  if (what == "all" || what == "long") bench_long(song, long_minutes);
   return 0;
 }

@@ -1,0 +1,147 @@
+// The music analysis in blocks: the result does not depend on the block size (the spectrogram and
+// onset kernels at block boundaries, on both backends), a file analysed in two streaming passes
+// equals the same song analysed in memory, and a 20-minute song's peak memory stays flat.
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "host/io/audio.h"
+#include "host/music/analysis.h"
+#include "host/music/frame_curves.h"
+#include "tests/support/test_signals.h"
+#include "tests/support/test_support.h"
+
+namespace dg {
+namespace {
+
+FrameCurves curves_of(const std::vector<float>& x, int block, compute::Backend& backend, MusicParams p = {}) {
+  p.block_frames = block;
+  double peak = 0;
+  for (float v : x) peak = std::max(peak, double(std::abs(v)));
+  SpectralBlocks blocks(p, backend, static_cast<int64_t>(x.size()), peak);
+  // Fed in uneven pieces, as a decoder hands them.
+  for (size_t at = 0, piece = 1000; at < x.size(); at += piece, piece = piece * 7 % 9973 + 100)
+    blocks.push(x.data() + at, std::min(piece, x.size() - at));
+  return blocks.finish();
+}
+
+// The largest difference between two curves, relative to the larger's largest magnitude.
+template <class V>
+double relative_gap(const V& a, const V& b) {
+  double gap = 0, top = 1e-30;
+  for (size_t i = 0; i < a.size(); ++i) gap = std::max(gap, double(std::abs(a[i] - b[i]))), top = std::max(top, double(std::abs(a[i])));
+  return gap / top;
+}
+
+TEST(Streaming, BlockSizeChangesNothingOnTheCpu) {
+  const auto song = test::metre_song(117, {{4, 2, 6}}, 22050);
+  auto cpu = compute::make_cpu_backend();
+  const FrameCurves whole = curves_of(song.samples, 1 << 20, *cpu);
+  ASSERT_GT(whole.frames, 2000);
+  for (int block : {16, 37, 1000, 4096}) {
+    const FrameCurves b = curves_of(song.samples, block, *cpu);
+    EXPECT_EQ(b.onset, whole.onset) << block;
+    EXPECT_EQ(b.band, whole.band) << block;
+    EXPECT_EQ(b.low_band, whole.low_band) << block;
+    EXPECT_EQ(b.melody_db, whole.melody_db) << block;
+    EXPECT_EQ(b.chord_peak_start, whole.chord_peak_start) << block;
+    EXPECT_EQ(b.chord_peak_bin, whole.chord_peak_bin) << block;
+    EXPECT_EQ(b.chord_peak_power, whole.chord_peak_power) << block;
+    for (int64_t t = 0; t < whole.frames; ++t) ASSERT_EQ(b.chroma[t], whole.chroma[t]) << block << " frame " << t;
+  }
+  // And the features built on them.
+  MusicParams small;
+  small.block_frames = 37;
+  const MusicFeatures a = analyze_music(song.samples, MusicParams{}, *cpu, "a"), s = analyze_music(song.samples, small, *cpu, "s");
+  EXPECT_EQ(a.beats, s.beats);
+  EXPECT_EQ(a.downbeats, s.downbeats);
+  EXPECT_EQ(a.intensity, s.intensity);
+  EXPECT_EQ(a.chord_change, s.chord_change);
+}
+
+// Vulkan in small blocks against the CPU in one block: each curve within 1e-4 of its range (the
+// FFTs round differently: VkFFT in float, the CPU path in FFTW's float plans), and the beats alike.
+TEST(Streaming, VulkanBlocksAgreeWithTheCpu) {
+  auto vkb = test::vulkan_backend_or_skip();
+  if (!vkb) GTEST_SKIP() << "no Vulkan device";
+  const auto song = test::metre_song(117, {{4, 2, 6}}, 22050);
+  auto cpu = compute::make_cpu_backend();
+  const FrameCurves c = curves_of(song.samples, 1 << 20, *cpu), v = curves_of(song.samples, 700, *vkb);
+  EXPECT_LT(relative_gap(c.onset, v.onset), 1e-4);
+  EXPECT_LT(relative_gap(c.band, v.band), 1e-4);
+  EXPECT_LT(relative_gap(c.low_band, v.low_band), 1e-4);
+  EXPECT_LT(relative_gap(c.melody_db, v.melody_db), 1e-4);
+  MusicParams small;
+  small.block_frames = 700;
+  const MusicFeatures a = analyze_music(song.samples, MusicParams{}, *cpu, "a"), b = analyze_music(song.samples, small, *vkb, "b");
+  ASSERT_EQ(a.beats.size(), b.beats.size());
+  for (size_t i = 0; i < a.beats.size(); ++i) EXPECT_NEAR(a.beats[i], b.beats[i], 1e-3);
+  EXPECT_EQ(a.downbeats.size(), b.downbeats.size());
+}
+
+TEST(Streaming, AFileAnalysedInTwoPassesEqualsTheSongInMemory) {
+  const auto song = test::metre_song(104, {{3, 2, 8}}, 22050);
+  const std::string wav = test::temp_dir("streaming-file") + "/song.wav";
+  write_wav(wav, song.samples, 22050, 1);
+  auto cpu = compute::make_cpu_backend();
+  const Audio a = decode_audio(wav, 22050, 1);
+  const MusicFeatures in_memory = analyze_music(a.samples, MusicParams{}, *cpu, wav);
+  const MusicFeatures streamed = analyze_music_file(wav, MusicParams{}, *cpu);
+  EXPECT_EQ(in_memory.beats, streamed.beats);
+  EXPECT_EQ(in_memory.downbeats, streamed.downbeats);
+  EXPECT_EQ(in_memory.meter, streamed.meter);
+  EXPECT_EQ(in_memory.intensity, streamed.intensity);
+  EXPECT_EQ(in_memory.onset, streamed.onset);
+  EXPECT_EQ(in_memory.loudness.momentary_lufs, streamed.loudness.momentary_lufs);
+  EXPECT_EQ(in_memory.loudness.integrated_lufs, streamed.loudness.integrated_lufs);
+}
+
+// A 20-minute song through `dancegraph beats`: the child's peak RSS (getrusage) stays far below
+// what holding it would take. Held whole, its spectrogram, log spectrogram and d(t,f) alone are
+// 3 x 206,000 frames x 1025 bins x 4 B = 2.5 GB.
+TEST(Streaming, ATwentyMinuteSongIsAnalysedInFlatMemory) {
+  const auto bars = test::metre_song(120, {{4, 2, 8}}, 22050);  // 16 s, looped
+  const std::string dir = test::temp_dir("twenty-minutes");
+  const std::string wav = dir + "/long.wav";
+  {
+    const uint32_t frames = 20 * 60 * 22050;
+    std::ofstream out(wav, std::ios::binary);
+    auto u32 = [&](uint32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+    auto u16 = [&](uint16_t v) { out.write(reinterpret_cast<const char*>(&v), 2); };
+    out.write("RIFF", 4), u32(36 + frames * 2), out.write("WAVEfmt ", 8), u32(16), u16(1), u16(1), u32(22050), u32(44100);
+    u16(2), u16(16), out.write("data", 4), u32(frames * 2);
+    std::vector<int16_t> pcm(bars.samples.size());
+    for (size_t i = 0; i < pcm.size(); ++i) pcm[i] = static_cast<int16_t>(std::lround(bars.samples[i] * 32767));
+    for (uint32_t written = 0; written < frames;) {
+      const uint32_t n = std::min<uint32_t>(frames - written, static_cast<uint32_t>(pcm.size()));
+      out.write(reinterpret_cast<const char*>(pcm.data()), n * 2);
+      written += n;
+    }
+  }
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl(DG_BINARY, DG_BINARY, "beats", wav.c_str(), "--backend", "cpu", "--quiet", "-o", (dir + "/beats.txt").c_str(), nullptr);
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  const double peak_mb = usage.ru_maxrss / 1024.0;
+  std::printf("20-minute song: dancegraph beats peaked at %.0f MB\n", peak_mb);
+  EXPECT_LT(peak_mb, 300);
+  std::ifstream beats(dir + "/beats.txt");
+  int n = 0;
+  for (double t; beats >> t;) ++n;
+  EXPECT_NEAR(n, 20 * 60 * 2, 20);  // 120 BPM throughout
+}
+
+}  // namespace
+}  // namespace dg
