@@ -27,6 +27,7 @@
 #include "host/motion/motion.h"
 #include "host/graph/candidates.h"
 #include "host/graph/descriptors.h"
+#include "host/synth/pose_sequence.h"
 #include "render/rasterizer.h"
 #include "render/video.h"
 #include <filesystem>
@@ -173,17 +174,20 @@ void bench_render() {
   auto t0 = Clock::now();
   for (size_t i = 0; i < n; ++i) {
     raster.render(frames[i], cam.eye[i], cam.target[i], cam.vertical_fov, floor_y, rgb.data());
-    if (i % 10 == 0) keep.push_back(rgb);
+    if (keep.size() < 60) keep.push_back(rgb);
   }
   const double t_render = std::chrono::duration<double>(Clock::now() - t0).count();
-  // The encoder alone on the same frames (libx264 veryfast, CRF 20, with colour conversion).
+  // The encoder alone on the same dance (libx264 veryfast, CRF 20, with colour conversion): its
+  // first 60 frames cycled, so that consecutive frames differ as in the dance (repeating each kept
+  // frame ten times, as this once did, let x264 code nine in ten as empty P-frames: 147-186 fps
+  // against about 100 on real motion).
   Audio none;
   VideoOptions vo;
   const std::string mp4 = (std::filesystem::temp_directory_path() / "dancegraph-bench.mp4").string();
   t0 = Clock::now();
   {
     VideoWriter w(mp4, vo, none);
-    for (size_t i = 0; i < n; ++i) w.add_frame(keep[(i / 10) % keep.size()].data());
+    for (size_t i = 0; i < n; ++i) w.add_frame(keep[i % keep.size()].data());
     w.finish();
   }
   const double t_encode = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -324,21 +328,69 @@ void bench_e2e(const std::string& song, const std::string& clips_dir) {
   auto t0 = Clock::now();
   auto cpu = compute::make_cpu_backend();
   DanceRequest req;
+  auto lap = [](Clock::time_point& t) {
+    const auto now = Clock::now();
+    const double s = std::chrono::duration<double>(now - t).count();
+    t = now;
+    return s;
+  };
+  auto t = t0;
   Audio mono = decode_audio(wav, req.music.sample_rate, 1);
   req.song_name = wav;
   req.analysis_pcm = std::move(mono.samples);
   req.song_audio = decode_audio(wav, 0, 0);
+  const double t_decode = lap(t);
   req.out.mp4 = mp4;
   req.quiet = true;
   MotionParams mp;
   MotionLibrary lib;
   for (auto& f : find_bvh_files({clips_dir})) lib.clips.push_back(load_motion_clip(f, mp));
+  const double t_load = lap(t);  // BVH load and motion analysis
   req.graph = build_motion_graph(std::move(lib), GraphParams{}, mp, *cpu, {});
+  const double t_graph = lap(t);
   DanceResult r = run_dance(req, *cpu);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  const auto& tm = r.timing;
+  const double t_music = tm["music_analysis_s"].get<double>(), t_synth = tm["synthesis_s"].get<double>() + tm["poses_s"].get<double>();
+  // The rasterizer alone on this dance's frames, then the encoder alone (x264 as configured, the
+  // song's audio, the muxer) on as many frames: the dance's first 120 frames cycled (holding all
+  // 1800 would take 5 GB; consecutive frames differ as in the dance, except at each wrap).
+  const auto frames = joint_positions(r.frames);
+  RenderOptions ro = req.render;
+  ro.fps = r.choreo.fps;
+  const Rasterizer raster(ro);
+  const CameraPath cam = plan_camera(frames, ro);
+  const double floor_y = floor_height(frames);
+  const size_t frame_bytes = size_t(ro.width) * ro.height * 3;
+  std::vector<unsigned char> rgb(frame_bytes);
+  std::vector<std::vector<unsigned char>> first;
+  auto te = Clock::now();
+  for (size_t i = 0; i < frames.size(); ++i) {
+    raster.render(frames[i], cam.eye[i], cam.target[i], cam.vertical_fov, floor_y, rgb.data());
+    if (first.size() < 120) {
+      const auto paused = Clock::now();
+      first.push_back(rgb);
+      te += Clock::now() - paused;  // the copy is not the rasterizer's
+    }
+  }
+  const double t_raster = lap(te);
+  VideoOptions vo = req.video;
+  vo.width = ro.width, vo.height = ro.height, vo.fps = ro.fps;
+  {
+    VideoWriter w(mp4, vo, req.song_audio);
+    for (size_t i = 0; i < frames.size(); ++i) w.add_frame(first[i % first.size()].data());
+    w.finish();
+  }
+  const double t_encode = lap(te);
+  const double stages = t_decode + t_load + t_graph + t_music + t_synth + t_raster + t_encode;
   std::printf("== end to end: 60 s song, %s, 1280x720 at 30 fps\n", clips_dir.c_str());
   std::printf("wall %.1f s for a 60.0 s song: ratio %.2f of the song's duration (render+encode %.1f s)\n", wall, wall / 60.0,
-              r.timing["render_encode_s"].get<double>());
+              tm["render_encode_s"].get<double>());
+  std::printf("stages alone: decode %.1f, BVH load + motion analysis %.1f, graph %.1f, music analysis %.1f, synthesis %.1f, "
+              "rasterizer %.1f, encoder %.1f (x264 + audio + mux) = %.1f s\n",
+              t_decode, t_load, t_graph, t_music, t_synth, t_raster, t_encode, stages);
+  std::printf("e2e wall / sum of stages alone = %.2f (target <= 1.1; < 1 where the pipeline overlaps render and encode)\n",
+              wall / stages);
   std::remove(wav.c_str());
   std::remove(mp4.c_str());
 }
