@@ -13,16 +13,13 @@ namespace dg::cli {
 
 namespace {
 
-// The song as the analysis hears it, and (for a video) as the muxer plays it.
+// The song: the analysis reads it from its file in streaming passes (its loudness on the
+// source's own channels and rate, as `beats` measures it); a video holds it for the muxer.
 void load_song(DanceRequest& req, const std::string& song) {
-  Audio mono = decode_audio(song, req.music.sample_rate, 1);
   req.song_name = song;
-  req.analysis_pcm = std::move(mono.samples);
-  req.audio_warnings = mono.warnings;
-  // Loudness on the source's own channels and rate, as `beats` measures it.
-  Audio source = decode_audio(song, 0, 0);
-  req.loudness = measure_loudness(source.samples, source.sample_rate, source.channels, song);
-  if (!req.out.mp4.empty()) req.song_audio = std::move(source);
+  req.song_path = song;
+  if (!req.out.mp4.empty()) req.song_audio = decode_audio(song, 0, 0);
+  else probe_audio(song);  // an unreadable song fails now, not after the motion is loaded
 }
 
 // A .dgraph is loaded; clips or folders are analysed and built into a graph.

@@ -243,6 +243,12 @@ std::vector<std::string> decode_audio_blocks(const std::string& path, std::vecto
   return warnings;
 }
 
+void probe_audio(const std::string& path) {
+  auto fmt = open_container(path);
+  int stream = -1;
+  open_decoder(path, fmt.get(), stream);
+}
+
 Audio decode_audio(const std::string& path, int sample_rate, int channels) {
   Audio out;
   std::vector<AudioSink> sinks(1);

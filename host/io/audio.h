@@ -23,6 +23,10 @@ struct Audio {
 // stream that breaks before anything decodes, the time.
 Audio decode_audio(const std::string& path, int sample_rate, int channels);
 
+// Opens the file's container and its best audio stream's decoder, decoding nothing: a quick
+// check that fails, like decode_audio, on a file that is not readable audio.
+void probe_audio(const std::string& path);
+
 // One pass over a file's audio stream, delivering its samples block by block to every sink at the
 // sink's rate and channels (0: the source's rate; 0 channels: its layout, at most 2; 1: mono), so
 // that a long song need not be held. Each block is interleaved float, finite and within

@@ -22,7 +22,9 @@ void print_warnings(const std::vector<std::string>& warnings) {
 }
 
 void analyse_music_stage(DanceRequest& req, DanceResult& res, compute::Backend& backend) {
-  res.music = analyze_music(req.analysis_pcm, req.music, backend, req.song_name, req.loudness ? &*req.loudness : nullptr);
+  res.music = req.song_path.empty()
+                  ? analyze_music(req.analysis_pcm, req.music, backend, req.song_name, req.loudness ? &*req.loudness : nullptr)
+                  : analyze_music_file(req.song_path, req.music, backend);
   res.music.warnings.insert(res.music.warnings.begin(), req.audio_warnings.begin(), req.audio_warnings.end());
   if (!req.quiet) print_warnings(res.music.warnings);
 }

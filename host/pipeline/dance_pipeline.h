@@ -27,9 +27,12 @@ struct DanceOutputs {
 
 struct DanceRequest {
   std::string song_name;
-  std::vector<float> analysis_pcm;  // mono at music.sample_rate
+  // The song for the analysis: analysed from its file in streaming passes when song_path is set
+  // (nothing of it held), else from analysis_pcm (mono at music.sample_rate).
+  std::string song_path;
+  std::vector<float> analysis_pcm;
   Audio song_audio;                 // for the video's audio track
-  std::optional<Loudness> loudness; // measured on the source (else on analysis_pcm)
+  std::optional<Loudness> loudness; // measured on the source (else on analysis_pcm; song_path measures its own)
   std::vector<std::string> audio_warnings;
   MotionGraph graph;
   MusicParams music;
