@@ -247,9 +247,8 @@ std::string bvh_number(double v) {
   return buf;
 }
 
-}  // namespace
-
-std::string format_bvh(const BvhClip& clip) {
+// Everything before the first frame: the hierarchy and the MOTION header.
+std::string format_bvh_header(const BvhClip& clip) {
   std::string out = "HIERARCHY\n";
   char buf[256];
   // Children lists, to write the tree in order.
@@ -273,17 +272,40 @@ std::string format_bvh(const BvhClip& clip) {
   write(write, 0, 0);
   std::snprintf(buf, sizeof buf, "MOTION\nFrames: %lld\nFrame Time: %.8f\n", static_cast<long long>(clip.frames), clip.frame_time);
   out += buf;
-  for (int64_t f = 0; f < clip.frames; ++f) {
-    for (int c = 0; c < clip.channels; ++c) {
-      if (c) out += ' ';
-      out += bvh_number(clip.motion[f * clip.channels + c]);
-    }
-    out += "\n";
-  }
   return out;
 }
 
-void write_bvh(const std::string& path, const BvhClip& clip) { write_file_atomic(path, format_bvh(clip)); }
+void append_frame(std::string& out, const BvhClip& clip, int64_t f) {
+  for (int c = 0; c < clip.channels; ++c) {
+    if (c) out += ' ';
+    out += bvh_number(clip.motion[f * clip.channels + c]);
+  }
+  out += "\n";
+}
+
+}  // namespace
+
+std::string format_bvh(const BvhClip& clip) {
+  std::string out = format_bvh_header(clip);
+  for (int64_t f = 0; f < clip.frames; ++f) append_frame(out, clip, f);
+  return out;
+}
+
+// Frame by frame into the file: a long dance's text is never held whole.
+void write_bvh(const std::string& path, const BvhClip& clip) {
+  AtomicFile file(path);
+  auto put = [&](const std::string& text) {
+    if (std::fwrite(text.data(), 1, text.size(), file.stream()) != text.size()) throw output_error(path + ": write failed (disk full?)");
+  };
+  put(format_bvh_header(clip));
+  std::string line;
+  for (int64_t f = 0; f < clip.frames; ++f) {
+    line.clear();
+    append_frame(line, clip, f);
+    put(line);
+  }
+  file.commit();
+}
 
 glm::dmat3 channel_rotation(const BvhJoint& j, const double* values) {
   glm::dmat4 r(1.0);
