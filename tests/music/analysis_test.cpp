@@ -21,16 +21,7 @@ MusicFeatures analyse(const std::vector<float>& x) {
   return analyze_music(x, MusicParams{}, *cpu, "test");
 }
 
-double max_error(const std::vector<double>& truth, const std::vector<double>& est, double from = 0) {
-  double worst = 0;
-  for (double t : truth) {
-    if (t < from) continue;
-    double d = 1e9;
-    for (double e : est) d = std::min(d, std::abs(e - t));
-    worst = std::max(worst, d);
-  }
-  return worst;
-}
+using test::worst_miss;
 
 class ClickTrack : public ::testing::TestWithParam<double> {};
 
@@ -41,9 +32,9 @@ TEST_P(ClickTrack, EveryBeatWithinTenMilliseconds) {
   MusicFeatures mf = analyse(test::click_track(truth, 20.5, 22050));
   EXPECT_NEAR(mf.tempo_bpm, bpm, bpm * 0.02);
   ASSERT_GE(mf.beats.size(), truth.size() - 1);
-  EXPECT_LE(max_error(truth, mf.beats, 0.5), 0.010);
+  EXPECT_LE(worst_miss(truth, mf.beats, 0.5), 0.010);
   // And no beat without a click.
-  EXPECT_LE(max_error(mf.beats, truth), 0.010);
+  EXPECT_LE(worst_miss(mf.beats, truth), 0.010);
 }
 INSTANTIATE_TEST_SUITE_P(Tempi, ClickTrack, ::testing::Values(72.0, 96.0, 120.0, 137.0));
 
@@ -51,7 +42,7 @@ TEST(Music, FollowsATempoRamp) {
   const auto truth = test::ramp_beats(100, 130, 0.4, 30);
   MusicFeatures mf = analyse(test::click_track(truth, 30, 22050));
   EXPECT_GE(test::beat_f_measure(truth, mf.beats), 0.95);
-  EXPECT_LE(max_error(truth, mf.beats, 1.0), 0.02);
+  EXPECT_LE(worst_miss(truth, mf.beats, 1.0), 0.02);
 }
 
 TEST(Music, FindsFourFourAndThreeFourFromChordChanges) {
@@ -74,8 +65,8 @@ TEST(Music, DemoSongBeatsWithinTwentyMillisecondsAndMeterFound) {
   EXPECT_NEAR(mf.tempo_bpm, song.tempo_bpm, 1.0);
   EXPECT_EQ(mf.meter, song.meter);
   EXPECT_EQ(mf.beats.size(), song.beats.size());
-  EXPECT_LE(max_error(song.beats, mf.beats), 0.020);
-  EXPECT_LE(max_error(song.downbeats, mf.downbeats), 0.020);
+  EXPECT_LE(worst_miss(song.beats, mf.beats), 0.020);
+  EXPECT_LE(worst_miss(song.downbeats, mf.downbeats), 0.020);
   // The louder half is more intense.
   const auto grid = mf.intensity_on_grid(30, static_cast<size_t>(mf.duration * 30));
   double quiet = 0, loud = 0;

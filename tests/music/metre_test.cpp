@@ -19,17 +19,7 @@ MusicFeatures analyse(const std::vector<float>& x) {
   return analyze_music(x, MusicParams{}, *cpu, "test");
 }
 
-// The largest distance from a truth time (after `from` s) to the nearest estimate.
-double worst_miss(const std::vector<double>& truth, const std::vector<double>& est, double from = 0) {
-  double worst = 0;
-  for (double t : truth) {
-    if (t < from) continue;
-    double d = 1e9;
-    for (double e : est) d = std::min(d, std::abs(e - t));
-    worst = std::max(worst, d);
-  }
-  return worst;
-}
+using test::worst_miss;
 
 struct MetreCase {
   int beats_per_bar, subdivision;
@@ -130,8 +120,8 @@ double beat_f_any_dance_level(const std::vector<double>& ref, const std::vector<
 // (scripts/eval-beats measures the same set, with mir_eval). Files outside the supported metres
 // (5/4) and the human-timed Groove performance are reported, not counted.
 // Issue 15's targets are beat F 0.90 and downbeat F 0.85. The floors below are what the analysis
-// reaches today (measured 0.877 and 0.522 on these 22.05 kHz renders), held so that they do not
-// slip while the gap is worked on.
+// reaches today (measured 0.877 and 0.510, metre 13 of 14, on these 22.05 kHz renders), held so
+// that they do not slip while the gap is worked on.
 TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
   DG_REQUIRE_DATA(data);
   if (std::system("command -v fluidsynth > /dev/null") != 0 || !std::filesystem::exists("/usr/share/sounds/sf2/FluidR3_GM.sf2")) {

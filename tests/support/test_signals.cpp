@@ -133,44 +133,62 @@ MetreSong metre_song(double bpm, const std::vector<MetreSection>& sections, int 
   return song;
 }
 
-MetreSong offbeat_song(double bpm, int bars, int rate) {
+namespace {
+
+// Bars of four at `bpm`, their beats and downbeats recorded, `on_beat(mixer, time, chord)` adding
+// each beat's sounds; the mixer is returned for more layers.
+template <class OnBeat>
+Mixer four_four_bars(double bpm, int bars, int rate, MetreSong& song, OnBeat&& on_beat) {
   const double beat = 60.0 / bpm, start = 0.5;
   Mixer m(start + bars * 4 * beat + 1.0, rate);
-  MetreSong song;
   for (int i = 0; i < bars * 4; ++i) {
     const double t = start + i * beat;
-    const int c = (i / 4) % 4;
     song.beats.push_back(t);
     if (i % 4 == 0) song.downbeats.push_back(t);
-    m.kick(t, 0.6);
-    m.tone(t, beat, kRoots[c], 0.15, 3, 3);
-    // The off-beat: a loud open hat and a bright chord stab.
-    m.hat(t + beat / 2, 0.9, 15);
-    for (int k = 0; k < 3; ++k) m.tone(t + beat / 2, 0.12, kChords[c][k] + 12, 0.25, 4, 25);
+    on_beat(m, t, (i / 4) % 4);
   }
+  return m;
+}
+
+}  // namespace
+
+MetreSong offbeat_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm;
+  MetreSong song;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c) {
+    mix.kick(t, 0.6);
+    mix.tone(t, beat, kRoots[c], 0.15, 3, 3);
+    // The off-beat: a loud open hat and a bright chord stab.
+    mix.hat(t + beat / 2, 0.9, 15);
+    for (int k = 0; k < 3; ++k) mix.tone(t + beat / 2, 0.12, kChords[c][k] + 12, 0.25, 4, 25);
+  });
   song.samples = m.out();
   return song;
 }
 
 MetreSong hemiola_song(double bpm, int bars, int rate) {
-  const double beat = 60.0 / bpm, start = 0.5;
-  const double length = start + bars * 4 * beat + 1.0;
-  Mixer m(length, rate);
+  const double beat = 60.0 / bpm;
   MetreSong song;
-  for (int i = 0; i < bars * 4; ++i) {
-    const double t = start + i * beat;
-    const int c = (i / 4) % 4;
-    song.beats.push_back(t);
-    if (i % 4 == 0) song.downbeats.push_back(t);
-    m.kick(t, 0.7);
-    m.tone(t, beat, kRoots[c], 0.2, 3, 3);
-    for (int k = 0; k < 3; ++k) m.tone(t, beat, kChords[c][k], 0.07, 1, 2);
-  }
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c) {
+    mix.kick(t, 0.7);
+    mix.tone(t, beat, kRoots[c], 0.2, 3, 3);
+    for (int k = 0; k < 3; ++k) mix.tone(t, beat, kChords[c][k], 0.07, 1, 2);
+  });
   // Three strokes every two beats, as loud as the kicks: a woodblock-like tone.
-  for (double t = start; t < start + bars * 4 * beat - 0.01; t += 2 * beat / 3)
-    m.tone(t, 0.1, 84, 0.5, 2, 40);
+  for (double t = song.beats.front(); t < song.beats.back() + beat - 0.01; t += 2 * beat / 3) m.tone(t, 0.1, 84, 0.5, 2, 40);
   song.samples = m.out();
   return song;
+}
+
+double worst_miss(const std::vector<double>& truth, const std::vector<double>& est, double from) {
+  double worst = 0;
+  for (double t : truth) {
+    if (t < from) continue;
+    double d = 1e9;
+    for (double e : est) d = std::min(d, std::abs(e - t));
+    worst = std::max(worst, d);
+  }
+  return worst;
 }
 
 double beat_f_measure(const std::vector<double>& ref, const std::vector<double>& est, double window) {

@@ -31,6 +31,8 @@ MetreSong offbeat_song(double bpm, int bars, int rate);
 // A 3:2 polyrhythm: the stated pulse at `bpm` (kick and bass, chords changing every four beats)
 // against a brighter, equally loud pulse three times per two beats.
 MetreSong hemiola_song(double bpm, int bars, int rate);
+// The largest distance from a truth time (at or after `from` s) to its nearest estimate.
+double worst_miss(const std::vector<double>& truth, const std::vector<double>& estimated, double from = 0);
 // mir_eval's beat F-measure (one-to-one matching within +-window).
 double beat_f_measure(const std::vector<double>& reference, const std::vector<double>& estimated, double window = 0.07);
 
