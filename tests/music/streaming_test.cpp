@@ -106,6 +106,9 @@ TEST(Streaming, AFileAnalysedInTwoPassesEqualsTheSongInMemory) {
 // what holding it would take. Held whole, its spectrogram, log spectrogram and d(t,f) alone are
 // 3 x 206,000 frames x 1025 bins x 4 B = 2.5 GB.
 TEST(Streaming, ATwentyMinuteSongIsAnalysedInFlatMemory) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "under AddressSanitizer the peak RSS is mostly its shadow memory and quarantine (572 MB here)";
+#endif
   const auto bars = test::metre_song(120, {{4, 2, 8}}, 22050);  // 16 s, looped
   const std::string dir = test::temp_dir("twenty-minutes");
   const std::string wav = dir + "/long.wav";
