@@ -42,6 +42,9 @@ SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, 
 }
 
 void SpectralBlocks::push(const float* mono, size_t n) {
+  // Never more than the first pass counted (a second decode of a damaged stream could differ).
+  const int64_t room = total_ - (buffer_start_ + static_cast<int64_t>(buffer_.size()));
+  n = static_cast<size_t>(std::clamp<int64_t>(static_cast<int64_t>(n), 0, room));
   for (size_t i = 0; i < n; ++i) buffer_.push_back(peak_ > 0 ? static_cast<float>(mono[i] / peak_) : mono[i]);
   const int64_t block = p_.block_frames;
   while (next_frame_ < frames_) {
@@ -62,6 +65,9 @@ void SpectralBlocks::push(const float* mono, size_t n) {
 }
 
 FrameCurves SpectralBlocks::finish() {
+  // And never fewer: what a second decode fell short of counts as silence.
+  const int64_t missing = total_ - (buffer_start_ + static_cast<int64_t>(buffer_.size()));
+  if (missing > 0) buffer_.insert(buffer_.end(), static_cast<size_t>(missing), 0.0f);
   if (next_frame_ < frames_) process(next_frame_, frames_);
   next_frame_ = frames_;
   buffer_.clear();
