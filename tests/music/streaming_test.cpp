@@ -85,6 +85,28 @@ TEST(Streaming, VulkanBlocksAgreeWithTheCpu) {
   EXPECT_EQ(a.downbeats.size(), b.downbeats.size());
 }
 
+// A second decode that yields fewer or more samples than the first pass counted (a damaged
+// stream): the missing ones count as silence, the extra ones are ignored, nothing is read out of
+// bounds.
+TEST(Streaming, ASecondPassOfAnotherLengthIsPaddedOrCut) {
+  const auto song = test::metre_song(117, {{4, 2, 2}}, 22050);
+  auto cpu = compute::make_cpu_backend();
+  const int64_t total = static_cast<int64_t>(song.samples.size());
+  SpectralBlocks shorter(MusicParams{}, *cpu, total, 1.0);
+  shorter.push(song.samples.data(), song.samples.size() / 2);
+  const FrameCurves a = shorter.finish();
+  EXPECT_EQ(a.frames, compute::spectrogram_frames(total, 2048, 128));
+  EXPECT_EQ(a.onset.back(), 0.0f);
+  std::vector<float> longer = song.samples;
+  longer.insert(longer.end(), 100000, 0.5f);
+  SpectralBlocks extra(MusicParams{}, *cpu, total, 1.0);
+  extra.push(longer.data(), longer.size());
+  const FrameCurves b = extra.finish();
+  SpectralBlocks exact(MusicParams{}, *cpu, total, 1.0);
+  exact.push(song.samples.data(), song.samples.size());
+  EXPECT_EQ(b.onset, exact.finish().onset);
+}
+
 TEST(Streaming, AFileAnalysedInTwoPassesEqualsTheSongInMemory) {
   const auto song = test::metre_song(104, {{3, 2, 8}}, 22050);
   const std::string wav = test::temp_dir("streaming-file") + "/song.wav";
