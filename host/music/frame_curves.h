@@ -38,7 +38,7 @@ class SpectralBlocks {
 
  private:
   void process(int64_t t0, int64_t t1);
-  const MusicParams& p_;
+  const MusicParams p_;  // a copy: a temporary at the call site must not dangle
   compute::Backend& backend_;
   double peak_;
   int64_t total_, frames_;
