@@ -95,6 +95,19 @@ double parabolic_peak(const std::vector<double>& v, int i) {
   return i + std::clamp(0.5 * (a - c) / den, -0.5, 0.5);
 }
 
+// The largest value of `x` within `radius` samples of `centre` (0 where none lies inside).
+float peak_near(const std::vector<float>& x, int64_t centre, int64_t radius) {
+  const int64_t T = static_cast<int64_t>(x.size());
+  float m = 0;
+  for (int64_t u = std::max<int64_t>(0, centre - radius); u <= std::min(T - 1, centre + radius); ++u) m = std::max(m, x[u]);
+  return m;
+}
+
+// The spectrogram frame whose window is centred at `time`: where a beat's strip starts.
+int64_t strip_frame(double time, const MusicParams& p, int64_t frames) {
+  return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, frames - 1);
+}
+
 // Best beat period (in frames) over [lo, hi] by the autocorrelation plus half its value at twice
 // the lag (a beat period is also a period of the bar level), weighted
 // by a log-normal prior around `prior` frames.
@@ -404,14 +417,8 @@ std::vector<int64_t> track_beat_frames(const std::vector<float>& nov, const std:
 // typical beat's.
 void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<float>& nov) {
   if (beat_frames.empty()) return;
-  const int64_t T = static_cast<int64_t>(nov.size());
-  auto strength = [&](int64_t f) {
-    float m = 0;
-    for (int64_t u = std::max<int64_t>(0, f - 3); u <= std::min<int64_t>(T - 1, f + 3); ++u) m = std::max(m, nov[u]);
-    return m;
-  };
   std::vector<float> s;
-  for (auto f : beat_frames) s.push_back(strength(f));
+  for (auto f : beat_frames) s.push_back(peak_near(nov, f, 3));
   std::vector<float> sorted = s;
   std::sort(sorted.begin(), sorted.end());
   const float thr = 0.1f * sorted[sorted.size() / 2];
@@ -426,11 +433,8 @@ void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<floa
 // the strip before it. Chords change on beats rather than between them, and at bar lines more
 // than inside bars.
 std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
-  const MusicParams& p = c.p;
   const int64_t T = c.T;
-  auto frame_of = [&](double time) {
-    return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
-  };
+  auto frame_of = [&](double time) { return strip_frame(time, c.p, T); };
   std::vector<std::array<double, 12>> chroma(beats.size());
   for (size_t b = 0; b < beats.size(); ++b) {
     const int64_t f0 = frame_of(beats[b]);
@@ -457,15 +461,11 @@ std::vector<double> chroma_changes(const MusicContext& c, const std::vector<doub
 // The mean over beats of `x`'s peak near each beat + phase x its inter-beat interval, within a
 // 24th of the interval (a sub-beat position, tempo drift allowed for).
 double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& beats, double phase) {
-  const int64_t T = static_cast<int64_t>(x.size());
   double s = 0;
   int n = 0;
   for (size_t i = 0; i + 1 < beats.size(); ++i) {
     const double P = double(beats[i + 1] - beats[i]);
-    const int64_t centre = beats[i] + std::lround(phase * P), w = std::max<int64_t>(1, std::lround(P / 24));
-    float m = 0;
-    for (int64_t u = std::max<int64_t>(0, centre - w); u <= std::min(T - 1, centre + w); ++u) m = std::max(m, x[u]);
-    s += m;
+    s += peak_near(x, beats[i] + std::lround(phase * P), std::max<int64_t>(1, std::lround(P / 24)));
     ++n;
   }
   return n ? s / n : 0.0;
@@ -478,9 +478,9 @@ double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& bea
 // subdivisions the beat and the off-beat half a period away are told apart by the kick and bass
 // (the low band), the full novelty and the harmony (chords change on beats): the beat is the
 // phase that holds the larger share of the three together (each share: the phase's value over
-// the sum at both phases). Returns the phase moved by, as a fraction of a beat.
-double correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
-  if (beats.size() < 4) return 0;
+// the sum at both phases).
+void correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
+  if (beats.size() < 4) return;
   const double on = beat_profile(c.nov, beats, 0), third = beat_profile(c.nov, beats, 1.0 / 3);
   const double two_thirds = beat_profile(c.nov, beats, 2.0 / 3), half = beat_profile(c.nov, beats, 0.5);
   const double low_on = beat_profile(c.low_nov, beats, 0), low_half = beat_profile(c.low_nov, beats, 0.5);
@@ -501,7 +501,7 @@ double correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
                          (harm_on + harm_half > 0 ? harm_half / (harm_on + harm_half) : 0.5);
     if (share > 1.5) shift = 0.5;
   }
-  if (shift == 0) return 0;
+  if (shift == 0) return;
   const int64_t T = c.T;
   std::vector<int64_t> moved;
   // The beat before the first tracked one, now that the pulse moves later.
@@ -523,7 +523,6 @@ double correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
     if (moved[i] < T && (out.empty() || at > out.back())) out.push_back(at);
   }
   beats = std::move(out);
-  return shift;
 }
 
 // Simple or compound: a beat divided in three carries onsets at both its thirds, alike (each at
@@ -559,9 +558,7 @@ std::vector<double> chord_changes(const MusicContext& c) {
   const int64_t T = c.T;
   const int F = c.F;
   const int chord_hi = std::min(F - 2, int(std::floor(p.chord_max_hz / c.bin_hz)));
-  auto frame_of = [&](double time) {
-    return std::clamp<int64_t>(static_cast<int64_t>(std::llround((time * p.sample_rate - p.nfft / 2.0) / p.hop)), 0, T - 1);
-  };
+  auto frame_of = [&](double time) { return strip_frame(time, p, T); };
   std::vector<std::vector<double>> ppeak(beats.size(), std::vector<double>(chord_hi + 1, 0.0));
   for (size_t b = 0; b < beats.size(); ++b) {
     const int64_t f0 = frame_of(beats[b]);
@@ -697,10 +694,7 @@ void bars_stage(MusicContext& c) {
   std::vector<double> accent(n);
   for (size_t i = 0; i < n; ++i) {
     const int64_t f = std::clamp<int64_t>(std::llround((mf.beats[i] - mf.frame_time0) * mf.frame_rate), 0, c.T - 1);
-    const int64_t w = std::lround(0.04 * mf.frame_rate);
-    float peak = 0;
-    for (int64_t u = std::max<int64_t>(0, f - w); u <= std::min<int64_t>(c.T - 1, f + w); ++u) peak = std::max(peak, c.low_nov[u]);
-    accent[i] = peak;
+    accent[i] = peak_near(c.low_nov, f, std::lround(0.04 * mf.frame_rate));
   }
   for (size_t a = 0; a < n;) {
     size_t b = a;

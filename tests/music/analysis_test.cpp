@@ -16,10 +16,7 @@
 namespace dg {
 namespace {
 
-MusicFeatures analyse(const std::vector<float>& x) {
-  auto cpu = compute::make_cpu_backend();
-  return analyze_music(x, MusicParams{}, *cpu, "test");
-}
+constexpr auto& analyse = test::analyse_on_cpu;
 
 using test::worst_miss;
 

@@ -124,7 +124,7 @@ TEST(Streaming, AFileAnalysedInTwoPassesEqualsTheSongInMemory) {
   EXPECT_EQ(in_memory.loudness.integrated_lufs, streamed.loudness.integrated_lufs);
 }
 
-// A 20-minute song through `dancegraph beats`: the child's peak RSS (getrusage) stays far below
+// A 20-minute song through `dancegraph beats`: the child's peak RSS (wait4's rusage) stays far below
 // what holding it would take. Held whole, its spectrogram, log spectrogram and d(t,f) alone are
 // 3 x 206,000 frames x 1025 bins x 4 B = 2.5 GB.
 TEST(Streaming, ATwentyMinuteSongIsAnalysedInFlatMemory) {
@@ -154,11 +154,11 @@ TEST(Streaming, ATwentyMinuteSongIsAnalysedInFlatMemory) {
     execl(DG_BINARY, DG_BINARY, "beats", wav.c_str(), "--backend", "cpu", "--quiet", "-o", (dir + "/beats.txt").c_str(), nullptr);
     _exit(127);
   }
+  // This child's own peak (wait4), not the largest of every child the test process has had.
   int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   rusage usage{};
-  getrusage(RUSAGE_CHILDREN, &usage);
+  wait4(pid, &status, 0, &usage);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   const double peak_mb = usage.ru_maxrss / 1024.0;
   std::printf("20-minute song: dancegraph beats peaked at %.0f MB\n", peak_mb);
   EXPECT_LT(peak_mb, 300);

@@ -38,19 +38,28 @@ TEST(Video, UnwritablePathIsAnOutputErrorAndLeavesNothing) {
   EXPECT_TRUE(std::filesystem::is_empty(dir));
 }
 
-TEST(Video, InterruptedRunLeavesNoPartialFile) {
-  const std::string dir = test::temp_dir("interrupt");
+// Starts `dancegraph demo -o DIR/demo.mp4` in the background and waits until its video's partial
+// file exists (inside rendering), however fast the machine: a fixed delay could outlast the whole
+// run. Returns the run's pid and sets `partial` to that file (VideoWriter's name for it); pid 0
+// when the demo never started writing.
+int start_demo_until_writing(const std::string& dir, std::string& partial) {
   const std::string cmd = std::string(DG_BINARY) + " demo -o " + dir + "/demo.mp4 --quiet > /dev/null 2>&1 & echo $!";
   FILE* f = popen(cmd.c_str(), "r");
   int pid = 0;
-  ASSERT_EQ(fscanf(f, "%d", &pid), 1);
+  if (fscanf(f, "%d", &pid) != 1) pid = 0;
   pclose(f);
-  // Interrupt once the video's temporary file exists (inside rendering), however fast the
-  // machine: a fixed delay could outlast the whole run.
-  const std::string video_temp = dir + "/.partial-" + std::to_string(pid) + "-demo.mp4";  // VideoWriter's name for it
-  auto has_temp = [&] { return std::filesystem::exists(video_temp); };
-  for (int i = 0; i < 6000 && !has_temp() && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_TRUE(has_temp()) << "the demo never started writing its video";
+  if (pid <= 0) return 0;
+  partial = dir + "/.partial-" + std::to_string(pid) + "-demo.mp4";
+  for (int i = 0; i < 6000 && !std::filesystem::exists(partial) && kill(pid, 0) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  return std::filesystem::exists(partial) ? pid : 0;
+}
+
+TEST(Video, InterruptedRunLeavesNoPartialFile) {
+  const std::string dir = test::temp_dir("interrupt");
+  std::string video_temp;
+  const int pid = start_demo_until_writing(dir, video_temp);
+  ASSERT_GT(pid, 0) << "the demo never started writing its video";
   kill(pid, SIGINT);
   for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_FALSE(std::filesystem::exists(dir + "/demo.mp4"));
@@ -62,15 +71,9 @@ TEST(Video, InterruptedRunLeavesNoPartialFile) {
 // partial and for its process; the next run writing into that folder removes it.
 TEST(Video, AKilledRunLeavesOnlyItsNamedPartialWhichTheNextRunRemoves) {
   const std::string dir = test::temp_dir("sigkill");
-  const std::string cmd = std::string(DG_BINARY) + " demo -o " + dir + "/demo.mp4 --quiet > /dev/null 2>&1 & echo $!";
-  FILE* f = popen(cmd.c_str(), "r");
-  int pid = 0;
-  ASSERT_EQ(fscanf(f, "%d", &pid), 1);
-  pclose(f);
-  const std::string video_temp = dir + "/.partial-" + std::to_string(pid) + "-demo.mp4";
-  for (int i = 0; i < 6000 && !std::filesystem::exists(video_temp) && kill(pid, 0) == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_TRUE(std::filesystem::exists(video_temp)) << "the demo never started writing its video";
+  std::string video_temp;
+  const int pid = start_demo_until_writing(dir, video_temp);
+  ASSERT_GT(pid, 0) << "the demo never started writing its video";
   kill(pid, SIGKILL);
   for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_FALSE(std::filesystem::exists(dir + "/demo.mp4"));

@@ -180,6 +180,11 @@ MetreSong hemiola_song(double bpm, int bars, int rate) {
   return song;
 }
 
+MusicFeatures analyse_on_cpu(const std::vector<float>& samples) {
+  auto cpu = compute::make_cpu_backend();
+  return analyze_music(samples, MusicParams{}, *cpu, "test");
+}
+
 double worst_miss(const std::vector<double>& truth, const std::vector<double>& est, double from) {
   double worst = 0;
   for (double t : truth) {

@@ -2,6 +2,8 @@
 #pragma once
 #include <vector>
 
+#include "host/music/analysis.h"
+
 namespace dg::test {
 
 // Clicks (10 ms 1 kHz bursts) at the given times, at `rate` Hz, `length` s long.
@@ -31,6 +33,8 @@ MetreSong offbeat_song(double bpm, int bars, int rate);
 // A 3:2 polyrhythm: the stated pulse at `bpm` (kick and bass, chords changing every four beats)
 // against a brighter, equally loud pulse three times per two beats.
 MetreSong hemiola_song(double bpm, int bars, int rate);
+// The music analysis with default parameters on the CPU backend.
+MusicFeatures analyse_on_cpu(const std::vector<float>& samples);
 // The largest distance from a truth time (at or after `from` s) to its nearest estimate.
 double worst_miss(const std::vector<double>& truth, const std::vector<double>& estimated, double from = 0);
 // mir_eval's beat F-measure (one-to-one matching within +-window).
