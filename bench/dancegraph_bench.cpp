@@ -1,6 +1,6 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
-// VkFFT) vs FFTW; long: dancegraph beats on a 10-minute and a 3-hour song, time per minute and
+// VkFFT) vs FFTW; long: dancegraph beats and dance on a 10-minute and a 3-hour song, time per minute and
 // peak memory side by side. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]
 #include <cblas.h>
 #include <fftw3.h>
@@ -181,12 +181,11 @@ void bench_render() {
   // first 60 frames cycled, so that consecutive frames differ as in the dance (repeating each kept
   // frame ten times, as this once did, let x264 code nine in ten as empty P-frames: 147-186 fps
   // against about 100 on real motion).
-  Audio none;
   VideoOptions vo;
   const std::string mp4 = (std::filesystem::temp_directory_path() / "dancegraph-bench.mp4").string();
   t0 = Clock::now();
   {
-    VideoWriter w(mp4, vo, none);
+    VideoWriter w(mp4, vo, nullptr);
     for (size_t i = 0; i < n; ++i) w.add_frame(keep[i % keep.size()].data());
     w.finish();
   }
@@ -338,7 +337,7 @@ void bench_e2e(const std::string& song, const std::string& clips_dir) {
   Audio mono = decode_audio(wav, req.music.sample_rate, 1);
   req.song_name = wav;
   req.analysis_pcm = std::move(mono.samples);
-  req.song_audio = decode_audio(wav, 0, 0);
+  req.audio_track_path = wav;  // the muxer decodes it as it encodes: the encoder stage below includes that
   const double t_decode = lap(t);
   req.out.mp4 = mp4;
   req.quiet = true;
@@ -377,7 +376,8 @@ void bench_e2e(const std::string& song, const std::string& clips_dir) {
   VideoOptions vo = req.video;
   vo.width = ro.width, vo.height = ro.height, vo.fps = ro.fps;
   {
-    VideoWriter w(mp4, vo, req.song_audio);
+    AudioFileReader track(wav, 0, 0);
+    VideoWriter w(mp4, vo, &track);
     for (size_t i = 0; i < frames.size(); ++i) w.add_frame(first[i % first.size()].data());
     w.finish();
   }
@@ -416,42 +416,57 @@ void write_looped_wav(const std::string& song, double minutes, const std::string
   std::fclose(f);
 }
 
-// One `dancegraph beats` run in a child process: its wall time and its own peak RSS (wait4).
-std::pair<double, double> run_beats(const std::string& wav) {
+// One dancegraph run in a child process: its wall time and its own peak RSS (wait4).
+std::pair<double, double> run_child(const std::vector<std::string>& args) {
   const auto t0 = Clock::now();
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string out = wav + ".beats.txt";
-    execl(DG_BINARY, DG_BINARY, "beats", wav.c_str(), "--backend", "cpu", "--quiet", "-o", out.c_str(), nullptr);
+    std::vector<char*> argv{const_cast<char*>(DG_BINARY)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    if (!std::freopen("/dev/null", "w", stdout)) _exit(126);  // its summary is not the benchmark's output
+    execv(DG_BINARY, argv.data());
     _exit(127);
   }
   int status = 0;
   rusage usage{};
   wait4(pid, &status, 0, &usage);
-  std::remove((wav + ".beats.txt").c_str());
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("dancegraph beats failed on " + wav);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("dancegraph " + args[0] + " failed");
   return {std::chrono::duration<double>(Clock::now() - t0).count(), usage.ru_maxrss / 1024.0};
 }
 
-// Long inputs: dancegraph beats on a 10-minute song and on a long one (3 hours by default), both
-// a real song looped, 44.1 kHz stereo. Memory is flat when the long run's peak is close to the
-// short one's; the target is at most 1 GB and 0.6 s per minute of audio.
-void bench_long(const std::string& song, double long_minutes) {
+// Long inputs: dancegraph beats, and dancegraph dance to a 360p video with the clips of
+// `clips_dir`, on a 10-minute song and on a long one (3 hours by default), both a real song
+// looped, 44.1 kHz stereo. Memory is flat when the long run's peak is close to the short one's;
+// the targets are at most 1 GB and 0.6 s per minute of audio for beats, 2 GB for the dance.
+void bench_long(const std::string& song, const std::string& clips_dir, double long_minutes) {
   if (!std::filesystem::exists(song)) {
     std::printf("long: skipped (%s not found)\n", song.c_str());
     return;
   }
+  const bool dance = std::filesystem::exists(clips_dir);
+  if (!dance) std::printf("long: %s not found; the dance runs are skipped\n", clips_dir.c_str());
   const auto tmp = std::filesystem::temp_directory_path();
-  std::printf("== long inputs: dancegraph beats (CPU backend), %s looped, 44.1 kHz stereo WAV\n", song.c_str());
-  double short_peak = 0;
+  std::printf("== long inputs (CPU backend), %s looped, 44.1 kHz stereo WAV\n", song.c_str());
+  double short_beats = 0, short_dance = 0;
   for (double minutes : {10.0, long_minutes}) {
     const std::string wav = (tmp / ("dancegraph-bench-long-" + std::to_string(int(minutes)) + ".wav")).string();
+    const std::string out = wav + ".out";
     write_looped_wav(song, minutes, wav);
-    const auto [wall, peak_mb] = run_beats(wav);
+    const auto [wall, peak_mb] = run_child({"beats", wav, "--backend", "cpu", "--quiet", "-o", out + ".txt"});
+    if (minutes == 10.0) short_beats = peak_mb;
+    std::printf("beats %6.0f min: wall %7.1f s = %.3f s per minute of audio; peak RSS %7.0f MB (x %.2f the 10-minute run's)\n",
+                minutes, wall, wall / minutes, peak_mb, peak_mb / short_beats);
+    if (dance) {
+      const auto [dwall, dpeak] = run_child({"dance", "--music", wav, "--motion", clips_dir, "--backend", "cpu", "--quiet",
+                                             "--width", "640", "--height", "360", "-o", out + ".mp4", "--bvh", out + ".bvh",
+                                             "--report", out + ".json"});
+      if (minutes == 10.0) short_dance = dpeak;
+      std::printf("dance %6.0f min to 360p (MP4, BVH, report): wall %7.1f s = %.2f s per minute; peak RSS %7.0f MB (x %.2f the 10-minute run's)\n",
+                  minutes, dwall, dwall / minutes, dpeak, dpeak / short_dance);
+    }
+    for (const char* ext : {".txt", ".mp4", ".bvh", ".json"}) std::remove((out + ext).c_str());
     std::remove(wav.c_str());
-    if (minutes == 10.0) short_peak = peak_mb;
-    std::printf("%6.0f min: wall %7.1f s = %.3f s per minute of audio; peak RSS %7.0f MB (x %.2f the 10-minute run's)\n", minutes,
-                wall, wall / minutes, peak_mb, peak_mb / short_peak);
   }
 }
 
@@ -485,6 +500,6 @@ int main(int argc, char** argv) {
   if (what == "all" || what == "render") bench_render();
   if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile, std::max(1, reps));
   if (what == "all" || what == "e2e") bench_e2e(song, clips);
-  if (what == "all" || what == "long") bench_long(song, long_minutes);
+  if (what == "all" || what == "long") bench_long(song, clips, long_minutes);
   return 0;
 }

@@ -72,10 +72,7 @@ struct FrameSinks {
       if (!std::filesystem::is_directory(job.frames_dir, ec))
         throw output_error(job.frames_dir + ": cannot create the frames folder");
     }
-    if (!job.mp4.empty()) {
-      static const Audio kNoAudio;
-      writer_ = std::make_unique<VideoWriter>(job.mp4, job.video, job.audio ? *job.audio : kNoAudio);
-    }
+    if (!job.mp4.empty()) writer_ = std::make_unique<VideoWriter>(job.mp4, job.video, job.audio);
   }
   void add(int64_t i, const unsigned char* px) {
     if (writer_) writer_->add_frame(px);

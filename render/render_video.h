@@ -17,7 +17,7 @@ struct RenderJob {
   std::string frames_dir;  // "" = no PNG frames
   RenderOptions render;
   VideoOptions video;
-  const Audio* audio = nullptr;
+  AudioSource* audio = nullptr;  // the video's audio track (nullptr: none)
   std::function<void(int64_t done, int64_t total)> progress;
 };
 

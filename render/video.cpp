@@ -46,7 +46,9 @@ bool x264_would_use_avx512() {
 struct VideoWriter::Impl {
   std::string path, temp;
   VideoOptions opt;
-  const Audio* audio = nullptr;
+  AudioSource* audio = nullptr;
+  std::vector<float> audio_block;  // one AAC frame, interleaved, as read
+  bool audio_done = false;
   AVFormatContext* fmt = nullptr;
   AVCodecContext* venc = nullptr;
   AVCodecContext* aenc = nullptr;
@@ -74,22 +76,23 @@ struct VideoWriter::Impl {
     }
   }
 
-  // Audio up to `until` samples per channel (or all of it at the end).
+  // Audio in whole AAC frames until `until` samples per channel are written (or all of it at the
+  // end); only the stream's last frame is short.
   void write_audio(int64_t until) {
     if (!aenc) return;
-    const int ch = audio->channels;
-    const int64_t total = static_cast<int64_t>(audio->samples.size()) / ch;
-    until = std::min(until, total);
+    const int ch = audio->channels();
     const int fs = aenc->frame_size > 0 ? aenc->frame_size : 1024;
-    while (audio_pos < until) {
-      const int n = static_cast<int>(std::min<int64_t>(fs, total - audio_pos));
-      if (n < fs && until < total) return;  // wait for a full frame unless this is the end
+    audio_block.resize(static_cast<size_t>(fs) * ch);
+    while (audio_pos < until && !audio_done) {
+      const int n = static_cast<int>(audio->read(audio_block.data(), fs));
+      audio_done = n < fs;
+      if (n == 0) return;
       int r = av_frame_make_writable(aframe);
       if (r < 0) fail("audio frame", r);
       aframe->nb_samples = n;
       for (int c = 0; c < ch; ++c) {
         float* dst = reinterpret_cast<float*>(aframe->data[c]);
-        for (int i = 0; i < n; ++i) dst[i] = audio->samples[(audio_pos + i) * ch + c];
+        for (int i = 0; i < n; ++i) dst[i] = audio_block[static_cast<size_t>(i) * ch + c];
       }
       aframe->pts = audio_pos;
       audio_pos += n;
@@ -114,11 +117,11 @@ struct VideoWriter::Impl {
   }
 };
 
-VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, const Audio& audio) : impl_(new Impl) {
+VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, AudioSource* audio) : impl_(new Impl) {
   Impl& m = *impl_;
   m.path = path;
   m.opt = o;
-  m.audio = &audio;
+  m.audio = audio && audio->sample_rate() > 0 && audio->channels() > 0 ? audio : nullptr;
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw output_error(path + ": is a directory");
@@ -155,15 +158,16 @@ VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, const A
   m.vst->time_base = m.venc->time_base;
   m.vst->avg_frame_rate = rate;
 
-  if (!audio.samples.empty()) {
+  if (m.audio) {
+    const int audio_rate = m.audio->sample_rate();
     const AVCodec* ac = avcodec_find_encoder(AV_CODEC_ID_AAC);
     if (!ac) throw output_error(path + ": libavcodec has no AAC encoder");
     m.aenc = avcodec_alloc_context3(ac);
     m.aenc->sample_fmt = AV_SAMPLE_FMT_FLTP;
-    m.aenc->sample_rate = audio.sample_rate;
-    av_channel_layout_default(&m.aenc->ch_layout, audio.channels);
+    m.aenc->sample_rate = audio_rate;
+    av_channel_layout_default(&m.aenc->ch_layout, m.audio->channels());
     m.aenc->bit_rate = o.audio_bitrate;
-    m.aenc->time_base = AVRational{1, audio.sample_rate};
+    m.aenc->time_base = AVRational{1, audio_rate};
     if (m.fmt->oformat->flags & AVFMT_GLOBALHEADER) m.aenc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
     if ((r = avcodec_open2(m.aenc, ac, nullptr)) < 0) m.fail("cannot open the AAC encoder", r);
     m.ast = avformat_new_stream(m.fmt, nullptr);
@@ -172,7 +176,7 @@ VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, const A
     m.aframe = av_frame_alloc();
     m.aframe->format = AV_SAMPLE_FMT_FLTP;
     av_channel_layout_copy(&m.aframe->ch_layout, &m.aenc->ch_layout);
-    m.aframe->sample_rate = audio.sample_rate;
+    m.aframe->sample_rate = audio_rate;
     m.aframe->nb_samples = m.aenc->frame_size > 0 ? m.aenc->frame_size : 1024;
     if ((r = av_frame_get_buffer(m.aframe, 0)) < 0) m.fail("audio buffer", r);
   }
@@ -212,7 +216,7 @@ void VideoWriter::add_frame(const unsigned char* rgb) {
   m.vframe->pts = m.frame_index++;
   if ((r = avcodec_send_frame(m.venc, m.vframe)) < 0) m.fail("video encoding", r);
   m.write_packets(m.venc, m.vst);
-  if (m.aenc) m.write_audio(static_cast<int64_t>(m.frame_index / m.opt.fps * m.audio->sample_rate));
+  if (m.aenc) m.write_audio(static_cast<int64_t>(m.frame_index / m.opt.fps * m.audio->sample_rate()));
 }
 
 void VideoWriter::finish() {

@@ -21,8 +21,9 @@ struct VideoOptions {
 
 class VideoWriter {
  public:
-  // `audio` may be empty (no audio stream). Throws dg::Error(Output).
-  VideoWriter(const std::string& path, const VideoOptions& options, const Audio& audio);
+  // `audio` (nullptr: no audio stream) is read as the frames come, a few AAC frames ahead of the
+  // video, so the song is never held; it must outlive the writer. Throws dg::Error(Output).
+  VideoWriter(const std::string& path, const VideoOptions& options, AudioSource* audio);
   ~VideoWriter();
   VideoWriter(const VideoWriter&) = delete;
   VideoWriter& operator=(const VideoWriter&) = delete;

@@ -14,12 +14,12 @@ namespace dg::cli {
 namespace {
 
 // The song: the analysis reads it from its file in streaming passes (its loudness on the
-// source's own channels and rate, as `beats` measures it); a video holds it for the muxer.
+// source's own channels and rate, as `beats` measures it), and so does the video's muxer.
 void load_song(DanceRequest& req, const std::string& song) {
   req.song_name = song;
   req.song_path = song;
-  if (!req.out.mp4.empty()) req.song_audio = decode_audio(song, 0, 0);
-  else probe_audio(song);  // an unreadable song fails now, not after the motion is loaded
+  req.audio_track_path = song;
+  probe_audio(song);  // an unreadable song fails now, not after the motion is loaded
 }
 
 // A .dgraph is loaded; clips or folders are analysed and built into a graph.
@@ -67,6 +67,9 @@ int cmd_dance(const std::vector<std::string>& args) {
   load_song(req, p.get("music"));
   throw_if_interrupted();
   load_motion(req, p.get("motion"), gp, mp, *backend);
+  std::filesystem::path motion = p.get("motion");
+  if (motion.filename().empty()) motion = motion.parent_path();  // a folder given as DIR/
+  req.library_name = motion.filename().string();
   if (req.graph.motion_params.fps != mp.fps && p.given("fps"))
     std::fprintf(stderr, "dancegraph dance: note: the graph was built at %.0f fps; using it\n", req.graph.motion_params.fps);
   DanceResult r = run_dance(req, *backend);

@@ -51,9 +51,11 @@ int cmd_demo(const std::vector<std::string>& args) {
   write_wav(wav, song.samples, song.sample_rate, song.channels);
   Audio mono = decode_audio(wav, req.music.sample_rate, 1);
   req.song_name = wav;
+  req.library_name = "the demo library";
   req.analysis_pcm = std::move(mono.samples);
-  req.song_audio = decode_audio(wav, 0, 0);
-  req.loudness = measure_loudness(req.song_audio.samples, req.song_audio.sample_rate, req.song_audio.channels, wav);
+  req.audio_track_path = wav;
+  const Audio source = decode_audio(wav, 0, 0);
+  req.loudness = measure_loudness(source.samples, source.sample_rate, source.channels, wav);
 
   Stopwatch watch;
   MotionParams mp;

@@ -1,5 +1,6 @@
 #include "host/cli/option_groups.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -76,7 +77,7 @@ void add_output_options(ArgParser& p, DanceRequest& req) {
   p.option("o", "OUT.mp4", "write the music video (H.264 + AAC, MP4)");
   p.option("bvh", "OUT.bvh", "write the dance as BVH on the library's first skeleton");
   p.option("report", "OUT.json", "write the JSON report (segments, features, scores, time per stage)");
-  p.option("plot", "OUT.png", "write the feature plot (beat vs keyframe, intensities)");
+  p.option("plot", "OUT.png|OUT.svg", "write the feature plot (beat vs keyframe, intensities), as PNG or SVG by extension");
   p.option("frames", "DIR", "write the video frames as PNG files");
   p.option("color-body", "COLOR", "torso and head colour (#rrggbb or r,g,b)");
   p.option("color-left", "COLOR", "left limbs colour");
@@ -108,6 +109,19 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
     if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
       throw output_error(*o + ": folder " + parent.string() + " does not exist");
     if (std::filesystem::is_directory(*o, ec)) throw output_error(*o + ": is a directory");
+  }
+  // Each output is written in the format its option names, so a name that says another is a
+  // usage error (a video called x.avi would be an MP4 all the same).
+  const std::pair<const std::string*, std::vector<std::string>> formats[] = {
+      {&req.out.mp4, {".mp4"}}, {&req.out.bvh, {".bvh"}}, {&req.out.report, {".json"}}, {&req.out.plot, {".png", ".svg"}}};
+  for (const auto& [o, exts] : formats) {
+    if (o->empty()) continue;
+    std::string ext = std::filesystem::path(*o).extension().string();
+    for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (std::find(exts.begin(), exts.end(), ext) != exts.end()) continue;
+    std::string names;
+    for (const auto& e : exts) names += (names.empty() ? "" : " or ") + e;
+    throw usage_error(*o + ": this output is written as " + names + "; give it that extension");
   }
 }
 

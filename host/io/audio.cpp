@@ -169,13 +169,22 @@ class DecodeLoop {
              std::vector<std::unique_ptr<Resampler>>& resamplers, std::vector<std::string>& warnings)
       : path_(path), fmt_(fmt), dec_(dec), stream_(stream), rs_(resamplers), warnings_(warnings) {}
   bool run() {
-    while (read_packet()) {
+    while (step()) {
     }
+    return broken_;
+  }
+  // One packet through; at the end, the decoder and the resamplers are flushed and it returns
+  // false (so a reader can pull the stream a packet at a time).
+  bool step() {
+    if (done_) return false;
+    if (read_packet()) return true;
     avcodec_send_packet(dec_, nullptr);
     drain();
     for (auto& r : rs_) r->convert(nullptr, seconds_);  // flush the resamplers
-    return broken_;
+    done_ = true;
+    return false;
   }
+  bool broken() const { return broken_; }
 
  private:
   void warn(const std::string& what) {
@@ -219,7 +228,7 @@ class DecodeLoop {
   std::unique_ptr<AVFrame, FrameCloser> frame_{av_frame_alloc()};
   std::unique_ptr<AVPacket, PacketCloser> pkt_{av_packet_alloc()};
   double seconds_ = 0;
-  bool broken_ = false;
+  bool broken_ = false, done_ = false;
 };
 
 }  // namespace
@@ -241,6 +250,63 @@ std::vector<std::string> decode_audio_blocks(const std::string& path, std::vecto
     if (r->frames_out() == 0)
       throw input_error(path + ": no audio could be decoded" + (broken ? " (the stream is corrupt from the start)" : ""));
   return warnings;
+}
+
+struct AudioFileReader::Impl {
+  std::string path;
+  std::vector<std::string> warnings;
+  std::unique_ptr<AVFormatContext, FormatCloser> fmt;
+  std::unique_ptr<AVCodecContext, CodecCloser> dec;
+  std::vector<std::unique_ptr<Resampler>> resamplers;  // one
+  std::unique_ptr<DecodeLoop> loop;
+  int rate = 0, channels = 0;
+  std::vector<float> pending;  // decoded, not yet read: pending[head..]
+  size_t head = 0;
+  size_t pending_frames() const { return (pending.size() - head) / channels; }
+};
+
+AudioFileReader::AudioFileReader(const std::string& path, int sample_rate, int channels) : impl_(new Impl) {
+  Impl& m = *impl_;
+  m.path = path;
+  m.fmt = open_container(path);
+  int stream = -1;
+  m.dec = open_decoder(path, m.fmt.get(), stream);
+  m.rate = sample_rate > 0 ? sample_rate : m.dec->sample_rate;
+  m.channels = channels > 0 ? channels : std::min(2, m.dec->ch_layout.nb_channels);
+  auto take = [&m](const float* x, size_t frames) { m.pending.insert(m.pending.end(), x, x + frames * m.channels); };
+  m.resamplers.push_back(std::make_unique<Resampler>(m.path, m.rate, m.channels, take, m.warnings));
+  m.resamplers.back()->setup(m.dec->sample_fmt, m.dec->sample_rate, m.dec->ch_layout);
+  m.loop = std::make_unique<DecodeLoop>(m.path, m.fmt.get(), m.dec.get(), stream, m.resamplers, m.warnings);
+}
+
+AudioFileReader::~AudioFileReader() = default;
+int AudioFileReader::sample_rate() const { return impl_->rate; }
+int AudioFileReader::channels() const { return impl_->channels; }
+const std::vector<std::string>& AudioFileReader::warnings() const { return impl_->warnings; }
+
+size_t AudioFileReader::read(float* dst, size_t frames) {
+  Impl& m = *impl_;
+  if (m.head > 0 && m.head * 2 > m.pending.size()) {  // keep the buffer a few packets long
+    m.pending.erase(m.pending.begin(), m.pending.begin() + static_cast<std::ptrdiff_t>(m.head));
+    m.head = 0;
+  }
+  while (m.pending_frames() < frames && m.loop->step()) {
+  }
+  if (m.pending_frames() == 0 && m.resamplers[0]->frames_out() == 0)
+    throw input_error(m.path + ": no audio could be decoded" +
+                      (m.loop->broken() ? " (the stream is corrupt from the start)" : ""));
+  const size_t n = std::min(frames, m.pending_frames());
+  std::copy_n(m.pending.begin() + static_cast<std::ptrdiff_t>(m.head), n * m.channels, dst);
+  m.head += n * m.channels;
+  return n;
+}
+
+size_t AudioBufferReader::read(float* dst, size_t frames) {
+  const size_t total = audio_.channels ? audio_.samples.size() / audio_.channels : 0;
+  const size_t n = std::min(frames, total - pos_);
+  std::copy_n(audio_.samples.begin() + static_cast<std::ptrdiff_t>(pos_ * audio_.channels), n * audio_.channels, dst);
+  pos_ += n;
+  return n;
 }
 
 void probe_audio(const std::string& path) {

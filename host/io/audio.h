@@ -2,6 +2,7 @@
 // channel count, resampled (libswresample) to float PCM at the requested rate.
 #pragma once
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,46 @@ struct AudioSink {
   int rate = 0, layout_channels = 0;  // what the blocks carry, set before the first block
 };
 std::vector<std::string> decode_audio_blocks(const std::string& path, std::vector<AudioSink>& sinks);
+
+// Audio pulled block by block, for a consumer that sets the pace (the video muxer takes the
+// song's audio as the frames are encoded, so a three-hour song is never held).
+class AudioSource {
+ public:
+  virtual ~AudioSource() = default;
+  virtual int sample_rate() const = 0;
+  virtual int channels() const = 0;
+  // Up to `frames` frames, interleaved, into `dst`; returns how many (fewer only at the end).
+  virtual size_t read(float* dst, size_t frames) = 0;
+};
+
+// A file's audio stream, decoded as it is read (the same decoder, checks and resampling as
+// decode_audio_blocks). The constructor opens the stream and throws like decode_audio.
+class AudioFileReader final : public AudioSource {
+ public:
+  AudioFileReader(const std::string& path, int sample_rate, int channels);
+  ~AudioFileReader() override;
+  int sample_rate() const override;
+  int channels() const override;
+  size_t read(float* dst, size_t frames) override;
+  const std::vector<std::string>& warnings() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Decoded audio held in memory (tests, short synthesised songs).
+class AudioBufferReader final : public AudioSource {
+ public:
+  explicit AudioBufferReader(const Audio& audio) : audio_(audio) {}
+  int sample_rate() const override { return audio_.sample_rate; }
+  int channels() const override { return audio_.channels; }
+  size_t read(float* dst, size_t frames) override;
+
+ private:
+  const Audio& audio_;
+  size_t pos_ = 0;  // frames read
+};
 
 // Writes 16-bit PCM WAV (used for the demo song and tests). Throws dg::Error(Output).
 void write_wav(const std::string& path, const std::vector<float>& interleaved, int sample_rate, int channels);

@@ -1,6 +1,7 @@
 #include "host/pipeline/dance_pipeline.h"
 
 #include <cstdio>
+#include <filesystem>
 
 #include "host/pipeline/report.h"
 #include "host/synth/bvh_export.h"
@@ -50,11 +51,46 @@ double render_stage(DanceRequest& req, DanceResult& res) {
   job.video.width = req.render.width;
   job.video.height = req.render.height;
   job.video.fps = fps;
-  job.audio = &req.song_audio;
+  std::unique_ptr<AudioFileReader> track;
+  if (!req.out.mp4.empty() && !req.audio_track_path.empty()) {
+    track = std::make_unique<AudioFileReader>(req.audio_track_path, 0, 0);
+    job.audio = track.get();
+  }
   ProgressReporter progress(req.quiet);
   if (!req.quiet)
     job.progress = [&progress](int64_t done, int64_t total) { progress.report("render+encode", double(done) / total); };
   return render_dance(joint_positions(res.frames), job).render_seconds;
+}
+
+// The feature plot, titled with the song and the library, with the report's quality figures.
+void plot_stage(const DanceRequest& req, const DanceResult& res) {
+  FeaturePlot plot;
+  const std::string song = std::filesystem::path(req.song_name).filename().string();
+  plot.title = song + " danced with " + (req.library_name.empty() ? "the library" : req.library_name) + " (" +
+               std::to_string(req.graph.library.clips.size()) + " clips)";
+  plot.fps = res.choreo.fps;
+  plot.asc_beat = res.choreo.asc_beat;
+  plot.mc_stop = res.choreo.mc_stop;
+  plot.asc_intensity = res.choreo.energy_target;
+  plot.mc_intensity = res.choreo.mc_intensity_scaled;
+  plot.downbeats_s = res.music.downbeats;
+  const DanceQuality& q = res.quality;
+  const MotionFigures& lib = res.library_figures;
+  char line[160];
+  auto add = [&](const char* fmt, auto... v) {
+    std::snprintf(line, sizeof line, fmt, v...);
+    plot.figures.emplace_back(line);
+  };
+  add("%.1f BPM, metre %d, %zu beats", res.music.tempo_bpm, res.music.meter, res.music.beats.size());
+  add("beat alignment %.2f (shifted beats %.2f)", q.beat_alignment_significant, q.beat_alignment_shifted);
+  add("beats with a keyframe %.2f", q.beat_hit_fraction);
+  add("energy %.2f h/s (library %.2f)", q.figures.energy, lib.energy);
+  add("loud / quiet third %.2f / %.2f h/s", q.energy_loud, q.energy_quiet);
+  add("still %.2f (library %.2f)", q.figures.still_fraction, lib.still_fraction);
+  add("repeats %.2f (library %.2f)", q.figures.repeat_fraction, lib.repeat_fraction);
+  add("foot slide %.2f h/s (library %.2f)", q.figures.foot_slide, lib.foot_slide);
+  add("PFC %.2f (library %.2f)", q.figures.pfc, lib.pfc);
+  write_feature_plot(req.out.plot, plot);
 }
 
 }  // namespace
@@ -83,9 +119,7 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   res.quality = evaluate_dance(res.frames, fps, res.music.beats, res.choreo.asc_intensity);
   res.library_figures = library_figures(req.graph.library);
   res.report = dance_report(req, res, res.quality, backend);
-  if (!req.out.plot.empty())
-    write_feature_plot(req.out.plot, fps, res.choreo.asc_beat, res.choreo.mc_stop, res.choreo.energy_target,
-                       res.choreo.mc_intensity_scaled);
+  if (!req.out.plot.empty()) plot_stage(req, res);
   throw_if_interrupted();
   if (!req.out.mp4.empty() || !req.out.frames_dir.empty()) {
     watch.restart();

@@ -27,11 +27,13 @@ struct DanceOutputs {
 
 struct DanceRequest {
   std::string song_name;
+  std::string library_name;  // what the plot's title calls the motion library
   // The song for the analysis: analysed from its file in streaming passes when song_path is set
   // (nothing of it held), else from analysis_pcm (mono at music.sample_rate).
   std::string song_path;
   std::vector<float> analysis_pcm;
-  Audio song_audio;                 // for the video's audio track
+  // The file whose audio the video carries, decoded block by block as the frames are encoded.
+  std::string audio_track_path;
   std::optional<Loudness> loudness; // measured on the source (else on analysis_pcm; song_path measures its own)
   std::vector<std::string> audio_warnings;
   MotionGraph graph;

@@ -74,6 +74,13 @@ TEST_F(Cli, UsageErrorsExitTwo) {
          "rhythm-only and random-walk exclude each other");
   expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --width 101", 2, "--width: 101 must be even");
   expect("beats " + d() + "/short.wav --nfft 1000", 2, "--nfft: 1000 must be a power of two");
+  // An output named for another format than the one written.
+  expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips -o " + d() + "/v.avi", 2,
+         "v.avi: this output is written as .mp4", d() + "/v.avi");
+  expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --plot " + d() + "/p.jpg", 2,
+         "p.jpg: this output is written as .png or .svg", d() + "/p.jpg");
+  expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --bvh " + d() + "/d.txt", 2, "as .bvh");
+  expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --report " + d() + "/r.txt", 2, "as .json");
   expect("dance --help", 0, "  -o OUT.mp4");
   expect("dance --help", 0, "(default 1; [0, 2147483647])");
 }

@@ -66,6 +66,40 @@ TEST(Audio, TruncatedWavDecodesWhatItCan) {
   EXPECT_NEAR(a.duration(), 2.0, 0.05);
 }
 
+// The pull reader (the muxer's source) gives decode_audio's samples exactly, whatever the block
+// size it is read in, at the source's rate and resampled; an unreadable file fails on opening.
+TEST(Audio, FileReaderGivesTheDecodedSamplesInAnyBlockSize) {
+  const std::string dir = test::temp_dir("reader");
+  std::vector<float> stereo;
+  for (int i = 0; i < 44100 * 3 + 77; ++i)
+    stereo.push_back(0.3f * std::sin(0.01f * i)), stereo.push_back(0.2f * std::sin(0.023f * i));
+  write_wav(dir + "/a.wav", stereo, 44100, 2);
+  for (auto [rate, channels] : {std::pair{0, 0}, std::pair{48000, 2}, std::pair{22050, 1}}) {
+    const Audio whole = decode_audio(dir + "/a.wav", rate, channels);
+    for (size_t block : {size_t{1}, size_t{7}, size_t{1024}, size_t{1000000}}) {
+      AudioFileReader reader(dir + "/a.wav", rate, channels);
+      ASSERT_EQ(reader.sample_rate(), whole.sample_rate);
+      ASSERT_EQ(reader.channels(), whole.channels);
+      std::vector<float> got, buf(block * reader.channels());
+      size_t n = 0;
+      do {
+        n = reader.read(buf.data(), block);
+        got.insert(got.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n * reader.channels()));
+      } while (n == block);
+      EXPECT_EQ(reader.read(buf.data(), block), 0u);
+      ASSERT_EQ(got.size(), whole.samples.size()) << rate << " Hz, blocks of " << block;
+      EXPECT_TRUE(got == whole.samples) << rate << " Hz, blocks of " << block;
+    }
+  }
+  { std::ofstream(dir + "/text.mp3") << "this is not audio at all\n"; }
+  try {
+    AudioFileReader reader(dir + "/text.mp3", 0, 0);
+    ADD_FAILURE() << "opened a text file";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Input);
+    EXPECT_NE(std::string(e.what()).find("text.mp3"), std::string::npos) << e.what();
+  }
+}
 
 }  // namespace
 }  // namespace dg

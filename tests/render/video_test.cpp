@@ -24,18 +24,50 @@ namespace dg {
 namespace {
 
 TEST(Video, UnwritablePathIsAnOutputErrorAndLeavesNothing) {
-  Audio none;
   VideoOptions vo;
   vo.width = 64, vo.height = 64;
-  EXPECT_THROW(VideoWriter("/nonexistent-folder/x.mp4", vo, none), Error);
+  EXPECT_THROW(VideoWriter("/nonexistent-folder/x.mp4", vo, nullptr), Error);
   const std::string dir = test::temp_dir("video-abort");
   {
-    VideoWriter w(dir + "/x.mp4", vo, none);
+    VideoWriter w(dir + "/x.mp4", vo, nullptr);
     std::vector<unsigned char> px(64 * 64 * 3, 128);
     w.add_frame(px.data());
     // destroyed without finish(): an error or interruption
   }
   EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
+// The audio track is read from the song's file as the frames are encoded (never held whole): all
+// of it arrives, in order, at the source's rate and channels.
+TEST(Video, AudioTrackStreamsFromTheSongFile) {
+  const std::string dir = test::temp_dir("video-audio");
+  std::vector<float> song;
+  for (int i = 0; i < 48000 * 4; ++i) {
+    const float v = (i < 48000 * 2 ? 0.1f : 0.4f) * std::sin(2 * 3.14159265f * 440.0f * i / 48000.0f);
+    song.push_back(v), song.push_back(-v);
+  }
+  write_wav(dir + "/song.wav", song, 48000, 2);
+  VideoOptions vo;
+  vo.width = 64, vo.height = 64, vo.fps = 30;
+  {
+    AudioFileReader track(dir + "/song.wav", 0, 0);
+    VideoWriter w(dir + "/x.mp4", vo, &track);
+    std::vector<unsigned char> px(64 * 64 * 3, 128);
+    for (int i = 0; i < 120; ++i) w.add_frame(px.data());
+    w.finish();
+  }
+  const Audio back = decode_audio(dir + "/x.mp4", 0, 0);
+  EXPECT_EQ(back.sample_rate, 48000);
+  EXPECT_EQ(back.channels, 2);
+  EXPECT_NEAR(back.duration(), 4.0, 0.05);
+  auto rms = [&](double t0, double t1) {
+    double e = 0;
+    const size_t a = size_t(t0 * 48000) * 2, b = size_t(t1 * 48000) * 2;
+    for (size_t i = a; i < b; ++i) e += double(back.samples[i]) * back.samples[i];
+    return std::sqrt(e / double(b - a));
+  };
+  EXPECT_NEAR(rms(0.2, 1.8), 0.1 / std::sqrt(2.0), 0.01);
+  EXPECT_NEAR(rms(2.2, 3.8), 0.4 / std::sqrt(2.0), 0.03);
 }
 
 // Starts `dancegraph demo -o DIR/demo.mp4` in the background and waits until its video's partial
