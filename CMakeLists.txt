@@ -35,6 +35,7 @@ find_package(glslang CONFIG REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf-dev: a shared library with a CMake config
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavfilter libavutil libswresample libswscale)
@@ -109,6 +110,7 @@ dg_layer(dg_motion DIRS host/motion DEPS dg_io)
 dg_layer(dg_music DIRS host/music DEPS dg_compute dg_io)
 dg_layer(dg_graph DIRS host/graph DEPS dg_compute dg_motion)
 dg_layer(dg_synth DIRS host/synth DEPS dg_graph dg_music)
+target_link_libraries(dg_synth PRIVATE TinyGLTF::TinyGLTF)
 dg_layer(dg_render DIRS render DEPS dg_motion dg_io PkgConfig::FFMPEG ${CMAKE_DL_LIBS})
 
 # The rasterizer's per-pixel loops vectorise only when floor() and sqrt() may ignore FP traps

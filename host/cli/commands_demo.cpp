@@ -19,6 +19,7 @@ std::string default_outputs(DanceOutputs& out) {
   if (out.mp4.empty()) out.mp4 = "demo.mp4";
   const fs::path stem = fs::path(out.mp4).replace_extension();
   if (out.bvh.empty()) out.bvh = stem.string() + ".bvh";
+  if (out.gltf.empty()) out.gltf = stem.string() + ".glb";
   if (out.report.empty()) out.report = stem.string() + ".json";
   if (out.plot.empty()) out.plot = stem.string() + ".png";
   return stem.string() + ".wav";
@@ -33,7 +34,7 @@ int cmd_demo(const std::vector<std::string>& args) {
   ArgParser p("demo", "demo [-o demo.mp4] [options]",
               "Render the embedded demo: a song synthesised by the project (120 BPM, 4/4, a chord change per bar,\n"
               "a quiet and a loud half) danced by a library of primitive motions made of minimum-jerk key poses.\n"
-              "Writes the video and, beside it, the song (.wav), the dance (.bvh), the report (.json) and the plot (.png).");
+              "Writes the video and, beside it, the song (.wav), the dance (.bvh and .glb), the report (.json) and the plot (.png).");
   add_output_options(p, req);
   add_backend_options(p, bp);
   p.params(bind_params("motion graph", gp));

@@ -76,6 +76,7 @@ void print_graph_stats(const MotionGraph& g, FILE* out) {
 void add_output_options(ArgParser& p, DanceRequest& req) {
   p.option("o", "OUT.mp4", "write the music video (H.264 + AAC, MP4)");
   p.option("bvh", "OUT.bvh", "write the dance as BVH on the library's first skeleton");
+  p.option("gltf", "OUT.glb|OUT.gltf", "write the dance as glTF 2.0 (the skeleton animated, with a stick figure skinned to it)");
   p.option("report", "OUT.json", "write the JSON report (segments, features, scores, time per stage)");
   p.option("plot", "OUT.png|OUT.svg", "write the feature plot (beat vs keyframe, intensities), as PNG or SVG by extension");
   p.option("frames", "DIR", "write the video frames as PNG files");
@@ -92,6 +93,7 @@ void add_output_options(ArgParser& p, DanceRequest& req) {
 void apply_output_options(const ArgParser& p, DanceRequest& req) {
   req.out.mp4 = p.get("o");
   req.out.bvh = p.get("bvh");
+  req.out.gltf = p.get("gltf");
   req.out.report = p.get("report");
   req.out.plot = p.get("plot");
   req.out.frames_dir = p.get("frames");
@@ -102,7 +104,7 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
   req.quiet = p.has("quiet");
   req.report_timing = !p.has("no-timing");
   // Refuse before any work when an output folder is missing.
-  for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.report, &req.out.plot}) {
+  for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.gltf, &req.out.report, &req.out.plot}) {
     if (o->empty()) continue;
     const auto parent = std::filesystem::path(*o).parent_path();
     std::error_code ec;
@@ -113,7 +115,7 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
   // Each output is written in the format its option names, so a name that says another is a
   // usage error (a video called x.avi would be an MP4 all the same).
   const std::pair<const std::string*, std::vector<std::string>> formats[] = {
-      {&req.out.mp4, {".mp4"}}, {&req.out.bvh, {".bvh"}}, {&req.out.report, {".json"}}, {&req.out.plot, {".png", ".svg"}}};
+      {&req.out.mp4, {".mp4"}}, {&req.out.bvh, {".bvh"}}, {&req.out.gltf, {".glb", ".gltf"}}, {&req.out.report, {".json"}}, {&req.out.plot, {".png", ".svg"}}};
   for (const auto& [o, exts] : formats) {
     if (o->empty()) continue;
     std::string ext = std::filesystem::path(*o).extension().string();
@@ -146,7 +148,7 @@ void print_dance_summary(const DanceResult& r, const DanceRequest& req) {
   std::printf("time per stage:");
   for (auto& [k, v] : t.items()) std::printf(" %s %.2f s;", k.c_str(), v.get<double>());
   std::printf("\n");
-  for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.report, &req.out.plot, &req.out.frames_dir})
+  for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.gltf, &req.out.report, &req.out.plot, &req.out.frames_dir})
     if (!o->empty()) std::printf("wrote %s\n", o->c_str());
 }
 

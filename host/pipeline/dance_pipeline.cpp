@@ -5,6 +5,7 @@
 
 #include "host/pipeline/report.h"
 #include "host/synth/bvh_export.h"
+#include "host/synth/gltf_export.h"
 #include "host/synth/quality.h"
 #include "host/util/atomic_file.h"
 #include "host/util/error.h"
@@ -112,8 +113,12 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   throw_if_interrupted();
 
   const double fps = res.choreo.fps;
-  if (!req.out.bvh.empty()) {
-    write_bvh(req.out.bvh, retarget_to_bvh(req.graph.library.clips[0], res.frames, fps));
+  if (!req.out.bvh.empty() || !req.out.gltf.empty()) {
+    // Both carry the dance on the library's first skeleton.
+    const MotionClip& skeleton = req.graph.library.clips[0];
+    const BvhClip dance = retarget_to_bvh(skeleton, res.frames, fps);
+    if (!req.out.bvh.empty()) write_bvh(req.out.bvh, dance);
+    if (!req.out.gltf.empty()) write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
     timing["bvh_s"] = watch.lap();
   }
   res.quality = evaluate_dance(res.frames, fps, res.music.beats, res.choreo.asc_intensity);

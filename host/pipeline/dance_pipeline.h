@@ -22,7 +22,7 @@
 namespace dg {
 
 struct DanceOutputs {
-  std::string mp4, frames_dir, bvh, report, plot;
+  std::string mp4, frames_dir, bvh, gltf, report, plot;
 };
 
 struct DanceRequest {

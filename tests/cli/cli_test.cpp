@@ -80,6 +80,7 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --plot " + d() + "/p.jpg", 2,
          "p.jpg: this output is written as .png or .svg", d() + "/p.jpg");
   expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --bvh " + d() + "/d.txt", 2, "as .bvh");
+  expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --gltf " + d() + "/d.fbx", 2, "as .glb or .gltf");
   expect("dance --music " + d() + "/short.wav --motion " + d() + "/clips --report " + d() + "/r.txt", 2, "as .json");
   expect("dance --help", 0, "  -o OUT.mp4");
   expect("dance --help", 0, "(default 1; [0, 2147483647])");

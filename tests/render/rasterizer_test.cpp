@@ -101,7 +101,7 @@ TEST(Render, DemoVideoPassesFfprobeAndShowsTheDancer) {
   std::string out;
   ASSERT_EQ(test::run_cli("demo -o " + dir + "/demo.mp4 --width 640 --height 360 --quiet", &out), 0) << out;
   const std::string mp4 = dir + "/demo.mp4";
-  for (const char* f : {"demo.mp4", "demo.bvh", "demo.json", "demo.png", "demo.wav"})
+  for (const char* f : {"demo.mp4", "demo.bvh", "demo.glb", "demo.json", "demo.png", "demo.wav"})
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
   const std::string v = ffprobe(mp4, "stream=codec_name,width,height,pix_fmt,color_space,nb_frames,start_time,duration");
   EXPECT_NE(v.find("codec_name=h264"), std::string::npos) << v;
