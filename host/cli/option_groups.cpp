@@ -48,18 +48,6 @@ void apply_motion_options(const ArgParser& p, MotionParams& mp) {
   if (auto m = p.maybe("mapping")) mp.mapping = read_mapping_file(*m);
 }
 
-MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp) {
-  MotionLibrary lib;
-  for (auto& f : find_bvh_files(inputs)) {
-    throw_if_interrupted();
-    MotionClip c = load_motion_clip(f, mp);
-    for (auto& w : c.warnings) std::fprintf(stderr, "dancegraph: warning: %s\n", w.c_str());
-    lib.clips.push_back(std::move(c));
-  }
-  lib.index();
-  return lib;
-}
-
 void print_graph_stats(const MotionGraph& g, FILE* out) {
   const auto& s = g.stats;
   std::fprintf(out, "motion graph: %zu clips, %lld frames at %.0f fps\n", g.library.clips.size(), (long long)s.frames, g.motion_params.fps);
@@ -103,28 +91,7 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
   if (auto c = p.maybe("color-floor")) req.render.floor_a = parse_color(*c, "color-floor");
   req.quiet = p.has("quiet");
   req.report_timing = !p.has("no-timing");
-  // Refuse before any work when an output folder is missing.
-  for (const std::string* o : {&req.out.mp4, &req.out.bvh, &req.out.gltf, &req.out.report, &req.out.plot}) {
-    if (o->empty()) continue;
-    const auto parent = std::filesystem::path(*o).parent_path();
-    std::error_code ec;
-    if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
-      throw output_error(*o + ": folder " + parent.string() + " does not exist");
-    if (std::filesystem::is_directory(*o, ec)) throw output_error(*o + ": is a directory");
-  }
-  // Each output is written in the format its option names, so a name that says another is a
-  // usage error (a video called x.avi would be an MP4 all the same).
-  const std::pair<const std::string*, std::vector<std::string>> formats[] = {
-      {&req.out.mp4, {".mp4"}}, {&req.out.bvh, {".bvh"}}, {&req.out.gltf, {".glb", ".gltf"}}, {&req.out.report, {".json"}}, {&req.out.plot, {".png", ".svg"}}};
-  for (const auto& [o, exts] : formats) {
-    if (o->empty()) continue;
-    std::string ext = std::filesystem::path(*o).extension().string();
-    for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (std::find(exts.begin(), exts.end(), ext) != exts.end()) continue;
-    std::string names;
-    for (const auto& e : exts) names += (names.empty() ? "" : " or ") + e;
-    throw usage_error(*o + ": this output is written as " + names + "; give it that extension");
-  }
+  check_outputs(req.out);
 }
 
 void print_dance_summary(const DanceResult& r, const DanceRequest& req) {

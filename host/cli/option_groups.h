@@ -28,8 +28,6 @@ void add_backend_options(ArgParser& p, BackendParams& bp);
 // The motion-analysis parameters and --mapping FILE.
 void add_motion_options(ArgParser& p, MotionParams& mp);
 void apply_motion_options(const ArgParser& p, MotionParams& mp);
-// The clips under the inputs, each analysed, warnings on stderr.
-MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp);
 void print_graph_stats(const MotionGraph& g, FILE* out);
 
 // The outputs of dance and demo (-o, --bvh, --report, --plot, --frames), the render and video

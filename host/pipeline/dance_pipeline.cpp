@@ -1,8 +1,10 @@
 #include "host/pipeline/dance_pipeline.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
+#include "host/graph/graph_file.h"
 #include "host/pipeline/report.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/gltf_export.h"
@@ -135,6 +137,66 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   if (req.report_timing) res.report["timing"] = timing;
   if (!req.out.report.empty()) write_file_atomic(req.out.report, res.report.dump(1) + "\n");
   return res;
+}
+
+void check_outputs(const DanceOutputs& out) {
+  // Refuse before any work when an output folder is missing.
+  for (const std::string* o : {&out.mp4, &out.bvh, &out.gltf, &out.report, &out.plot}) {
+    if (o->empty()) continue;
+    const auto parent = std::filesystem::path(*o).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+      throw output_error(*o + ": folder " + parent.string() + " does not exist");
+    if (std::filesystem::is_directory(*o, ec)) throw output_error(*o + ": is a directory");
+  }
+  // Each output is written in the format its option names, so a name that says another is a
+  // usage error (a video called x.avi would be an MP4 all the same).
+  const std::pair<const std::string*, std::vector<std::string>> formats[] = {
+      {&out.mp4, {".mp4"}}, {&out.bvh, {".bvh"}}, {&out.gltf, {".glb", ".gltf"}}, {&out.report, {".json"}}, {&out.plot, {".png", ".svg"}}};
+  for (const auto& [o, exts] : formats) {
+    if (o->empty()) continue;
+    std::string ext = std::filesystem::path(*o).extension().string();
+    for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (std::find(exts.begin(), exts.end(), ext) != exts.end()) continue;
+    std::string names;
+    for (const auto& e : exts) names += (names.empty() ? "" : " or ") + e;
+    throw usage_error(*o + ": this output is written as " + names + "; give it that extension");
+  }
+}
+
+MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp, bool quiet) {
+  MotionLibrary lib;
+  for (auto& f : find_bvh_files(inputs)) {
+    throw_if_interrupted();
+    MotionClip c = load_motion_clip(f, mp);
+    if (!quiet) print_warnings(c.warnings);
+    lib.clips.push_back(std::move(c));
+  }
+  lib.index();
+  return lib;
+}
+
+void load_dance_inputs(DanceRequest& req, const std::string& song, const std::string& motion, const GraphParams& gp,
+                       const MotionParams& mp, compute::Backend& backend) {
+  req.song_name = song;
+  req.song_path = song;
+  req.audio_track_path = song;
+  probe_audio(song);
+  throw_if_interrupted();
+  Stopwatch watch;
+  std::filesystem::path name = motion;
+  if (name.filename().empty()) name = name.parent_path();  // a folder given as DIR/
+  req.library_name = name.filename().string();
+  if (std::filesystem::path(motion).extension() == ".dgraph") {
+    req.graph = load_motion_graph(motion);
+    req.seconds_graph = watch.lap();
+    return;
+  }
+  MotionLibrary lib = load_library({motion}, mp, req.quiet);
+  req.seconds_motion = watch.lap();
+  throw_if_interrupted();
+  req.graph = build_motion_graph(std::move(lib), gp, mp, backend, {});
+  req.seconds_graph = watch.lap();
 }
 
 }  // namespace dg

@@ -62,4 +62,17 @@ struct DanceResult {
 
 DanceResult run_dance(DanceRequest& req, compute::Backend& backend);
 
+// Refuses, before any work, outputs that cannot be written: a missing folder, a directory at the
+// path (output errors), or a name whose extension is not its format's (a usage error).
+void check_outputs(const DanceOutputs& out);
+
+// The clips under the inputs (files and folders), each analysed; warnings on stderr unless quiet.
+MotionLibrary load_library(const std::vector<std::string>& inputs, const MotionParams& mp, bool quiet = false);
+
+// The song and the motion of a dance, into req: the song probed now (an unreadable one fails
+// before the motion is loaded) and analysed and muxed from its file later; the motion a .dgraph
+// loaded, or BVH files and folders analysed and built into a graph. Sets the names and timings.
+void load_dance_inputs(DanceRequest& req, const std::string& song, const std::string& motion, const GraphParams& gp,
+                       const MotionParams& mp, compute::Backend& backend);
+
 }  // namespace dg
