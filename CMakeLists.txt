@@ -5,6 +5,9 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every layer also goes into the shared libdancegraph.so (host/api).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -125,8 +128,9 @@ target_compile_options(dancegraph_oiio PRIVATE ${DG_WARNINGS})
 target_link_libraries(dancegraph_oiio PRIVATE PkgConfig::OIIO)
 set_target_properties(dancegraph_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   OUTPUT_NAME dancegraph_oiio)
+file(RELATIVE_PATH DG_BIN_TO_LIBDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
 target_compile_definitions(dg_render PRIVATE DG_OIIO_MODULE_NAME="$<TARGET_FILE_NAME:dancegraph_oiio>"
-  DG_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:dancegraph_oiio>")
+  DG_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:dancegraph_oiio>" DG_BIN_TO_LIBDIR="${DG_BIN_TO_LIBDIR}")
 add_dependencies(dg_render dancegraph_oiio)
 
 dg_layer(dg_pipeline DIRS host/pipeline DEPS dg_synth dg_render dg_assets dg_backends)
@@ -138,6 +142,32 @@ target_link_libraries(dancegraph_lib INTERFACE dg_cli)
 
 add_executable(dancegraph host/cli/main.cpp)
 target_link_libraries(dancegraph PRIVATE dg_cli)
+
+# The library to link (README, "As a library"): one shared object holding every layer that
+# exports only the dancegraph:: API of host/api/dancegraph.h (a version script), installed with
+# that header, the OpenImageIO module beside it, the program, and a CMake package config.
+add_library(dancegraph_shared SHARED host/api/dancegraph.cpp)
+target_link_libraries(dancegraph_shared PRIVATE dg_pipeline)
+target_compile_options(dancegraph_shared PRIVATE ${DG_WARNINGS})
+target_compile_definitions(dancegraph_shared PRIVATE DG_VERSION="${PROJECT_VERSION}")
+target_include_directories(dancegraph_shared PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+  INTERFACE $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_options(dancegraph_shared PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/host/api/exports.map
+  -Wl,--no-undefined)
+set_target_properties(dancegraph_shared PROPERTIES OUTPUT_NAME dancegraph EXPORT_NAME dancegraph
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/api/exports.map)
+install(TARGETS dancegraph_shared EXPORT dancegraphTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS dancegraph_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS dancegraph RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES host/api/dancegraph.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dancegraph)
+install(EXPORT dancegraphTargets NAMESPACE dancegraph:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dancegraph)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/dancegraphConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/dancegraphConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dancegraph)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/dancegraphConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dancegraphConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/dancegraphConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dancegraph)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <utility>
 
@@ -23,10 +25,19 @@ struct OiioModule {
 };
 const OiioModule& oiio_module() {
   static const auto loaded = []() -> std::pair<OiioModule, std::string> {
+    // Beside the program, beside the object holding this code (the installed libdancegraph.so),
+    // in the install's library folder as seen from its bin/ (DG_BIN_TO_LIBDIR), then where this
+    // build tree put it.
     std::vector<std::string> candidates;
     std::error_code ec;
+    std::vector<std::filesystem::path> dirs;
     const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    if (!ec) candidates.push_back((exe.parent_path() / DG_OIIO_MODULE_NAME).string());
+    if (!ec) dirs.push_back(exe.parent_path());
+    Dl_info self{};
+    if (::dladdr(reinterpret_cast<void*>(&write_image), &self) && self.dli_fname)
+      dirs.push_back(std::filesystem::absolute(self.dli_fname, ec).parent_path());
+    for (const auto& d : std::vector<std::filesystem::path>(dirs)) dirs.push_back((d / DG_BIN_TO_LIBDIR).lexically_normal());
+    for (const auto& d : dirs) candidates.push_back((d / DG_OIIO_MODULE_NAME).string());
     candidates.push_back(DG_OIIO_MODULE_BUILD_PATH);
     std::string errors;
     for (const auto& c : candidates) {
@@ -39,7 +50,10 @@ const OiioModule& oiio_module() {
       OiioModule m;
       m.write = reinterpret_cast<DgOiioWriteRgb8>(::dlsym(h, "dg_oiio_write_rgb8"));
       m.draw_text = reinterpret_cast<DgOiioDrawText>(::dlsym(h, "dg_oiio_draw_text"));
-      if (m.write && m.draw_text) return {m, ""};
+      if (m.write && m.draw_text) {
+        if (std::getenv("DANCEGRAPH_TRACE_MODULES")) std::fprintf(stderr, "dancegraph: loaded %s\n", c.c_str());
+        return {m, ""};
+      }
       errors += "; " + c + " lacks dg_oiio_write_rgb8 or dg_oiio_draw_text";
     }
     return {OiioModule{}, std::string("cannot write images: the OpenImageIO writer module ") + DG_OIIO_MODULE_NAME +

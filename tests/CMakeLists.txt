@@ -33,5 +33,9 @@ gtest_discover_tests(dancegraph_tests
   PROPERTIES ENVIRONMENT "DANCEGRAPH_VALIDATION=1;XDG_RUNTIME_DIR=/tmp;LP_NUM_THREADS=2" TIMEOUT 600)
 # The layering rules of DESIGN.md on every include (and the check's own self-test).
 add_test(NAME layers.IncludesFollowTheLayers COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-layers ${CMAKE_SOURCE_DIR})
+# The library as a user gets it: installed into a temporary prefix, examples/ built against it.
+add_test(NAME install.ExampleBuildsAndRunsAgainstTheInstalledPackage
+  COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-install ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(install.ExampleBuildsAndRunsAgainstTheInstalledPackage PROPERTIES TIMEOUT 600)
 # No function in host/ or render/ longer than 100 lines (universal-ctags' measure).
 add_test(NAME layers.FunctionsFitOnAScreen COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-function-length ${CMAKE_SOURCE_DIR} 100)
