@@ -65,6 +65,8 @@ void add_output_options(ArgParser& p, DanceRequest& req) {
   p.option("o", "OUT.mp4", "write the music video (H.264 + AAC, MP4)");
   p.option("bvh", "OUT.bvh", "write the dance as BVH on the library's first skeleton");
   p.option("gltf", "OUT.glb|OUT.gltf", "write the dance as glTF 2.0 (the skeleton animated, with a stick figure skinned to it)");
+  p.option("skeleton", "RIG.bvh", "put the BVH and glTF dance on this skeleton (its names, hierarchy, offsets and rest pose), scaled to its height");
+  p.option("skeleton-mapping", "FILE.json", "the rig's body-model mapping overrides, as --mapping for the library");
   p.option("report", "OUT.json", "write the JSON report (segments, features, scores, time per stage)");
   p.option("plot", "OUT.png|OUT.svg", "write the feature plot (beat vs keyframe, intensities), as PNG or SVG by extension");
   p.option("frames", "DIR", "write the video frames as PNG files");
@@ -82,6 +84,14 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
   req.out.mp4 = p.get("o");
   req.out.bvh = p.get("bvh");
   req.out.gltf = p.get("gltf");
+  if (p.has("skeleton")) {
+    if (req.out.bvh.empty() && req.out.gltf.empty()) throw usage_error("--skeleton needs --bvh or --gltf: it is the skeleton they carry");
+    MotionParams rig_params;
+    if (p.has("skeleton-mapping")) rig_params.mapping = read_mapping_file(p.get("skeleton-mapping"));
+    req.rig = load_rig(p.get("skeleton"), rig_params);
+  } else if (p.has("skeleton-mapping")) {
+    throw usage_error("--skeleton-mapping needs --skeleton");
+  }
   req.out.report = p.get("report");
   req.out.plot = p.get("plot");
   req.out.frames_dir = p.get("frames");

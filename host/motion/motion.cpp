@@ -236,6 +236,32 @@ void check_plausible_frame(const BvhClip& bvh, const std::vector<glm::dmat4>& wo
 
 }  // namespace
 
+double rest_body_height(const BvhClip& skeleton, const SkeletonMapping& mapping) {
+  std::vector<glm::dmat4> world;
+  forward_kinematics(skeleton, 0, world, true);
+  Pose rest;
+  for (int k = 0; k < kModelJoints; ++k) rest[k] = to_world(mapping, glm::dvec3(world[mapping.joint[k]][3]));
+  return body_height({rest});
+}
+
+MotionClip load_rig(const std::string& path, const MotionParams& p) {
+  BvhClip bvh = read_bvh(path);
+  MotionClip c;
+  c.name = std::filesystem::path(path).filename().string();
+  c.path = path;
+  c.mapping = map_skeleton(bvh, p.mapping, p.units);
+  std::vector<glm::dmat4> world;
+  forward_kinematics(bvh, 0, world, true);
+  check_plausible_frame(bvh, world, c.mapping.scale, 0);
+  c.body_height = rest_body_height(bvh, c.mapping);
+  if (!(c.body_height > 0.05))
+    throw input_error(path + ": the skeleton's rest pose has no height (its head is not above its feet)");
+  bvh.motion.clear();
+  bvh.frames = 0;
+  c.skeleton = std::move(bvh);
+  return c;
+}
+
 MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& p) {
   MotionClip c;
   c.name = name;

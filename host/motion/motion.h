@@ -65,6 +65,12 @@ struct MotionClip {
 MotionClip load_motion_clip(const std::string& path, const MotionParams& params);
 // From an already parsed BVH (demo library, tests).
 MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& params);
+// A skeleton to put dances on (`--skeleton`): a BVH file's hierarchy and rest pose (any motion in
+// it is ignored), mapped onto the body model by name (params.mapping overrides) like a clip, with
+// its body height h at rest. Throws dg::Error(Input) naming the file and what is missing.
+MotionClip load_rig(const std::string& path, const MotionParams& params);
+// The body height of a skeleton in its rest pose (metres): what two skeletons' sizes compare by.
+double rest_body_height(const BvhClip& skeleton, const SkeletonMapping& mapping);
 // Recomputes body frames, link directions and lengths, then the features, from clip.poses.
 void derive_from_poses(MotionClip& clip, const MotionParams& params);
 // The body height h of a motion: the median over frames of the head's height above the lowest

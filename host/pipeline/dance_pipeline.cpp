@@ -65,6 +65,23 @@ double render_stage(DanceRequest& req, DanceResult& res) {
   return render_dance(joint_positions(res.frames), job).render_seconds;
 }
 
+// The BVH and glTF: the dance on the library's first skeleton, or on the user's rig, scaled by the
+// ratio of the two skeletons' rest heights (about the floor's origin, so strides scale with the legs).
+void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
+  const MotionClip& skeleton = req.rig ? *req.rig : req.graph.library.clips[0];
+  std::vector<OutputFrame> scaled;
+  if (req.rig) {
+    const MotionClip& own = req.graph.library.clips[0];
+    const double s = req.rig->body_height / rest_body_height(own.skeleton, own.mapping);
+    scaled = res.frames;
+    for (auto& f : scaled)
+      for (auto& p : f.joints) p *= s;
+  }
+  const BvhClip dance = retarget_to_bvh(skeleton, req.rig ? scaled : res.frames, res.choreo.fps);
+  if (!req.out.bvh.empty()) write_bvh(req.out.bvh, dance);
+  if (!req.out.gltf.empty()) write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
+}
+
 // The feature plot, titled with the song and the library, with the report's quality figures.
 void plot_stage(const DanceRequest& req, const DanceResult& res) {
   FeaturePlot plot;
@@ -115,15 +132,12 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   throw_if_interrupted();
 
   const double fps = res.choreo.fps;
+  res.quality = evaluate_dance(res.frames, fps, res.music.beats, res.choreo.asc_intensity);
   if (!req.out.bvh.empty() || !req.out.gltf.empty()) {
-    // Both carry the dance on the library's first skeleton.
-    const MotionClip& skeleton = req.graph.library.clips[0];
-    const BvhClip dance = retarget_to_bvh(skeleton, res.frames, fps);
-    if (!req.out.bvh.empty()) write_bvh(req.out.bvh, dance);
-    if (!req.out.gltf.empty()) write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
+    watch.restart();
+    export_skeleton_stage(req, res);
     timing["bvh_s"] = watch.lap();
   }
-  res.quality = evaluate_dance(res.frames, fps, res.music.beats, res.choreo.asc_intensity);
   res.library_figures = library_figures(req.graph.library);
   res.report = dance_report(req, res, res.quality, backend);
   if (!req.out.plot.empty()) plot_stage(req, res);

@@ -37,6 +37,9 @@ struct DanceRequest {
   std::optional<Loudness> loudness; // measured on the source (else on analysis_pcm; song_path measures its own)
   std::vector<std::string> audio_warnings;
   MotionGraph graph;
+  // The skeleton the BVH and glTF carry the dance on (--skeleton): the library's first clip's when
+  // empty; another rig gets the dance scaled by the ratio of the body heights.
+  std::optional<MotionClip> rig;
   MusicParams music;
   SynthParams synth;
   FootplantParams foot;

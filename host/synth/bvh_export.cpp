@@ -2,6 +2,7 @@
 
 #include <cmath>
 #define GLM_ENABLE_EXPERIMENTAL
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtx/euler_angles.hpp>
 #include <glm/gtx/quaternion.hpp>
 
@@ -58,7 +59,21 @@ struct Rig {
   std::vector<glm::dmat4> rest;      // rest pose, file coordinates
   BodyFrame rest_body;
   std::vector<glm::dvec3> aim_vec;   // offset to the aimed-at joint, in the joint's rest frame
+  int chest = -1;                    // the joint that aims at the neck: it also takes the shoulders' twist
+  glm::dvec3 shoulder_line{0.0};     // right to left shoulder at rest, in that joint's rest frame
 };
+
+// The twist about `axis` that turns `from` onto `to`, both seen in the plane normal to it.
+glm::dmat3 twist_about(const glm::dvec3& axis, glm::dvec3 from, glm::dvec3 to) {
+  const double la = glm::length(axis);
+  if (la < 1e-12) return glm::dmat3(1.0);
+  const glm::dvec3 a = axis / la;
+  from -= a * glm::dot(from, a);
+  to -= a * glm::dot(to, a);
+  if (glm::length(from) < 1e-12 || glm::length(to) < 1e-12) return glm::dmat3(1.0);
+  const double angle = std::atan2(glm::dot(glm::cross(from, to), a), glm::dot(from, to));
+  return glm::dmat3(glm::rotate(glm::dmat4(1.0), angle, a));
+}
 
 Rig make_rig(const MotionClip& src) {
   Rig r{src.skeleton, src.mapping};
@@ -93,6 +108,9 @@ Rig make_rig(const MotionClip& src) {
   for (int j = 0; j < nj; ++j)
     if (r.aim[j] >= 0)
       r.aim_vec[j] = glm::transpose(glm::dmat3(r.rest[j])) * (rest_model[r.aim[j]] - glm::dvec3(r.rest[j][3]));
+  r.chest = m.joint[kChest] >= 0 && r.aim[m.joint[kChest]] == kNeck ? m.joint[kChest] : -1;
+  if (r.chest >= 0)
+    r.shoulder_line = glm::transpose(glm::dmat3(r.rest[r.chest])) * (rest_model[kLShoulder] - rest_model[kRShoulder]);
   return r;
 }
 
@@ -130,6 +148,11 @@ void retarget_frame(const Rig& r, const Pose& world, std::vector<glm::dmat3>& wr
       local_t = world_p;
     }
     if (r.aim[j] >= 0) world_r = swing(world_r * r.aim_vec[j], target[r.aim[j]] - world_p) * world_r;
+    // The chest also turns about the spine so that the shoulder line follows the target's: a swing
+    // alone keeps the rest pose's twist, and an upper body that turns against the hips (as dancers'
+    // do) would lose it.
+    if (j == r.chest)
+      world_r = twist_about(target[kNeck] - world_p, world_r * r.shoulder_line, target[kLShoulder] - target[kRShoulder]) * world_r;
     wr[j] = world_r;
     wp[j] = world_p;
     const glm::dmat3 local_r = glm::transpose(pr) * world_r;
