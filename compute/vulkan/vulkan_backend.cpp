@@ -54,7 +54,7 @@ class VulkanBackend final : public Backend {
   }
   ~VulkanBackend() override {
     vk::FpStateGuard fp;
-    fft_plans_.clear();
+    spectrogram_ws_ = SpectrogramWorkspace{};  // the plan and buffers go before the device
     pipelines_.clear();
   }
 
@@ -113,8 +113,9 @@ class VulkanBackend final : public Backend {
     auto& power_pipe = pipeline("power_spectrum", spirv(spv_power_spectrum), 2, sizeof(shaders::PowerSpectrumPush), {256});
     const uint64_t samples = in.signal.size();
     const uint64_t sig_span = std::min<uint64_t>(samples, static_cast<uint64_t>(chunk - 1) * in.hop + nfft);
-    vk::Buffer sig(*ctx_, sig_span * 4), work(*ctx_, chunk * frame_bytes), power(*ctx_, chunk * bins * 4ull);
-    vk::FftPlan& plan = fft_plan(nfft, static_cast<uint32_t>(chunk), work);
+    SpectrogramWorkspace& ws = spectrogram_workspace(nfft, chunk, sig_span * 4);
+    const vk::Buffer &sig = *ws.sig, &work = *ws.work, &power = *ws.power;
+    vk::FftPlan& plan = *ws.plan;
     vk::Recorder rec(*ctx_);
     double seconds = 0;
     for (int64_t f0 = 0; f0 < in.frames; f0 += chunk) {
@@ -221,17 +222,37 @@ class VulkanBackend final : public Backend {
     auto p = std::make_unique<vk::Pipeline>(*ctx_, code, bindings, push, std::move(spec), name);
     return *pipelines_.emplace(name, std::move(p)).first->second;
   }
-  vk::FftPlan& fft_plan(uint32_t nfft, uint32_t batch, const vk::Buffer& buffer) {
-    // A plan is bound to its buffer; a new spectrogram call makes a new buffer, so a new plan.
-    fft_plans_.clear();
-    fft_plans_.push_back(std::make_unique<vk::FftPlan>(*ctx_, nfft, batch, buffer));
-    return *fft_plans_.back();
+  // The spectrogram's buffers and its VkFFT plan (bound to the work buffer), kept from call to call
+  // and grown only when a call needs more: the streaming analysis calls once per block, and a plan
+  // costs far more to create (VkFFT compiles its shaders) than a block costs to transform. A plan
+  // for more frames than a call has transforms stale frames too; only the call's are read back.
+  struct SpectrogramWorkspace {
+    uint32_t nfft = 0;
+    int64_t frames = 0;
+    uint64_t signal_bytes = 0;
+    std::unique_ptr<vk::Buffer> sig, work, power;
+    std::unique_ptr<vk::FftPlan> plan;
+    int plans_made = 0;
+  };
+  SpectrogramWorkspace& spectrogram_workspace(uint32_t nfft, int64_t frames, uint64_t signal_bytes) {
+    SpectrogramWorkspace& ws = spectrogram_ws_;
+    if (ws.plan && ws.nfft == nfft && ws.frames >= frames && ws.signal_bytes >= signal_bytes) return ws;
+    ws.plan.reset();
+    ws.frames = std::max(frames, ws.nfft == nfft ? ws.frames : 0);
+    ws.nfft = nfft;
+    ws.signal_bytes = std::max(signal_bytes, ws.signal_bytes);
+    ws.sig = std::make_unique<vk::Buffer>(*ctx_, ws.signal_bytes);
+    ws.work = std::make_unique<vk::Buffer>(*ctx_, ws.frames * (nfft + 2) * 4ull);
+    ws.power = std::make_unique<vk::Buffer>(*ctx_, ws.frames * (nfft / 2 + 1) * 4ull);
+    ws.plan = std::make_unique<vk::FftPlan>(*ctx_, nfft, static_cast<uint32_t>(ws.frames), *ws.work);
+    ++ws.plans_made;
+    return ws;
   }
 
   std::shared_ptr<vk::Instance> instance_;
   std::unique_ptr<vk::Context> ctx_;
   std::map<std::string, std::unique_ptr<vk::Pipeline>> pipelines_;
-  std::vector<std::unique_ptr<vk::FftPlan>> fft_plans_;
+  SpectrogramWorkspace spectrogram_ws_;
   uint64_t limit_ = 0;
 };
 

@@ -66,6 +66,31 @@ TEST(conformance, SplitBuffersGiveTheSameResults) {
   for (int64_t t = 0; t < frames; ++t) ASSERT_NEAR(ta[t], tb[t], 1e-5 * (1 + std::abs(ta[t]))) << t;
 }
 
+// The streaming analysis calls the spectrogram once per block on one backend, which keeps its
+// buffers and VkFFT plan between calls: blocks of other sizes (smaller, then larger, another FFT
+// size, another hop) still equal the CPU's, frame for frame.
+TEST(conformance, SpectrogramCallsInBlocksReuseTheirPlanCorrectly) {
+  auto vkb = test::vulkan_backend_or_skip();
+  if (!vkb) GTEST_SKIP() << "no Vulkan device";
+  auto cpu = compute::make_cpu_backend();
+  std::mt19937 rng(11);
+  std::normal_distribution<float> n(0, 1);
+  struct Block { size_t samples; int nfft, hop; };
+  for (const Block& blk : {Block{30000, 1024, 256}, Block{9000, 1024, 256}, Block{52000, 1024, 256}, Block{20000, 512, 256},
+                           Block{20000, 512, 128}, Block{30000, 1024, 256}}) {
+    std::vector<float> sig(blk.samples);
+    for (auto& v : sig) v = n(rng);
+    const int64_t frames = compute::spectrogram_frames(sig.size(), blk.nfft, blk.hop);
+    std::vector<float> pa(frames * (blk.nfft / 2 + 1)), pb(pa.size(), -1.0f);
+    compute::SpectrogramInput si{sig, blk.nfft, blk.hop, frames};
+    compute::SpectrogramOutput sa{pa}, sb{pb};
+    cpu->spectrogram(si, sa);
+    vkb->spectrogram(si, sb);
+    for (size_t i = 0; i < pa.size(); ++i)
+      ASSERT_NEAR(pa[i], pb[i], 1e-4 * (1 + std::abs(pa[i]))) << blk.samples << " samples, nfft " << blk.nfft << ": " << i;
+  }
+}
+
 // A call that breaks a kernel's contract is a bug of the caller: an internal error with its own
 // exit code, on both backends, never a crash.
 TEST(conformance, ContractViolationIsAnInternalErrorNotACrash) {
