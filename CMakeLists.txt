@@ -108,6 +108,7 @@ add_library(dg_backends STATIC compute/backend_select.cpp)
 target_link_libraries(dg_backends PUBLIC dg_compute PRIVATE dg_vulkan)
 
 dg_layer(dg_io DIRS host/io DEPS dg_util PkgConfig::FFMPEG)
+target_link_libraries(dg_io PRIVATE TinyGLTF::TinyGLTF)
 dg_layer(dg_assets DIRS assets DEPS dg_io)
 dg_layer(dg_motion DIRS host/motion DEPS dg_io)
 dg_layer(dg_music DIRS host/music DEPS dg_compute dg_io)

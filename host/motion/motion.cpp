@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "host/io/gltf_rig.h"
 #include "host/motion/figures.h"
 #include "host/motion/foot_contacts.h"
 #include "host/util/interrupt.h"
@@ -245,7 +246,7 @@ double rest_body_height(const BvhClip& skeleton, const SkeletonMapping& mapping)
 }
 
 MotionClip load_rig(const std::string& path, const MotionParams& p) {
-  BvhClip bvh = read_bvh(path);
+  BvhClip bvh = is_gltf_path(path) ? read_gltf_rig(path).skeleton : read_bvh(path);
   MotionClip c;
   c.name = std::filesystem::path(path).filename().string();
   c.path = path;

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "host/graph/graph_file.h"
+#include "host/io/gltf_rig.h"
 #include "host/pipeline/report.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/gltf_export.h"
@@ -79,7 +80,10 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   }
   const BvhClip dance = retarget_to_bvh(skeleton, req.rig ? scaled : res.frames, res.choreo.fps);
   if (!req.out.bvh.empty()) write_bvh(req.out.bvh, dance);
-  if (!req.out.gltf.empty()) write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
+  if (req.out.gltf.empty()) return;
+  // A glTF rig gets the dance on its own model (mesh, skin and rest pose kept).
+  if (req.rig && is_gltf_path(req.rig->path)) write_gltf_on_model(req.out.gltf, dance, req.rig->path);
+  else write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
 }
 
 // The feature plot, titled with the song and the library, with the report's quality figures.

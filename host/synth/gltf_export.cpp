@@ -7,8 +7,10 @@
 #include <filesystem>
 #include <sstream>
 #define GLM_ENABLE_EXPERIMENTAL
+#include <glm/gtx/matrix_decompose.hpp>
 #include <glm/gtx/quaternion.hpp>
 
+#include "host/io/gltf_rig.h"
 #include "host/util/atomic_file.h"
 #include "host/util/error.h"
 
@@ -21,7 +23,9 @@ constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
 // Appends raw data as its own buffer view (4-byte aligned) and an accessor over it.
 class BufferWriter {
  public:
-  explicit BufferWriter(tinygltf::Model& m) : m_(m) { m_.buffers.resize(1); }
+  explicit BufferWriter(tinygltf::Model& m) : m_(m) {
+    if (m_.buffers.empty()) m_.buffers.resize(1);
+  }
   int add(const void* data, size_t bytes, int component, int type, size_t count, int target = 0,
           std::vector<double> min = {}, std::vector<double> max = {}) {
     auto& buf = m_.buffers[0].data;
@@ -253,12 +257,101 @@ void write_gltf_with_bin(tinygltf::Model& model, const std::string& path) {
   if (ec) throw output_error(path + ": cannot rename into place (" + ec.message() + ")");
 }
 
-}  // namespace
+// .glb (one file) or .gltf with its .bin beside it, atomically.
+void save(tinygltf::Model& model, const std::string& path) {
+  if (lower_extension(path) == ".gltf") return write_gltf_with_bin(model, path);
+  std::ostringstream out;
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToStream(&model, out, false, true)) throw output_error(path + ": cannot serialise the glTF");
+  write_file_atomic(path, out.str());
+}
 
-void write_gltf(const std::string& path, const BvhClip& dance, double metres_per_unit) {
+void check_dance(const std::string& path, const BvhClip& dance) {
   const std::string ext = lower_extension(path);
   if (ext != ".glb" && ext != ".gltf") throw usage_error(path + ": a glTF output is named .glb or .gltf");
   if (dance.joints.empty() || dance.frames < 1) throw output_error(path + ": the dance has no joints or no frames");
+}
+
+}  // namespace
+
+void write_gltf_on_model(const std::string& path, const BvhClip& dance, const std::string& model_path) {
+  check_dance(path, dance);
+  const GltfRig rig = read_gltf_rig(model_path);
+  if (rig.skeleton.joints.size() != dance.joints.size())
+    throw internal_error(path + ": the dance is not on the skeleton of " + model_path);
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  const bool ok = lower_extension(model_path) == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, model_path)
+                                                        : loader.LoadASCIIFromFile(&model, &err, &warn, model_path);
+  if (!ok) throw input_error(model_path + ": not a readable glTF file (" + err + ")");
+  if (model.buffers.size() > 1)
+    throw input_error(model_path + ": a model with " + std::to_string(model.buffers.size()) +
+                      " buffers is not supported; re-export it as one .glb");
+  if (!model.buffers.empty()) model.buffers[0].uri.clear();  // written as the output's own buffer
+  model.animations.clear();
+  BufferWriter bw(model);
+  const int64_t n = dance.frames;
+  const size_t J = dance.joints.size();
+  std::vector<float> times(static_cast<size_t>(n));
+  for (int64_t k = 0; k < n; ++k) times[k] = static_cast<float>(double(k) * dance.frame_time);
+  const int input = bw.floats(times, TINYGLTF_TYPE_SCALAR, 1, {0.0}, {double(times.back())});
+  // Posed world matrix of each joint's node: the dance's world rotation (relative to the baked-out
+  // rest) applied to the node's rest orientation and scale, at the dance's joint position; a node
+  // that is no joint keeps its rest. Its local transform is then its parent's inverse times it.
+  std::vector<int> joint_of_node(model.nodes.size(), -1);
+  for (size_t j = 0; j < J; ++j) joint_of_node[rig.node_of_joint[j]] = static_cast<int>(j);
+  std::vector<std::vector<float>> rot(J), trans(J);
+  std::vector<glm::dmat4> fk, posed(model.nodes.size());
+  for (int64_t k = 0; k < n; ++k) {
+    forward_kinematics(dance, k, fk);
+    for (size_t j = 0; j < J; ++j) {
+      const int node = rig.node_of_joint[j];
+      glm::dmat4 p(glm::dmat3(fk[j]) * glm::dmat3(rig.node_rest_world[node]));
+      p[3] = fk[j][3];
+      posed[node] = p;
+    }
+    for (size_t j = 0; j < J; ++j) {
+      const int node = rig.node_of_joint[j], parent = rig.parent_node[node];
+      const glm::dmat4 parent_world = parent < 0 ? glm::dmat4(1.0) : joint_of_node[parent] >= 0 ? posed[parent] : rig.node_rest_world[parent];
+      const glm::dmat4 local = glm::inverse(parent_world) * posed[node];
+      glm::dvec3 scale, t, skew;
+      glm::dvec4 persp;
+      glm::dquat q;
+      glm::decompose(local, scale, q, t, skew, persp);
+      q = glm::normalize(q);
+      if (!rot[j].empty()) {
+        const size_t b = rot[j].size() - 4;
+        if (q.x * rot[j][b] + q.y * rot[j][b + 1] + q.z * rot[j][b + 2] + q.w * rot[j][b + 3] < 0) q = -q;
+      }
+      rot[j].insert(rot[j].end(), {float(q.x), float(q.y), float(q.z), float(q.w)});
+      if (dance.joints[j].parent < 0) trans[j].insert(trans[j].end(), {float(t.x), float(t.y), float(t.z)});
+    }
+  }
+  tinygltf::Animation anim;
+  anim.name = "dance";
+  auto channel = [&](int node, const char* target, int output) {
+    tinygltf::AnimationSampler s;
+    s.input = input;
+    s.output = output;
+    anim.samplers.push_back(s);
+    tinygltf::AnimationChannel c;
+    c.sampler = static_cast<int>(anim.samplers.size() - 1);
+    c.target_node = node;
+    c.target_path = target;
+    anim.channels.push_back(c);
+  };
+  for (size_t j = 0; j < J; ++j) {
+    channel(rig.node_of_joint[j], "rotation", bw.floats(rot[j], TINYGLTF_TYPE_VEC4, 4));
+    if (!trans[j].empty()) channel(rig.node_of_joint[j], "translation", bw.floats(trans[j], TINYGLTF_TYPE_VEC3, 3));
+  }
+  model.animations.push_back(anim);
+  model.asset.generator = "dancegraph (on " + std::filesystem::path(model_path).filename().string() + ")";
+  save(model, path);
+}
+
+void write_gltf(const std::string& path, const BvhClip& dance, double metres_per_unit) {
+  check_dance(path, dance);
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "dancegraph";
@@ -270,11 +363,7 @@ void write_gltf(const std::string& path, const BvhClip& dance, double metres_per
     if (dance.joints[i].parent < 0) model.scenes[0].nodes.push_back(static_cast<int>(i));
   add_animation(model, bw, dance, metres_per_unit);
   add_stick_figure(model, bw, dance, metres_per_unit);
-  if (ext == ".gltf") return write_gltf_with_bin(model, path);
-  std::ostringstream out;
-  tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToStream(&model, out, false, true)) throw output_error(path + ": cannot serialise the glTF");
-  write_file_atomic(path, out.str());
+  save(model, path);
 }
 
 }  // namespace dg

@@ -14,4 +14,10 @@ namespace dg {
 // them. Throws dg::Error(Output) naming the file; dg::Error(Usage) for another extension.
 void write_gltf(const std::string& path, const BvhClip& dance, double metres_per_unit);
 
+// The dance put on a skinned glTF model's own nodes: `dance` is on that model's skeleton as
+// read_gltf_rig gives it (in metres), and the output is the model (its meshes, skin, inverse bind
+// matrices, materials) with its animations replaced by the dance, each joint's rotation (its rest
+// rotation included) and the root's translation per frame.
+void write_gltf_on_model(const std::string& path, const BvhClip& dance, const std::string& model_path);
+
 }  // namespace dg

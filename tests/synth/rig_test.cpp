@@ -4,21 +4,27 @@
 // Its body-model joints follow the dance scaled to the rig, its ankles land on the planted feet,
 // and a rig that lacks joints is refused by name.
 #include <gtest/gtest.h>
+#include <tiny_gltf.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #define GLM_ENABLE_EXPERIMENTAL
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtx/matrix_decompose.hpp>
+#include <glm/gtx/quaternion.hpp>
 #include <glm/gtx/rotate_vector.hpp>
 
 #include "assets/demo_motion.h"
 #include "assets/demo_song.h"
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"
+#include "host/io/gltf_rig.h"
 #include "host/music/analysis.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/footplant.h"
+#include "host/synth/gltf_export.h"
 #include "host/synth/pose_sequence.h"
 #include "host/util/error.h"
 #include "tests/support/test_support.h"
@@ -134,6 +140,170 @@ TEST(Rig, DanceWritesTheBvhAndGltfOnTheRig) {
   EXPECT_EQ(test::run_cli(base + " --bvh " + dir + "/e.bvh", &out), 1) << out;
   EXPECT_NE(out.find("rig.bvh"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(dir + "/e.bvh"));
+}
+
+// A skinned glTF rig made here in the manner of a Mixamo export: the demo skeleton with our own
+// stick figure skinned to it, its joints named "mixamorig:...", under an "Armature" node that
+// scales centimetres to metres, and every joint node turned by a rest rotation of its own (30
+// degrees about an axis that varies), with its children's translations and the inverse bind
+// matrices recomputed so that the rest shape is the same.
+std::string write_gltf_rig(const std::string& dir, const MotionClip& demo) {
+  BvhClip rest = demo.skeleton;
+  rest.frames = 1;
+  rest.frame_time = 1.0 / 30;
+  rest.motion.assign(rest.channels, 0.0);
+  write_gltf(dir + "/base.glb", rest, demo.mapping.scale);
+  tinygltf::Model m;
+  tinygltf::TinyGLTF io;
+  std::string err, warn;
+  EXPECT_TRUE(io.LoadBinaryFromFile(&m, &err, &warn, dir + "/base.glb")) << err;
+  m.animations.clear();
+  const auto& joints = m.skins[0].joints;
+  std::vector<int> parent(m.nodes.size(), -1);
+  for (size_t i = 0; i < m.nodes.size(); ++i)
+    for (int c : m.nodes[i].children) parent[c] = static_cast<int>(i);
+  // Old world positions (the base has no rotations), new world matrices with the rest rotations.
+  std::vector<glm::dvec3> pos(m.nodes.size(), glm::dvec3(0.0));
+  for (size_t i = 0; i < m.nodes.size(); ++i) {  // parents come first in our export
+    const auto& t = m.nodes[i].translation;
+    pos[i] = (parent[i] >= 0 ? pos[parent[i]] : glm::dvec3(0.0)) + (t.size() == 3 ? glm::dvec3(t[0], t[1], t[2]) : glm::dvec3(0.0));
+  }
+  const double cm = 0.01;
+  std::vector<glm::dmat4> world(m.nodes.size(), glm::dmat4(1.0));
+  for (size_t i = 0; i < m.nodes.size(); ++i) {
+    const glm::dvec3 axis = glm::normalize(glm::dvec3(std::sin(1.7 * i), std::cos(0.9 * i), 0.5));
+    glm::dmat4 w = glm::translate(glm::dmat4(1.0), pos[i]) * glm::mat4_cast(glm::angleAxis(glm::radians(30.0), axis));
+    world[i] = glm::scale(w, glm::dvec3(cm));  // what the Armature's scale makes of each node below it
+  }
+  const glm::dmat4 armature = glm::scale(glm::dmat4(1.0), glm::dvec3(cm));
+  for (size_t i = 0; i < m.nodes.size(); ++i) {
+    if (m.nodes[i].mesh >= 0) continue;
+    const glm::dmat4 pw = parent[i] >= 0 ? world[parent[i]] : armature;
+    const glm::dmat4 local = glm::inverse(pw) * world[i];
+    glm::dvec3 sc, t, skew;
+    glm::dvec4 persp;
+    glm::dquat q;
+    glm::decompose(local, sc, q, t, skew, persp);
+    m.nodes[i].translation = {t.x, t.y, t.z};
+    m.nodes[i].rotation = {q.x, q.y, q.z, q.w};
+    if (std::abs(sc.x - 1) > 1e-9) m.nodes[i].scale = {sc.x, sc.y, sc.z};
+    m.nodes[i].name = "mixamorig:" + m.nodes[i].name;
+  }
+  // The inverse bind matrices of the new rest pose.
+  const tinygltf::Accessor& acc = m.accessors[m.skins[0].inverseBindMatrices];
+  const tinygltf::BufferView& view = m.bufferViews[acc.bufferView];
+  float* ibm = reinterpret_cast<float*>(m.buffers[0].data.data() + view.byteOffset + acc.byteOffset);
+  for (size_t j = 0; j < joints.size(); ++j) {
+    const glm::dmat4 inv = glm::inverse(world[joints[j]]);
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) ibm[j * 16 + c * 4 + r] = float(inv[c][r]);
+  }
+  tinygltf::Node arm;
+  arm.name = "Armature";
+  arm.scale = {cm, cm, cm};
+  for (int r : m.scenes[0].nodes)
+    if (m.nodes[r].mesh < 0) arm.children.push_back(r);
+  m.nodes.push_back(arm);
+  std::vector<int> roots{static_cast<int>(m.nodes.size() - 1)};
+  for (int r : m.scenes[0].nodes)
+    if (m.nodes[r].mesh >= 0) roots.push_back(r);
+  m.scenes[0].nodes = roots;
+  const std::string path = dir + "/rig.glb";
+  EXPECT_TRUE(io.WriteGltfSceneToFile(&m, path, true, true, false, true));
+  return path;
+}
+
+// World positions of every node of a glTF at keyframe k of its first animation (node TRS, the
+// animated ones replaced, composed down the hierarchy in any node order).
+std::vector<glm::dvec3> gltf_world_positions(const tinygltf::Model& m, size_t k) {
+  const size_t N = m.nodes.size();
+  std::vector<glm::dvec3> t(N, glm::dvec3(0.0)), sc(N, glm::dvec3(1.0));
+  std::vector<glm::dquat> r(N, glm::dquat(1, 0, 0, 0));
+  for (size_t i = 0; i < N; ++i) {
+    const auto& n = m.nodes[i];
+    if (n.translation.size() == 3) t[i] = {n.translation[0], n.translation[1], n.translation[2]};
+    if (n.rotation.size() == 4) r[i] = glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
+    if (n.scale.size() == 3) sc[i] = {n.scale[0], n.scale[1], n.scale[2]};
+  }
+  auto value = [&](int accessor, int width) {
+    const auto& a = m.accessors[accessor];
+    const auto& v = m.bufferViews[a.bufferView];
+    const float* p = reinterpret_cast<const float*>(m.buffers[v.buffer].data.data() + v.byteOffset + a.byteOffset) + k * width;
+    return std::vector<double>(p, p + width);
+  };
+  for (const auto& ch : m.animations.at(0).channels) {
+    const int out = m.animations[0].samplers[ch.sampler].output;
+    if (ch.target_path == "translation") {
+      auto v = value(out, 3);
+      t[ch.target_node] = {v[0], v[1], v[2]};
+    } else if (ch.target_path == "rotation") {
+      auto v = value(out, 4);
+      r[ch.target_node] = glm::dquat(v[3], v[0], v[1], v[2]);
+    }
+  }
+  std::vector<int> parent(N, -1);
+  for (size_t i = 0; i < N; ++i)
+    for (int c : m.nodes[i].children) parent[c] = static_cast<int>(i);
+  std::vector<glm::dvec3> pos(N);
+  for (size_t i = 0; i < N; ++i) {
+    glm::dmat4 w(1.0);
+    for (int n = static_cast<int>(i); n >= 0; n = parent[n])
+      w = glm::scale(glm::translate(glm::dmat4(1.0), t[n]) * glm::mat4_cast(r[n]), sc[n]) * w;
+    pos[i] = glm::dvec3(w[3]);
+  }
+  return pos;
+}
+
+TEST(Rig, AGltfRigKeepsItsMeshSkinAndRestPoseAndDancesTheScaledPose) {
+  const std::string dir = test::temp_dir("rig-gltf");
+  auto cpu = compute::make_cpu_backend();
+  MotionLibrary lib;
+  for (auto& c : assets::make_demo_motion_library()) lib.clips.push_back(make_motion_clip(c.bvh, c.name, 0, MotionParams{}));
+  const MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
+  auto song = assets::make_demo_song();
+  write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
+  const Choreography ch = synthesize(g, analyze_music_file(dir + "/song.wav", MusicParams{}, *cpu), SynthParams{}, *cpu);
+  std::vector<OutputFrame> frames = pose_sequence(g, ch);
+  clean_footplants(frames, contacts_along(g, ch), ch.fps, FootplantParams{});
+
+  const std::string path = write_gltf_rig(dir, g.library.clips[0]);
+  const MotionClip rig = load_rig(path, MotionParams{});
+  EXPECT_EQ(rig.mapping.units, "m");
+  const double s = rig.body_height / rest_body_height(g.library.clips[0].skeleton, g.library.clips[0].mapping);
+  EXPECT_NEAR(s, 1.0, 1e-6) << "the same skeleton, rotated and rescaled at rest";
+  std::vector<OutputFrame> scaled = frames;
+  for (auto& f : scaled)
+    for (auto& p : f.joints) p *= s;
+  const BvhClip dance = retarget_to_bvh(rig, scaled, ch.fps);
+  write_gltf_on_model(dir + "/on_rig.glb", dance, path);
+
+  tinygltf::Model in, out;
+  tinygltf::TinyGLTF io;
+  std::string err, warn;
+  ASSERT_TRUE(io.LoadBinaryFromFile(&in, &err, &warn, path)) << err;
+  ASSERT_TRUE(io.LoadBinaryFromFile(&out, &err, &warn, dir + "/on_rig.glb")) << err;
+  ASSERT_EQ(out.meshes.size(), 1u);
+  ASSERT_EQ(out.skins.size(), 1u);
+  EXPECT_EQ(out.skins[0].joints, in.skins[0].joints);
+  EXPECT_EQ(out.nodes.size(), in.nodes.size());
+  auto ibm = [](const tinygltf::Model& m) {
+    const auto& a = m.accessors[m.skins[0].inverseBindMatrices];
+    const auto& v = m.bufferViews[a.bufferView];
+    const float* p = reinterpret_cast<const float*>(m.buffers[0].data.data() + v.byteOffset + a.byteOffset);
+    return std::vector<float>(p, p + a.count * 16);
+  };
+  EXPECT_EQ(ibm(out), ibm(in)) << "the inverse bind matrices are the rig's";
+  for (size_t i = 0; i < in.nodes.size(); ++i) EXPECT_EQ(out.nodes[i].name, in.nodes[i].name);
+  ASSERT_EQ(out.animations.size(), 1u);
+
+  const GltfRig gr = read_gltf_rig(path);
+  double worst = 0;
+  for (int64_t f = 0; f < dance.frames; f += 5) {
+    const auto pos = gltf_world_positions(out, static_cast<size_t>(f));
+    for (int k = 0; k < kModelJoints; ++k)
+      worst = std::max(worst, glm::length(pos[gr.node_of_joint[rig.mapping.joint[k]]] - scaled[f].joints[k]));
+  }
+  EXPECT_LT(worst, 0.03 * s) << "metres";
 }
 
 TEST(Rig, ARigThatLacksBodyModelJointsIsRefusedByName) {
