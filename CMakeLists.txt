@@ -38,7 +38,8 @@ find_package(glslang CONFIG REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf-dev: a shared library with a CMake config
+find_package(TinyGLTF REQUIRED)
+find_package(MPI REQUIRED COMPONENTS C)  # Open MPI: the distributed graph build (host/dist)  # Debian's libtinygltf-dev: a shared library with a CMake config
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavfilter libavutil libswresample libswscale)
@@ -135,7 +136,8 @@ target_compile_definitions(dg_render PRIVATE DG_OIIO_MODULE_NAME="$<TARGET_FILE_
 add_dependencies(dg_render dancegraph_oiio)
 
 dg_layer(dg_pipeline DIRS host/pipeline DEPS dg_synth dg_render dg_assets dg_backends)
-dg_layer(dg_cli DIRS host/cli DEPS dg_pipeline EXCLUDE host/cli/main.cpp)
+dg_layer(dg_dist DIRS host/dist DEPS dg_graph MPI::MPI_C)
+dg_layer(dg_cli DIRS host/cli DEPS dg_pipeline dg_dist EXCLUDE host/cli/main.cpp)
 
 # Everything, for the tests, the benchmarks and the fuzz targets.
 add_library(dancegraph_lib INTERFACE)

@@ -150,7 +150,7 @@ struct TileBounds {
 
 struct CandidatePass {
   CandidatePass(const MotionLibrary& lib, const GraphParams& params, double fps, compute::Backend& backend,
-                const ProgressFn& progress);
+                const ProgressFn& progress, int rank, int ranks);
   TileBounds bounds(int64_t r, int64_t c) const;
   void compute_tile(int64_t r, int64_t c, std::vector<float>& s);
   void scan_tile(int64_t r, int64_t c, const std::vector<float>& s, int64_t i_begin, int64_t i_end,
@@ -185,7 +185,7 @@ struct CandidatePass {
 };
 
 CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params, double fps,
-                             compute::Backend& be, const ProgressFn& pr)
+                             compute::Backend& be, const ProgressFn& pr, int rank, int ranks)
     : p(params), backend(be), progress(pr), n(lib.frames()), desc(pose_descriptors(lib, params.alpha)),
       clip_of(lib.clip_of_frames()), clip_end(n), interior(n, 0),
       top(n, params.candidate_factor * params.max_out) {
@@ -195,7 +195,7 @@ CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params
   gap = static_cast<int64_t>(std::llround(p.min_gap * fps));
   B = p.tile_side(backend.traits());
   nb = (n + B - 1) / B;
-  for (int64_t r = 0; r < nb; ++r)
+  for (int64_t r = rank; r < nb; r += ranks)
     for (int64_t c = r; c < nb; ++c) tiles.push_back({r, c});
   block_lock = std::vector<std::mutex>(static_cast<size_t>(nb));
 }
@@ -345,17 +345,35 @@ void CandidatePass::run_serial_tiles() {
 
 std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const GraphParams& p, double fps,
                                               compute::Backend& backend, const ProgressFn& progress,
-                                              CandidateStats* stats) {
-  CandidatePass pass(lib, p, fps, backend, progress);
+                                              CandidateStats* stats, TileShare* share) {
+  const int rank = share ? share->rank() : 0, ranks = share ? std::max(1, share->size()) : 1;
+  CandidatePass pass(lib, p, fps, backend, progress, rank, ranks);
   if (backend.traits().concurrent_calls) pass.run_parallel_tiles();
   else pass.run_serial_tiles();
   throw_if_interrupted();
   if (progress) progress("similarity", 1.0);
-  if (stats) {
-    stats->flops = pass.flops.load();
-    stats->best_similarity = pass.best_sim;
+  std::vector<Transition> local = pass.top.collect();
+  double flops = pass.flops.load(), best = pass.best_sim;
+  if (ranks > 1) {
+    flops = share->sum_all(flops);
+    best = share->max_all(best);
+    // Each rank's top-k of a row holds every candidate of the global top-k that its tiles found,
+    // so the top-k of the union is the one-process result.
+    const std::vector<Transition> all = share->gather(local);
+    local.clear();
+    if (rank == 0) {
+      RowTopK merged(pass.n, p.candidate_factor * p.max_out);
+      for (const Transition& t : all) merged.insert(t);
+      local = merged.collect();
+    }
   }
-  return pass.top.collect();
+  if (stats) {
+    stats->flops = flops;
+    stats->best_similarity = best;
+    stats->tiles_per_rank.assign(static_cast<size_t>(ranks), 0);
+    for (int64_t r = 0; r < pass.nb; ++r) stats->tiles_per_rank[static_cast<size_t>(r % ranks)] += pass.nb - r;
+  }
+  return local;
 }
 
 }  // namespace dg

@@ -55,13 +55,30 @@ float prefilter_row_portable(const RowScan& s, std::vector<int64_t>& marked);
 float prefilter_row_avx512(const RowScan& s, std::vector<int64_t>& marked);
 bool have_avx512_prefilter();
 
+// A build spread over processes (MPI ranks: host/dist): rank k computes the upper-triangle tiles
+// of the tile rows r with r % size == k (block-cyclic over tile rows), and the per-row candidates
+// of every rank meet in rank 0, which merges them under the same total order, so the kept set is
+// the one-process build's.
+class TileShare {
+ public:
+  virtual ~TileShare() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  // Rank 0: every rank's candidates, its own included, in rank order; the others: empty.
+  virtual std::vector<Transition> gather(const std::vector<Transition>& local) = 0;
+  virtual double max_all(double v) = 0;  // over every rank, on every rank
+  virtual double sum_all(double v) = 0;
+};
+
 struct CandidateStats {
   double flops = 0;
   double best_similarity = -1e30;  // the most similar eligible pair, above threshold or not
+  std::vector<int64_t> tiles_per_rank;  // upper-triangle tiles each rank computed (one entry alone)
 };
-// The candidates of the whole library, by source frame. `progress` hears "similarity".
+// The candidates of the whole library, by source frame. `progress` hears "similarity". With a
+// share of more than one rank, only rank 0 returns them (the others return none).
 std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const GraphParams& params, double fps,
                                               compute::Backend& backend, const ProgressFn& progress = {},
-                                              CandidateStats* stats = nullptr);
+                                              CandidateStats* stats = nullptr, TileShare* share = nullptr);
 
 }  // namespace dg

@@ -63,7 +63,7 @@ void require_keyframes(const MotionLibrary& lib, const MotionParams& mp) {
 }
 
 MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, const MotionParams& mp,
-                               compute::Backend& backend, const ProgressFn& progress) {
+                               compute::Backend& backend, const ProgressFn& progress, TileShare* share) {
   MotionGraph g;
   g.library = std::move(library);
   g.library.index();
@@ -80,8 +80,13 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
 
   Stopwatch watch;
   CandidateStats cs;
-  std::vector<Transition> all = similarity_candidates(g.library, p, mp.fps, backend, progress, &cs);
+  std::vector<Transition> all = similarity_candidates(g.library, p, mp.fps, backend, progress, &cs, share);
   g.stats.seconds_similarity = watch.lap();
+  g.stats.tiles_per_rank = cs.tiles_per_rank;
+  if (share && share->size() > 1 && share->rank() != 0) {
+    g.stats.worker = true;
+    return g;
+  }
   g.stats.gflops = cs.flops / std::max(1e-9, g.stats.seconds_similarity) * 1e-9;
   g.stats.best_similarity = cs.best_similarity;
   const double best_sim = cs.best_similarity;

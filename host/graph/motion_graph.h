@@ -17,12 +17,16 @@
 
 namespace dg {
 
+class TileShare;  // host/graph/candidates.h
+
 struct GraphStats {
   int64_t frames = 0, candidates = 0, too_fast = 0, kept = 0, component_frames = 0, dropped_frames = 0,
           dropped_transitions = 0;
   double best_similarity = 0;  // the most similar eligible pair, whether or not above threshold
   double seconds_similarity = 0, seconds_transitions = 0, seconds_prune = 0, gflops = 0;
   std::string backend;
+  std::vector<int64_t> tiles_per_rank;  // the similarity tiles each MPI rank computed (one entry alone)
+  bool worker = false;  // an MPI rank other than 0: it computed its tiles and has no graph
 };
 
 struct MotionGraph {
@@ -43,8 +47,10 @@ struct MotionGraph {
 };
 
 // Throws dg::Error(Input) when no transition survives (saying which threshold would give some).
+// With a share of several MPI ranks, every rank computes its tiles and rank 0 builds the graph;
+// the others return a graph marked `worker` with nothing in it.
 MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& params, const MotionParams& motion_params,
-                               compute::Backend& backend, const ProgressFn& progress = {});
+                               compute::Backend& backend, const ProgressFn& progress = {}, TileShare* share = nullptr);
 
 // Throws dg::Error(Input) when no clip of the library has a keyframe (a still figure).
 void require_keyframes(const MotionLibrary& lib, const MotionParams& mp);
