@@ -32,14 +32,14 @@ glm::vec3 parse_color(const std::string& s, const std::string& option) {
   throw usage_error("--" + option + ": '" + s + "' is not a colour (#rrggbb or r,g,b in 0..1)");
 }
 
-double floor_height(const std::vector<Pose>& frames) {
+double floor_height(const PoseView& frames) {
   double lo = 1e30;
-  for (auto& f : frames)
-    for (int k : {kLAnkle, kRAnkle, kLToe, kRToe}) lo = std::min(lo, f[k].y);
+  for (size_t i = 0; i < frames.size(); ++i)
+    for (int k : {kLAnkle, kRAnkle, kLToe, kRToe}) lo = std::min(lo, frames[i][k].y);
   return frames.empty() ? 0.0 : lo - 0.03;  // the foot joints sit a little above the sole
 }
 
-CameraPath plan_camera(const std::vector<Pose>& frames, const RenderOptions& o) {
+CameraPath plan_camera(const PoseView& frames, const RenderOptions& o) {
   CameraPath cam;
   const size_t n = frames.size();
   if (n == 0) return cam;

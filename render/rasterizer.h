@@ -34,7 +34,7 @@ struct CameraPath {
   double vertical_fov = 0.7;  // radians
 };
 // Positions the camera for every frame so that the dancer is always inside the image.
-CameraPath plan_camera(const std::vector<Pose>& frames, const RenderOptions& options);
+CameraPath plan_camera(const PoseView& frames, const RenderOptions& options);
 
 class Rasterizer {
  public:
@@ -49,6 +49,6 @@ class Rasterizer {
   RenderOptions opt_;
 };
 
-double floor_height(const std::vector<Pose>& frames);  // lowest foot point over the dance
+double floor_height(const PoseView& frames);  // lowest foot point over the dance
 
 }  // namespace dg

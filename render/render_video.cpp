@@ -92,7 +92,7 @@ struct FrameSinks {
 
 }  // namespace
 
-RenderStats render_dance(const std::vector<Pose>& frames, const RenderJob& job) {
+RenderStats render_dance(const PoseView& frames, const RenderJob& job) {
   const Stopwatch total;
   FrameSinks sinks(job);
   const Rasterizer raster(job.render);

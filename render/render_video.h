@@ -27,6 +27,6 @@ struct RenderStats {
 };
 
 // `frames`: the dance as world joint positions, one pose per video frame.
-RenderStats render_dance(const std::vector<Pose>& frames, const RenderJob& job);
+RenderStats render_dance(const PoseView& frames, const RenderJob& job);
 
 }  // namespace dg

@@ -275,10 +275,10 @@ std::string format_bvh_header(const BvhClip& clip) {
   return out;
 }
 
-void append_frame(std::string& out, const BvhClip& clip, int64_t f) {
-  for (int c = 0; c < clip.channels; ++c) {
+void append_frame(std::string& out, const double* values, int channels) {
+  for (int c = 0; c < channels; ++c) {
     if (c) out += ' ';
-    out += bvh_number(clip.motion[f * clip.channels + c]);
+    out += bvh_number(values[c]);
   }
   out += "\n";
 }
@@ -287,21 +287,29 @@ void append_frame(std::string& out, const BvhClip& clip, int64_t f) {
 
 std::string format_bvh(const BvhClip& clip) {
   std::string out = format_bvh_header(clip);
-  for (int64_t f = 0; f < clip.frames; ++f) append_frame(out, clip, f);
+  for (int64_t f = 0; f < clip.frames; ++f) append_frame(out, clip.motion.data() + f * clip.channels, clip.channels);
   return out;
 }
 
 // Frame by frame into the file: a long dance's text is never held whole.
 void write_bvh(const std::string& path, const BvhClip& clip) {
+  write_bvh(path, clip, [&clip](int64_t f, double* values) {
+    std::copy_n(clip.motion.data() + f * clip.channels, clip.channels, values);
+  });
+}
+
+void write_bvh(const std::string& path, const BvhClip& clip, const BvhFrameFn& frame) {
   AtomicFile file(path);
   auto put = [&](const std::string& text) {
     if (std::fwrite(text.data(), 1, text.size(), file.stream()) != text.size()) throw output_error(path + ": write failed (disk full?)");
   };
   put(format_bvh_header(clip));
   std::string line;
+  std::vector<double> values(static_cast<size_t>(clip.channels));
   for (int64_t f = 0; f < clip.frames; ++f) {
+    frame(f, values.data());
     line.clear();
-    append_frame(line, clip, f);
+    append_frame(line, values.data(), clip.channels);
     put(line);
   }
   file.commit();

@@ -2,6 +2,7 @@
 // channels on any joint, End Sites, CRLF, tabs, ".0083" frame times), a writer whose output
 // reloads to the same values, and forward kinematics. Errors name the file and line.
 #pragma once
+#include <functional>
 #include <glm/glm.hpp>
 #include <string>
 #include <vector>
@@ -35,6 +36,11 @@ struct BvhClip {
 BvhClip read_bvh(const std::string& path);            // throws dg::Error(Input) "file:line: problem"
 BvhClip parse_bvh(const std::string& text, const std::string& name);  // the same, from memory
 void write_bvh(const std::string& path, const BvhClip& clip);       // atomic; throws dg::Error(Output)
+// The same, with each frame's channel values asked of `frame` as the frame is written, so that a
+// long motion is never held: `clip` gives the hierarchy, the frame count and time; its motion is
+// not read.
+using BvhFrameFn = std::function<void(int64_t frame, double* values)>;
+void write_bvh(const std::string& path, const BvhClip& clip, const BvhFrameFn& frame);
 std::string format_bvh(const BvhClip& clip);
 
 // World transforms of every joint at one frame (raw file units and axes). `rest` ignores the

@@ -38,6 +38,25 @@ struct MotionParams {
 
 using Pose = std::array<glm::dvec3, kModelJoints>;  // world positions, metres, Y up
 
+// Poses read in place, without a copy: a vector of poses, or the pose member of each record of a
+// vector (the dance's frames: a three-hour dance's poses alone are 140 MB).
+class PoseView {
+ public:
+  PoseView(const std::vector<Pose>& v)  // NOLINT: a vector of poses is a view of itself
+      : base_(reinterpret_cast<const unsigned char*>(v.data())), stride_(sizeof(Pose)), n_(v.size()) {}
+  template <class Record>
+  PoseView(const std::vector<Record>& v, Pose Record::*member)
+      : base_(v.empty() ? nullptr : reinterpret_cast<const unsigned char*>(&(v.data()->*member))),
+        stride_(sizeof(Record)), n_(v.size()) {}
+  const Pose& operator[](size_t i) const { return *reinterpret_cast<const Pose*>(base_ + i * stride_); }
+  size_t size() const { return n_; }
+  bool empty() const { return n_ == 0; }
+
+ private:
+  const unsigned char* base_;
+  size_t stride_, n_;
+};
+
 struct MotionClip {
   std::string name;   // file name without folder
   std::string path;

@@ -63,7 +63,7 @@ double render_stage(DanceRequest& req, DanceResult& res) {
   ProgressReporter progress(req.quiet);
   if (!req.quiet)
     job.progress = [&progress](int64_t done, int64_t total) { progress.report("render+encode", double(done) / total); };
-  return render_dance(joint_positions(res.frames), job).render_seconds;
+  return render_dance(PoseView(res.frames, &OutputFrame::joints), job).render_seconds;
 }
 
 // The BVH and glTF: the dance on the library's first skeleton, or on the user's rig, scaled by the
@@ -78,9 +78,11 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
     for (auto& f : scaled)
       for (auto& p : f.joints) p *= s;
   }
-  const BvhClip dance = retarget_to_bvh(skeleton, req.rig ? scaled : res.frames, res.choreo.fps);
+  const std::vector<OutputFrame>& frames = req.rig ? scaled : res.frames;
+  // The BVH alone streams its frames; the glTF's accessors need the whole motion.
+  if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, res.choreo.fps);
+  const BvhClip dance = retarget_to_bvh(skeleton, frames, res.choreo.fps);
   if (!req.out.bvh.empty()) write_bvh(req.out.bvh, dance);
-  if (req.out.gltf.empty()) return;
   // A glTF rig gets the dance on its own model (mesh, skin and rest pose kept).
   if (req.rig && is_gltf_path(req.rig->path)) write_gltf_on_model(req.out.gltf, dance, req.rig->path);
   else write_gltf(req.out.gltf, dance, skeleton.mapping.scale);

@@ -168,19 +168,40 @@ void retarget_frame(const Rig& r, const Pose& world, std::vector<glm::dmat3>& wr
 
 }  // namespace
 
-BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
-  const Rig rig = make_rig(src);
+namespace {
+
+// The dance's BVH without its motion: the skeleton's hierarchy, the frame count and time.
+BvhClip dance_header(const MotionClip& src, size_t frames, double fps) {
   BvhClip out;
   out.path = "dance";
   out.joints = src.skeleton.joints;
   out.channels = src.skeleton.channels;
   out.frame_time = 1.0 / fps;
-  out.frames = static_cast<int64_t>(frames.size());
+  out.frames = static_cast<int64_t>(frames);
+  return out;
+}
+
+}  // namespace
+
+BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
+  const Rig rig = make_rig(src);
+  BvhClip out = dance_header(src, frames.size(), fps);
   out.motion.assign(out.frames * out.channels, 0.0);
   std::vector<glm::dmat3> wr(out.joints.size());
   std::vector<glm::dvec3> wp(out.joints.size());
   for (int64_t f = 0; f < out.frames; ++f) retarget_frame(rig, frames[f].joints, wr, wp, out.motion.data() + f * out.channels);
   return out;
+}
+
+void write_retargeted_bvh(const std::string& path, const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
+  const Rig rig = make_rig(src);
+  const BvhClip header = dance_header(src, frames.size(), fps);
+  std::vector<glm::dmat3> wr(header.joints.size());
+  std::vector<glm::dvec3> wp(header.joints.size());
+  write_bvh(path, header, [&](int64_t f, double* values) {
+    std::fill_n(values, header.channels, 0.0);
+    retarget_frame(rig, frames[f].joints, wr, wp, values);
+  });
 }
 
 }  // namespace dg

@@ -2,6 +2,7 @@
 // aiming the joint that drives each link at the link's target (swing only: twist about a link
 // stays at the rest pose), with the root's rotation from the body-centre frame.
 #pragma once
+#include <string>
 #include <vector>
 
 #include "host/io/bvh.h"
@@ -11,5 +12,8 @@
 namespace dg {
 
 BvhClip retarget_to_bvh(const MotionClip& skeleton_source, const std::vector<OutputFrame>& frames, double fps);
+// The same written straight to a BVH file frame by frame, its motion never held (a long dance).
+void write_retargeted_bvh(const std::string& path, const MotionClip& skeleton_source, const std::vector<OutputFrame>& frames,
+                          double fps);
 
 }  // namespace dg

@@ -225,6 +225,14 @@ TEST(Synth, BvhOutputReproducesTheBodyModelPose) {
       worst = std::max(worst, glm::length(to_world(m, glm::dvec3(w[m.joint[k]][3])) - frames[f].joints[k]));
   }
   EXPECT_LT(worst, 0.03);  // metres
+  // Streamed frame by frame (as dance writes a BVH alone), the file is the same, byte for byte.
+  const std::string dir = test::temp_dir("bvh-stream");
+  write_bvh(dir + "/held.bvh", out);
+  write_retargeted_bvh(dir + "/streamed.bvh", g.library.clips[0], frames, 30);
+  std::ifstream a(dir + "/held.bvh"), b(dir + "/streamed.bvh");
+  const std::string ta((std::istreambuf_iterator<char>(a)), {}), tb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_TRUE(ta == tb);
 }
 
 TEST(Synth, ShortSongsSilenceAndSmallGraphsWarnButWork) {
