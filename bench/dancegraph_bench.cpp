@@ -1,11 +1,12 @@
 // Kernel benchmarks. Every rate is printed beside a peer measured in the same run, with the
 // ratio: similarity (CPU backend, Vulkan backend) vs OpenBLAS sgemm; spectrogram (CPU FFT,
 // VkFFT) vs FFTW; long: dancegraph beats and dance on a 10-minute and a 3-hour song, time per minute and
-// peak memory side by side. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]
+// peak memory side by side. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|mpi|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]
 #include <cblas.h>
 #include <fftw3.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
+#include <omp.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +28,7 @@
 #include "host/motion/motion.h"
 #include "host/graph/candidates.h"
 #include "host/graph/descriptors.h"
+#include "host/dist/mpi_share.h"
 #include "host/synth/pose_sequence.h"
 #include "render/rasterizer.h"
 #include "render/video.h"
@@ -210,14 +212,16 @@ long peak_rss_kb() {
 // clips of `clips_dir` with small perturbations (5 mm of noise per joint), built on the CPU
 // backend. Prints build time, peak memory, and the similarity pass against a bare OpenBLAS
 // sgemm over the same tiles.
-void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int reps) {
+// A library of `frames` frames made by repeating the real clips of `clips_dir` with small
+// perturbations (5 mm of noise per joint); the demo clips where the folder is missing.
+dg::MotionLibrary synthetic_library(const std::string& clips_dir, int64_t frames, bool quiet = false) {
   using namespace dg;
   MotionParams mp;
   std::vector<MotionClip> real;
   if (!clips_dir.empty() && std::filesystem::exists(clips_dir)) {
     for (auto& f : find_bvh_files({clips_dir})) real.push_back(load_motion_clip(f, mp));
   } else {
-    std::printf("graph: %s not found; using the demo clips\n", clips_dir.c_str());
+    if (!quiet) std::printf("graph: %s not found; using the demo clips\n", clips_dir.c_str());
     for (auto& c : assets::make_demo_motion_library()) real.push_back(make_motion_clip(c.bvh, c.name, 0, mp));
   }
   MotionLibrary lib;
@@ -237,6 +241,13 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
     lib.clips.push_back(std::move(c));
   }
   lib.index();
+  return lib;
+}
+
+void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int reps) {
+  using namespace dg;
+  MotionParams mp;
+  MotionLibrary lib = synthetic_library(clips_dir, frames);
   const long rss_before = peak_rss_kb();
   auto cpu = compute::make_cpu_backend();
   GraphParams gp;
@@ -416,6 +427,80 @@ void write_looped_wav(const std::string& song, double minutes, const std::string
   std::fclose(f);
 }
 
+// MPI scaling of the similarity pass (the candidates), on the library of bench_graph: the single
+// process with every thread, then `mpirun -n R` of this program for R = 1, 2 with one thread per
+// rank, as throughput ratios; and the cost model of the tile split for R up to 64: tiles and work
+// per rank, the imbalance, what each rank holds and sends, and the time predicted for P machines
+// like this one. Under mpirun (the "mpi-rank" mode) a rank runs its share and rank 0 prints its
+// time.
+void bench_mpi_rank(const std::string& clips_dir, int64_t frames) {
+  using namespace dg;
+  auto share = mpi_share_from_environment();
+  MotionLibrary lib = synthetic_library(clips_dir, frames, true);
+  auto cpu = compute::make_cpu_backend();
+  GraphParams gp;
+  MotionParams mp;
+  const auto t0 = Clock::now();
+  const auto c = similarity_candidates(lib, gp, mp.fps, *cpu, {}, nullptr, share.get());
+  const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (!share || share->rank() == 0) std::printf("mpi-rank: %d ranks, similarity %.3f s, %zu candidates\n", share ? share->size() : 1, t, c.size());
+}
+
+double run_mpi_ranks(int ranks, const std::string& clips_dir, int64_t frames) {
+  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 mpirun --oversubscribe -n " +
+                          std::to_string(ranks) + " /proc/" + std::to_string(::getpid()) + "/exe mpi-rank --frames " +
+                          std::to_string(frames) + " --clips " + clips_dir + " 2>&1";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  if (!f) return -1;
+  char line[512];
+  double t = -1;
+  while (std::fgets(line, sizeof line, f)) std::sscanf(line, "mpi-rank: %*d ranks, similarity %lf s", &t);
+  ::pclose(f);
+  return t;
+}
+
+void bench_mpi(const std::string& clips_dir, int64_t frames) {
+  using namespace dg;
+  MotionLibrary lib = synthetic_library(clips_dir, frames);
+  auto cpu = compute::make_cpu_backend();
+  GraphParams gp;
+  MotionParams mp;
+  auto t0 = Clock::now();
+  const auto all = similarity_candidates(lib, gp, mp.fps, *cpu);
+  const double t_single = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::printf("== MPI: the similarity pass of %lld frames (%zu candidates)\n", (long long)lib.frames(), all.size());
+  std::printf("one process, %d threads: %.2f s\n", omp_get_max_threads(), t_single);
+  if (std::system("command -v mpirun > /dev/null") != 0) {
+    std::printf("mpirun is not installed: no scaling runs\n");
+  } else {
+    for (int r : {1, 2}) {
+      const double t = run_mpi_ranks(r, clips_dir, frames);
+      std::printf("mpirun -n %d, one thread each: %.2f s = %.2f x the one process's throughput\n", r, t, t > 0 ? t_single / t : 0.0);
+    }
+  }
+  const int64_t B = gp.tile_side(cpu->traits());
+  const double desc_mb = double(lib.frames()) * kDescriptorDim * 4 / 1e6;
+  const double sent_mb = double(all.size()) * sizeof(Transition) / 1e6;  // every rank's share together, at most
+  std::printf("cost model (tile %lld): descriptors held by every rank %.1f MB; candidates sent to rank 0 at most %.1f MB in all\n",
+              (long long)B, desc_mb, sent_mb);
+  std::printf("%6s %10s %10s %10s %14s\n", "ranks", "tiles max", "work max", "imbalance", "predicted s");
+  const TileSplit one = split_tiles(lib.frames(), B, 1);
+  for (int r : {1, 2, 4, 8, 16, 32, 64}) {
+    const TileSplit sp = split_tiles(lib.frames(), B, r);
+    const double most = *std::max_element(sp.work.begin(), sp.work.end());
+    // P machines like this one: the busiest rank's share of the one-process time, plus sending the
+    // candidates over 10 Gb/s Ethernet.
+    const double predicted = t_single * most / one.work[0] + sent_mb / 1250.0;
+    std::printf("%6d %10lld %10.1f %10.3f %14.3f\n", r, (long long)*std::max_element(sp.tiles.begin(), sp.tiles.end()), most,
+                sp.imbalance, predicted);
+  }
+  for (int64_t n : {int64_t{100000}, int64_t{1000000}}) {
+    double worst = 1;
+    for (int r = 2; r <= 64; ++r) worst = std::max(worst, split_tiles(n, B, r).imbalance);
+    std::printf("imbalance at %lld frames, worst over R = 2..64: %.4f\n", (long long)n, worst);
+  }
+}
+
 // One dancegraph run in a child process: its wall time and its own peak RSS (wait4).
 std::pair<double, double> run_child(const std::vector<std::string>& args) {
   const auto t0 = Clock::now();
@@ -489,9 +574,9 @@ int main(int argc, char** argv) {
     else if (a == "--tile" && i + 1 < argc) tile = std::atoi(argv[++i]);
     else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
     else if (a == "--long-minutes" && i + 1 < argc) long_minutes = std::atof(argv[++i]);
-    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "long" || a == "all") what = a;
+    else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "long" || a == "mpi" || a == "mpi-rank" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|mpi|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]\n");
       return 2;
     }
   }
@@ -501,5 +586,7 @@ int main(int argc, char** argv) {
   if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile, std::max(1, reps));
   if (what == "all" || what == "e2e") bench_e2e(song, clips);
   if (what == "all" || what == "long") bench_long(song, clips, long_minutes);
+  if (what == "all" || what == "mpi") bench_mpi(clips, graph_frames);
+  if (what == "mpi-rank") bench_mpi_rank(clips, graph_frames);
   return 0;
 }

@@ -29,14 +29,12 @@ int gpu_for_local_rank(int local_rank) {
   }
 }
 
-// "MPI: 2 ranks, tiles 1830/1830, imbalance 1.00": the imbalance is the busiest rank's tiles over
-// the mean.
-void print_rank_split(const std::vector<int64_t>& tiles, FILE* out) {
-  int64_t total = 0, most = 0;
+// "MPI: 2 ranks, tiles 1830/1830, imbalance 1.00": the imbalance is the busiest rank's work over
+// the mean (a diagonal tile counts half).
+void print_rank_split(const GraphStats& s, FILE* out) {
   std::string list;
-  for (int64_t t : tiles) total += t, most = std::max(most, t), list += (list.empty() ? "" : "/") + std::to_string(t);
-  const double mean = tiles.empty() ? 0.0 : double(total) / double(tiles.size());
-  std::fprintf(out, "MPI: %zu ranks, tiles %s, imbalance %.2f\n", tiles.size(), list.c_str(), mean > 0 ? most / mean : 1.0);
+  for (int64_t t : s.tiles_per_rank) list += (list.empty() ? "" : "/") + std::to_string(t);
+  std::fprintf(out, "MPI: %zu ranks, tiles %s, imbalance %.2f\n", s.tiles_per_rank.size(), list.c_str(), s.rank_imbalance);
 }
 
 }  // namespace
@@ -73,7 +71,7 @@ int cmd_graph(const std::vector<std::string>& args) {
     if (g.stats.worker) return 0;  // rank 0 writes the graph and reports
     save_motion_graph(p.get("o"), g);
     std::printf("motion analysis: %.2f s\n", t_load);
-    if (ranks) print_rank_split(g.stats.tiles_per_rank, stdout);
+    if (ranks) print_rank_split(g.stats, stdout);
     print_graph_stats(g, stdout);
     std::printf("wrote %s\n", p.get("o").c_str());
   } catch (const Error& e) {

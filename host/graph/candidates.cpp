@@ -195,8 +195,10 @@ CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params
   gap = static_cast<int64_t>(std::llround(p.min_gap * fps));
   B = p.tile_side(backend.traits());
   nb = (n + B - 1) / B;
-  for (int64_t r = rank; r < nb; r += ranks)
-    for (int64_t c = r; c < nb; ++c) tiles.push_back({r, c});
+  int64_t t = 0;
+  for (int64_t r = 0; r < nb; ++r)
+    for (int64_t c = r; c < nb; ++c, ++t)
+      if (t % ranks == rank) tiles.push_back({r, c});
   block_lock = std::vector<std::mutex>(static_cast<size_t>(nb));
 }
 
@@ -343,6 +345,25 @@ void CandidatePass::run_serial_tiles() {
 
 }  // namespace
 
+TileSplit split_tiles(int64_t frames, int64_t tile, int ranks) {
+  TileSplit s;
+  ranks = std::max(1, ranks);
+  s.tile_rows = (frames + tile - 1) / tile;
+  s.tiles.assign(static_cast<size_t>(ranks), 0);
+  s.work.assign(static_cast<size_t>(ranks), 0.0);
+  int64_t t = 0;
+  for (int64_t r = 0; r < s.tile_rows; ++r)
+    for (int64_t c = r; c < s.tile_rows; ++c, ++t) {
+      const size_t k = static_cast<size_t>(t % ranks);
+      ++s.tiles[k];
+      s.work[k] += c == r ? 0.5 : 1.0;
+    }
+  double total = 0, most = 0;
+  for (double w : s.work) total += w, most = std::max(most, w);
+  s.imbalance = total > 0 ? most / (total / ranks) : 1.0;
+  return s;
+}
+
 std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const GraphParams& p, double fps,
                                               compute::Backend& backend, const ProgressFn& progress,
                                               CandidateStats* stats, TileShare* share) {
@@ -370,8 +391,7 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
   if (stats) {
     stats->flops = flops;
     stats->best_similarity = best;
-    stats->tiles_per_rank.assign(static_cast<size_t>(ranks), 0);
-    for (int64_t r = 0; r < pass.nb; ++r) stats->tiles_per_rank[static_cast<size_t>(r % ranks)] += pass.nb - r;
+    stats->split = split_tiles(pass.n, pass.B, ranks);
   }
   return local;
 }

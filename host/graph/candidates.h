@@ -55,10 +55,12 @@ float prefilter_row_portable(const RowScan& s, std::vector<int64_t>& marked);
 float prefilter_row_avx512(const RowScan& s, std::vector<int64_t>& marked);
 bool have_avx512_prefilter();
 
-// A build spread over processes (MPI ranks: host/dist): rank k computes the upper-triangle tiles
-// of the tile rows r with r % size == k (block-cyclic over tile rows), and the per-row candidates
-// of every rank meet in rank 0, which merges them under the same total order, so the kept set is
-// the one-process build's.
+// A build spread over processes (MPI ranks: host/dist): the upper-triangle tiles, numbered in
+// row-major order, go to the ranks in turn (tile t to rank t mod R), and the per-row candidates of
+// every rank meet in rank 0, which merges them under the same total order, so the kept set is the
+// one-process build's. Dealing tiles (not tile rows) keeps the work even when there are few tile
+// rows per rank: at 100k frames and 64 ranks, rows dealt in turn would leave the busiest rank
+// 1.75x the mean (1.30 dealt back and forth); tiles leave it 1.006x.
 class TileShare {
  public:
   virtual ~TileShare() = default;
@@ -70,10 +72,21 @@ class TileShare {
   virtual double sum_all(double v) = 0;
 };
 
+// How the tiles of `frames` frames in tiles of side `tile` fall to `ranks` ranks: tiles per rank, and
+// work per rank (a diagonal tile counts half: only its upper half is scanned), with the imbalance
+// (the busiest rank's work over the mean).
+struct TileSplit {
+  int64_t tile_rows = 0;
+  std::vector<int64_t> tiles;
+  std::vector<double> work;
+  double imbalance = 1;
+};
+TileSplit split_tiles(int64_t frames, int64_t tile, int ranks);
+
 struct CandidateStats {
   double flops = 0;
   double best_similarity = -1e30;  // the most similar eligible pair, above threshold or not
-  std::vector<int64_t> tiles_per_rank;  // upper-triangle tiles each rank computed (one entry alone)
+  TileSplit split;  // how the tiles fell to the ranks (one rank alone)
 };
 // The candidates of the whole library, by source frame. `progress` hears "similarity". With a
 // share of more than one rank, only rank 0 returns them (the others return none).

@@ -82,7 +82,8 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   CandidateStats cs;
   std::vector<Transition> all = similarity_candidates(g.library, p, mp.fps, backend, progress, &cs, share);
   g.stats.seconds_similarity = watch.lap();
-  g.stats.tiles_per_rank = cs.tiles_per_rank;
+  g.stats.tiles_per_rank = cs.split.tiles;
+  g.stats.rank_imbalance = cs.split.imbalance;
   if (share && share->size() > 1 && share->rank() != 0) {
     g.stats.worker = true;
     return g;

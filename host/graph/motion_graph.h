@@ -26,6 +26,7 @@ struct GraphStats {
   double seconds_similarity = 0, seconds_transitions = 0, seconds_prune = 0, gflops = 0;
   std::string backend;
   std::vector<int64_t> tiles_per_rank;  // the similarity tiles each MPI rank computed (one entry alone)
+  double rank_imbalance = 1;            // the busiest rank's work over the mean (a diagonal tile counts half)
   bool worker = false;  // an MPI rank other than 0: it computed its tiles and has no graph
 };
 

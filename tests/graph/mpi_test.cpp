@@ -53,7 +53,7 @@ TEST(Mpi, TwoAndThreeRanksWriteTheSameGraphAsOneProcess) {
   std::string out;
   ASSERT_EQ(run(std::string(DG_BINARY) + " " + args + "/one.dgraph", out), 0) << out;
   ASSERT_EQ(run(mpirun(2, args + "/two.dgraph"), out), 0) << out;
-  EXPECT_NE(out.find("MPI: 2 ranks, tiles 49/42, imbalance 1.08"), std::string::npos) << out;
+  EXPECT_NE(out.find("MPI: 2 ranks, tiles 46/45, imbalance 1.01"), std::string::npos) << out;
   EXPECT_EQ(out.find("wrote"), out.rfind("wrote")) << "only rank 0 writes:\n" << out;
   ASSERT_EQ(run(mpirun(3, args + "/three.dgraph"), out), 0) << out;
   EXPECT_NE(out.find("MPI: 3 ranks"), std::string::npos) << out;
