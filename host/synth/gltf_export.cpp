@@ -57,6 +57,46 @@ class BufferWriter {
   tinygltf::Model& m_;
 };
 
+// The dance's animation under construction: one time accessor (a key per output frame) shared by
+// every sampler, LINEAR channels onto nodes, and quaternion tracks kept in one hemisphere from key
+// to key so that interpolation takes the short way.
+class DanceAnimation {
+ public:
+  DanceAnimation(BufferWriter& bw, const BvhClip& clip) {
+    std::vector<float> times(static_cast<size_t>(clip.frames));
+    for (int64_t k = 0; k < clip.frames; ++k) times[k] = static_cast<float>(double(k) * clip.frame_time);
+    input_ = bw.floats(times, TINYGLTF_TYPE_SCALAR, 1, {0.0}, {double(times.back())});
+    anim_.name = "dance";
+  }
+  void channel(int node, const char* path, int output) {
+    tinygltf::AnimationSampler sampler;
+    sampler.input = input_;
+    sampler.output = output;
+    sampler.interpolation = "LINEAR";
+    anim_.samplers.push_back(sampler);
+    tinygltf::AnimationChannel ch;
+    ch.sampler = static_cast<int>(anim_.samplers.size() - 1);
+    ch.target_node = node;
+    ch.target_path = path;
+    anim_.channels.push_back(ch);
+  }
+  static void push_rotation(std::vector<float>& track, glm::dquat q) {
+    q = glm::normalize(q);
+    if (track.size() >= 4) {
+      const float* p = track.data() + track.size() - 4;
+      if (q.x * p[0] + q.y * p[1] + q.z * p[2] + q.w * p[3] < 0) q = -q;
+    } else if (q.w < 0) {
+      q = -q;  // the first key in the hemisphere of the identity
+    }
+    track.insert(track.end(), {float(q.x), float(q.y), float(q.z), float(q.w)});
+  }
+  tinygltf::Animation take() { return std::move(anim_); }
+
+ private:
+  int input_ = -1;
+  tinygltf::Animation anim_;
+};
+
 // A joint's local translation at a frame: its offset, with position channels in their place
 // (as forward_kinematics reads them).
 glm::dvec3 local_translation(const BvhJoint& j, const double* values) {
@@ -103,36 +143,15 @@ void add_skeleton_nodes(tinygltf::Model& m, const BvhClip& clip, double s) {
 // translation sampler per joint with position channels.
 void add_animation(tinygltf::Model& m, BufferWriter& bw, const BvhClip& clip, double s) {
   const int64_t n = clip.frames;
-  std::vector<float> times(static_cast<size_t>(n));
-  for (int64_t k = 0; k < n; ++k) times[k] = static_cast<float>(double(k) * clip.frame_time);
-  const int input = bw.floats(times, TINYGLTF_TYPE_SCALAR, 1, {0.0}, {double(times.back())});
-  tinygltf::Animation anim;
-  anim.name = "dance";
-  auto channel = [&](int node, const char* path, int output) {
-    tinygltf::AnimationSampler sampler;
-    sampler.input = input;
-    sampler.output = output;
-    sampler.interpolation = "LINEAR";
-    anim.samplers.push_back(sampler);
-    tinygltf::AnimationChannel ch;
-    ch.sampler = static_cast<int>(anim.samplers.size() - 1);
-    ch.target_node = node;
-    ch.target_path = path;
-    anim.channels.push_back(ch);
-  };
+  DanceAnimation anim(bw, clip);
   for (size_t i = 0; i < clip.joints.size(); ++i) {
     const BvhJoint& j = clip.joints[i];
     if (has_channel(j, false)) {
       std::vector<float> q;
       q.reserve(static_cast<size_t>(n) * 4);
-      glm::dquat prev(1, 0, 0, 0);
-      for (int64_t k = 0; k < n; ++k) {
-        glm::dquat r = glm::normalize(glm::quat_cast(channel_rotation(j, clip.motion.data() + k * clip.channels + j.first_channel)));
-        if (glm::dot(r, prev) < 0) r = -r;
-        prev = r;
-        q.insert(q.end(), {float(r.x), float(r.y), float(r.z), float(r.w)});
-      }
-      channel(static_cast<int>(i), "rotation", bw.floats(q, TINYGLTF_TYPE_VEC4, 4));
+      for (int64_t k = 0; k < n; ++k)
+        DanceAnimation::push_rotation(q, glm::quat_cast(channel_rotation(j, clip.motion.data() + k * clip.channels + j.first_channel)));
+      anim.channel(static_cast<int>(i), "rotation", bw.floats(q, TINYGLTF_TYPE_VEC4, 4));
     }
     if (has_channel(j, true)) {
       std::vector<float> t;
@@ -141,10 +160,10 @@ void add_animation(tinygltf::Model& m, BufferWriter& bw, const BvhClip& clip, do
         const glm::dvec3 p = local_translation(j, clip.motion.data() + k * clip.channels + j.first_channel) * s;
         t.insert(t.end(), {float(p.x), float(p.y), float(p.z)});
       }
-      channel(static_cast<int>(i), "translation", bw.floats(t, TINYGLTF_TYPE_VEC3, 3));
+      anim.channel(static_cast<int>(i), "translation", bw.floats(t, TINYGLTF_TYPE_VEC3, 3));
     }
   }
-  m.animations.push_back(anim);
+  m.animations.push_back(anim.take());
 }
 
 // The stick figure: a box along every bone (joint to child, joint to End Site) in the rest pose,
@@ -293,9 +312,7 @@ void write_gltf_on_model(const std::string& path, const BvhClip& dance, const st
   BufferWriter bw(model);
   const int64_t n = dance.frames;
   const size_t J = dance.joints.size();
-  std::vector<float> times(static_cast<size_t>(n));
-  for (int64_t k = 0; k < n; ++k) times[k] = static_cast<float>(double(k) * dance.frame_time);
-  const int input = bw.floats(times, TINYGLTF_TYPE_SCALAR, 1, {0.0}, {double(times.back())});
+  DanceAnimation anim(bw, dance);
   // Posed world matrix of each joint's node: the dance's world rotation (relative to the baked-out
   // rest) applied to the node's rest orientation and scale, at the dance's joint position; a node
   // that is no joint keeps its rest. Its local transform is then its parent's inverse times it.
@@ -319,33 +336,15 @@ void write_gltf_on_model(const std::string& path, const BvhClip& dance, const st
       glm::dvec4 persp;
       glm::dquat q;
       glm::decompose(local, scale, q, t, skew, persp);
-      q = glm::normalize(q);
-      if (!rot[j].empty()) {
-        const size_t b = rot[j].size() - 4;
-        if (q.x * rot[j][b] + q.y * rot[j][b + 1] + q.z * rot[j][b + 2] + q.w * rot[j][b + 3] < 0) q = -q;
-      }
-      rot[j].insert(rot[j].end(), {float(q.x), float(q.y), float(q.z), float(q.w)});
+      DanceAnimation::push_rotation(rot[j], q);
       if (dance.joints[j].parent < 0) trans[j].insert(trans[j].end(), {float(t.x), float(t.y), float(t.z)});
     }
   }
-  tinygltf::Animation anim;
-  anim.name = "dance";
-  auto channel = [&](int node, const char* target, int output) {
-    tinygltf::AnimationSampler s;
-    s.input = input;
-    s.output = output;
-    anim.samplers.push_back(s);
-    tinygltf::AnimationChannel c;
-    c.sampler = static_cast<int>(anim.samplers.size() - 1);
-    c.target_node = node;
-    c.target_path = target;
-    anim.channels.push_back(c);
-  };
   for (size_t j = 0; j < J; ++j) {
-    channel(rig.node_of_joint[j], "rotation", bw.floats(rot[j], TINYGLTF_TYPE_VEC4, 4));
-    if (!trans[j].empty()) channel(rig.node_of_joint[j], "translation", bw.floats(trans[j], TINYGLTF_TYPE_VEC3, 3));
+    anim.channel(rig.node_of_joint[j], "rotation", bw.floats(rot[j], TINYGLTF_TYPE_VEC4, 4));
+    if (!trans[j].empty()) anim.channel(rig.node_of_joint[j], "translation", bw.floats(trans[j], TINYGLTF_TYPE_VEC3, 3));
   }
-  model.animations.push_back(anim);
+  model.animations.push_back(anim.take());
   model.asset.generator = "dancegraph (on " + std::filesystem::path(model_path).filename().string() + ")";
   save(model, path);
 }

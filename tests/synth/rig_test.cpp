@@ -64,17 +64,32 @@ std::string write_rig(const std::string& dir, const MotionClip& demo) {
   return dir + "/rig.bvh";
 }
 
-TEST(Rig, TheDanceOnARigOfItsOwnFollowsTheScaledPoseAndKeepsItsFeet) {
-  const std::string dir = test::temp_dir("rig");
+// The demo's dance, its feet cleaned up, as the pipeline makes it.
+struct DemoDance {
+  MotionGraph graph;
+  Choreography choreo;
+  std::vector<OutputFrame> frames;
+};
+DemoDance demo_dance(const std::string& dir) {
   auto cpu = compute::make_cpu_backend();
   MotionLibrary lib;
   for (auto& c : assets::make_demo_motion_library()) lib.clips.push_back(make_motion_clip(c.bvh, c.name, 0, MotionParams{}));
-  const MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
+  DemoDance d;
+  d.graph = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
   auto song = assets::make_demo_song();
   write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
-  const Choreography ch = synthesize(g, analyze_music_file(dir + "/song.wav", MusicParams{}, *cpu), SynthParams{}, *cpu);
-  std::vector<OutputFrame> frames = pose_sequence(g, ch);
-  clean_footplants(frames, contacts_along(g, ch), ch.fps, FootplantParams{});
+  d.choreo = synthesize(d.graph, analyze_music_file(dir + "/song.wav", MusicParams{}, *cpu), SynthParams{}, *cpu);
+  d.frames = pose_sequence(d.graph, d.choreo);
+  clean_footplants(d.frames, contacts_along(d.graph, d.choreo), d.choreo.fps, FootplantParams{});
+  return d;
+}
+
+TEST(Rig, TheDanceOnARigOfItsOwnFollowsTheScaledPoseAndKeepsItsFeet) {
+  const std::string dir = test::temp_dir("rig");
+  const DemoDance d = demo_dance(dir);
+  const MotionGraph& g = d.graph;
+  const Choreography& ch = d.choreo;
+  const std::vector<OutputFrame>& frames = d.frames;
 
   const std::string path = write_rig(dir, g.library.clips[0]);
   EXPECT_THROW(load_rig(path, MotionParams{}), Error) << "its joint names are its own";
@@ -256,15 +271,10 @@ std::vector<glm::dvec3> gltf_world_positions(const tinygltf::Model& m, size_t k)
 
 TEST(Rig, AGltfRigKeepsItsMeshSkinAndRestPoseAndDancesTheScaledPose) {
   const std::string dir = test::temp_dir("rig-gltf");
-  auto cpu = compute::make_cpu_backend();
-  MotionLibrary lib;
-  for (auto& c : assets::make_demo_motion_library()) lib.clips.push_back(make_motion_clip(c.bvh, c.name, 0, MotionParams{}));
-  const MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
-  auto song = assets::make_demo_song();
-  write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
-  const Choreography ch = synthesize(g, analyze_music_file(dir + "/song.wav", MusicParams{}, *cpu), SynthParams{}, *cpu);
-  std::vector<OutputFrame> frames = pose_sequence(g, ch);
-  clean_footplants(frames, contacts_along(g, ch), ch.fps, FootplantParams{});
+  const DemoDance d = demo_dance(dir);
+  const MotionGraph& g = d.graph;
+  const Choreography& ch = d.choreo;
+  const std::vector<OutputFrame>& frames = d.frames;
 
   const std::string path = write_gltf_rig(dir, g.library.clips[0]);
   const MotionClip rig = load_rig(path, MotionParams{});
