@@ -61,7 +61,8 @@ embed_shaders(dancegraph_shaders
   shaders/onset.comp
   shaders/stft_frames.comp
   shaders/power_spectrum.comp
-  shaders/path_score.comp)
+  shaders/path_score.comp
+  shaders/tile_maxima.comp)
 
 # Every file compiles with the same options (warnings, OpenMP, GLM's xyzw-only swizzles).
 add_library(dg_common INTERFACE)

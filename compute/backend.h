@@ -19,6 +19,7 @@ struct KernelTiming {
 struct BackendTraits {
   int preferred_tile = 768;       // similarity tile side (frames) this backend runs best at
   bool concurrent_calls = true;   // kernels may be called from several threads at once
+  bool fused_candidates = false;  // the graph build should use tile_maxima (only candidates come back)
 };
 
 class Backend {
@@ -33,6 +34,7 @@ class Backend {
   virtual void spectrogram(const SpectrogramInput& in, SpectrogramOutput& out) = 0;
   virtual void onset(const OnsetInput& in, OnsetOutput& out) = 0;
   virtual void path_score(const PathScoreInput& in, PathScoreOutput& out) = 0;
+  virtual void tile_maxima(const TileMaximaInput& in, TileMaximaOutput& out) = 0;
 
   const std::vector<KernelTiming>& timings() const { return timings_; }
 

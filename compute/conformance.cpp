@@ -20,6 +20,10 @@ constexpr double kSpectrogramTol = 1e-5;
 // Same inputs, same comparisons and summation order on both sides: only contraction differs.
 constexpr double kOnsetTol = 1e-5;
 constexpr double kPathScoreTol = 1e-5;
+// Fused candidates: the two candidate sets must be equal except for pairs within
+// kSimilarityTol * |x_i||y_j| of a tie (with the threshold, the admission bar or a neighbour),
+// where float rounding may fall either way; the error is the number of other differences.
+constexpr double kTileMaximaTol = 0;
 
 double similarity_error(Backend& b, const std::vector<float>& x, int64_t nx, const std::vector<float>& y, int64_t ny,
                         int dim) {
@@ -122,6 +126,85 @@ double path_score_error(Backend& a, Backend& b, const PathScoreInput& in) {
 
 namespace {
 
+// A similarity tile's candidates on both backends; the differences a near-tie does not explain.
+struct TileCase {
+  std::vector<float> desc;  // all frames, row-major
+  int dim = 0;
+  std::vector<int32_t> clip_end;
+  int64_t r0 = 0, r1 = 0, c0 = 0, c1 = 0;
+  std::vector<float> row_need, col_need;
+  float threshold = 0;
+  int gap = 0;
+};
+
+// Returns the unexplained differences; adds the reference's candidates to `compared`.
+double tile_maxima_error(Backend& a, Backend& b, const TileCase& t, int64_t& compared) {
+  const int64_t n = static_cast<int64_t>(t.clip_end.size());
+  const int64_t hr0 = std::max<int64_t>(0, t.r0 - 1), hr1 = std::min(n, t.r1 + 1);
+  const int64_t hc0 = std::max<int64_t>(0, t.c0 - 1), hc1 = std::min(n, t.c1 + 1);
+  TileMaximaInput in;
+  in.x = std::span<const float>(t.desc.data() + hr0 * t.dim, (hr1 - hr0) * t.dim);
+  in.y = std::span<const float>(t.desc.data() + hc0 * t.dim, (hc1 - hc0) * t.dim);
+  in.dim = t.dim;
+  in.frames = n;
+  in.r0 = t.r0, in.r1 = t.r1, in.c0 = t.c0, in.c1 = t.c1;
+  in.clip_end_x = std::span<const int32_t>(t.clip_end.data() + hr0, hr1 - hr0);
+  in.clip_end_y = std::span<const int32_t>(t.clip_end.data() + hc0, hc1 - hc0);
+  in.row_need = t.row_need;
+  in.col_need = t.col_need;
+  in.threshold = t.threshold;
+  in.gap = t.gap;
+  float best_a = 0, best_b = 0;
+  auto run = [&](Backend& be, float& best) {
+    std::vector<TileMaximum> m(static_cast<size_t>((t.r1 - t.r0) * (t.c1 - t.c0)) + 1);
+    TileMaximaOutput out{m};
+    be.tile_maxima(in, out);
+    m.resize(static_cast<size_t>(std::min<int64_t>(out.count, static_cast<int64_t>(m.size()))));
+    best = out.best_similarity;
+    return m;
+  };
+  const auto ma = run(a, best_a), mb = run(b, best_b);
+  compared += static_cast<int64_t>(ma.size());
+  auto dot = [&](int64_t i, int64_t j) {
+    double s = 0;
+    for (int k = 0; k < t.dim; ++k) s += double(t.desc[i * t.dim + k]) * t.desc[j * t.dim + k];
+    return s;
+  };
+  auto norm = [&](int64_t i) { return std::sqrt(dot(i, i)); };
+  // A pair found by one side only is explained when its similarity lies within the tolerance of
+  // the threshold, its bar, or one of its neighbours.
+  auto near_tie = [&](const TileMaximum& m) {
+    const int64_t i = m.i, j = m.j;
+    const double v = dot(i, j), tol = kSimilarityTol * std::max(1e-30, norm(i) * norm(j)) * 4;
+    const double need = std::min(t.row_need[i - t.r0], t.col_need[j - t.c0]);
+    if (std::abs(v - t.threshold) <= tol || std::abs(v - need) <= tol) return true;
+    for (int64_t di = -1; di <= 1; ++di)
+      for (int64_t dj = -1; dj <= 1; ++dj) {
+        const int64_t a2 = i + di, b2 = j + dj;
+        if ((di || dj) && a2 >= 0 && a2 < n && b2 >= 0 && b2 < n && std::abs(dot(a2, b2) - v) <= tol) return true;
+      }
+    return false;
+  };
+  auto key = [](const TileMaximum& m) { return (uint64_t(m.i) << 32) | m.j; };
+  double largest = 0;  // the largest |x||y| of the tile bounds the best similarity's rounding
+  for (int64_t i = t.r0; i < t.r1; ++i) largest = std::max(largest, norm(i));
+  double largest_y = 0;
+  for (int64_t j = t.c0; j < t.c1; ++j) largest_y = std::max(largest_y, norm(j));
+  double unexplained = std::isinf(best_a) && std::isinf(best_b) ? 0.0
+                       : std::abs(double(best_a) - best_b) > kSimilarityTol * largest * largest_y;
+  size_t p = 0, q = 0;
+  while (p < ma.size() || q < mb.size()) {
+    if (q == mb.size() || (p < ma.size() && key(ma[p]) < key(mb[q]))) unexplained += !near_tie(ma[p++]);
+    else if (p == ma.size() || key(mb[q]) < key(ma[p])) unexplained += !near_tie(mb[q++]);
+    else {
+      const double tol = kSimilarityTol * std::max(1e-30, norm(ma[p].i) * norm(ma[p].j));
+      unexplained += std::abs(double(ma[p].similarity) - mb[q].similarity) > 2 * tol;
+      ++p, ++q;
+    }
+  }
+  return unexplained;
+}
+
 // The random cases draw from one generator, in a fixed order: the same seed, the same cases.
 struct RandomCases {
   explicit RandomCases(unsigned seed) : rng(seed) {}
@@ -147,6 +230,49 @@ ConformanceRow random_similarity(Backend& reference, Backend& candidate, RandomC
                             similarity_error(candidate, x, s.nx, y, s.ny, s.d)});
     ++r.cases;
   }
+  return r;
+}
+
+// Fused candidates: random descriptors made smooth along time (so that local maxima are as sparse
+// as in motion), random clip lengths, tiles on and off the diagonal whose sides are not multiples
+// of the 16 x 16 workgroup, and admission bars that are unset, low or high.
+ConformanceRow random_tile_maxima(Backend& reference, Backend& candidate, RandomCases& rc, bool quick) {
+  ConformanceRow r{"tile_maxima", "random", 0, 0, kTileMaximaTol, "differences not within 1e-5|x||y| of a tie"};
+  TileCase t;
+  const int64_t n = quick ? 420 : 1300;
+  t.dim = 24;
+  const auto raw = rc.vec(static_cast<size_t>(n * t.dim));
+  t.desc.assign(raw.size(), 0.0f);
+  for (int64_t f = 0; f < n; ++f)  // a running mean over 9 frames
+    for (int k = 0; k < t.dim; ++k) {
+      double s = 0;
+      for (int64_t g = std::max<int64_t>(0, f - 4); g <= std::min(n - 1, f + 4); ++g) s += raw[g * t.dim + k];
+      t.desc[f * t.dim + k] = static_cast<float>(s / 3);
+    }
+  std::uniform_int_distribution<int> len(15, 90);
+  for (int64_t f = 0; f < n;) {
+    const int64_t end = std::min<int64_t>(n, f + len(rc.rng));
+    for (; f < end; ++f) t.clip_end.push_back(static_cast<int32_t>(end));
+  }
+  struct Tile { int64_t r0, r1, c0, c1; };
+  const std::vector<Tile> tiles = {{0, 37, 0, 53}, {37, 100, 90, 203}, {n - 50, n, n - 50, n}, {0, 1, 0, n}, {100, 250, 120, 400}};
+  std::uniform_real_distribution<float> u(0, 1);
+  int64_t compared = 0;
+  for (const Tile& tile : tiles) {
+    for (int bars = 0; bars < 3; ++bars) {
+      throw_if_interrupted();
+      t.r0 = tile.r0, t.r1 = tile.r1, t.c0 = tile.c0, t.c1 = tile.c1;
+      t.threshold = 2.0f;
+      t.gap = 1 + 7 * bars;
+      auto bar = [&] { return bars == 0 ? -INFINITY : bars == 1 ? (u(rc.rng) < 0.5f ? -INFINITY : 2.5f) : 3.0f + 2 * u(rc.rng); };
+      t.row_need.clear(), t.col_need.clear();
+      for (int64_t i = t.r0; i < t.r1; ++i) t.row_need.push_back(std::max(t.threshold, bar()));
+      for (int64_t j = t.c0; j < t.c1; ++j) t.col_need.push_back(std::max(t.threshold, bar()));
+      r.max_error = std::max(r.max_error, tile_maxima_error(reference, candidate, t, compared));
+      ++r.cases;
+    }
+  }
+  r.inputs += " (" + std::to_string(compared) + " candidates)";
   return r;
 }
 
@@ -226,6 +352,27 @@ void real_rows(Backend& reference, Backend& candidate, const RealInput& real, bo
                            similarity_error(candidate, x, n, x, n, real.descriptor_dim));
     rows.push_back(r);
   }
+  if (!real.descriptors.empty() && real.clip_end.size() == static_cast<size_t>(real.descriptor_rows)) {
+    // The graph build's own threshold and tiles of its Vulkan side, on the real clips.
+    ConformanceRow r{"tile_maxima", real.name, 0, 0, kTileMaximaTol, "differences not within 1e-5|x||y| of a tie"};
+    TileCase t;
+    t.dim = real.descriptor_dim;
+    t.desc = real.descriptors;
+    t.clip_end = real.clip_end;
+    t.threshold = 16.0f;
+    t.gap = 30;
+    const int64_t n = real.descriptor_rows, side = quick ? 300 : 1024;
+    int64_t compared = 0;
+    for (int64_t r0 = 0; r0 < n && r.cases < (quick ? 2 : 6); r0 += side) {
+      t.r0 = r0, t.r1 = std::min(n, r0 + side), t.c0 = r0, t.c1 = std::min(n, r0 + 2 * side);
+      t.row_need.assign(static_cast<size_t>(t.r1 - t.r0), t.threshold);
+      t.col_need.assign(static_cast<size_t>(t.c1 - t.c0), t.threshold);
+      r.max_error = std::max(r.max_error, tile_maxima_error(reference, candidate, t, compared));
+      ++r.cases;
+    }
+    r.inputs += " (" + std::to_string(compared) + " candidates)";
+    rows.push_back(r);
+  }
   if (real.paths.paths > 0) {
     ConformanceRow r{"path_score", real.name, 1, 0, kPathScoreTol, "|score-ref| / sum|terms|"};
     r.max_error = path_score_error(reference, candidate, real.paths_input());
@@ -242,6 +389,7 @@ std::vector<ConformanceRow> run_conformance(Backend& reference, Backend& candida
   rows.push_back(random_similarity(reference, candidate, rc, opt.quick));
   random_spectral(reference, candidate, rc, opt.quick, rows);
   rows.push_back(random_path_score(reference, candidate, rc));
+  rows.push_back(random_tile_maxima(reference, candidate, rc, opt.quick));
   for (auto& real : real_inputs) real_rows(reference, candidate, real, opt.quick, rows);
   return rows;
 }

@@ -39,6 +39,7 @@ struct RealInput {
   std::vector<float> descriptors;  // pose descriptors, row-major (empty if none)
   int64_t descriptor_rows = 0;
   int descriptor_dim = 0;
+  std::vector<int32_t> clip_end;  // per descriptor row: one past the last frame of its clip
   OwnedPathScoreInput paths;  // a real batch of synthesis paths (paths = 0 if none)
   PathScoreInput paths_input() const {
     return {paths.stop, paths.intensity, paths.seg_offset, paths.seg_length, paths.paths,

@@ -54,6 +54,23 @@ class CpuBackend final : public Backend {
     record_timing("similarity", watch.seconds());
   }
 
+  // The tile's similarities with their halo, then the selection rule (kernels.h). The graph build
+  // on the CPU uses its own AVX-512 prefiltered scan instead; this is the reference the fused
+  // device kernel is checked against.
+  void tile_maxima(const TileMaximaInput& in, TileMaximaOutput& out) override {
+    check_valid(in, out);
+    const Stopwatch watch;
+    const int64_t hx = std::min(in.frames, in.r1 + 1) - std::max<int64_t>(0, in.r0 - 1);
+    const int64_t hy = std::min(in.frames, in.c1 + 1) - std::max<int64_t>(0, in.c0 - 1);
+    std::vector<float> s(static_cast<size_t>(hx * hy));
+    using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    Eigen::Map<const RowMat> x(in.x.data(), hx, in.dim);
+    Eigen::Map<const RowMat> y(in.y.data(), hy, in.dim);
+    Eigen::Map<RowMat>(s.data(), hx, hy).noalias() = x * y.transpose();
+    select_tile_maxima(in, s.data(), out);
+    record_timing("tile_maxima", watch.seconds());
+  }
+
   void spectrogram(const SpectrogramInput& in, SpectrogramOutput& out) override {
     check_valid(in, out);
     const Stopwatch watch;

@@ -1,5 +1,7 @@
 #include "compute/kernels.h"
 
+#include <algorithm>
+#include <limits>
 #include <string>
 
 namespace dg::compute {
@@ -11,6 +13,50 @@ std::string validate(const SimilarityInput& in, const SimilarityOutput& out) {
   if (in.y.size() < static_cast<size_t>(in.rows_y * in.dim)) return "similarity: y is smaller than rows_y * dim";
   if (out.s.size() < static_cast<size_t>(in.rows_x * in.rows_y)) return "similarity: s is smaller than rows_x * rows_y";
   return {};
+}
+
+std::string validate(const TileMaximaInput& in, const TileMaximaOutput&) {
+  if (in.dim <= 0) return "tile_maxima: dim must be positive";
+  if (in.r0 < 0 || in.r1 < in.r0 || in.c0 < 0 || in.c1 < in.c0 || in.r1 > in.frames || in.c1 > in.frames)
+    return "tile_maxima: the tile lies outside the library";
+  const int64_t hx = std::min(in.frames, in.r1 + 1) - std::max<int64_t>(0, in.r0 - 1);
+  const int64_t hy = std::min(in.frames, in.c1 + 1) - std::max<int64_t>(0, in.c0 - 1);
+  if (in.x.size() < static_cast<size_t>(hx * in.dim) || in.y.size() < static_cast<size_t>(hy * in.dim))
+    return "tile_maxima: x or y is smaller than the tile with its halo";
+  if (in.clip_end_x.size() < static_cast<size_t>(hx) || in.clip_end_y.size() < static_cast<size_t>(hy))
+    return "tile_maxima: clip_end is smaller than the tile with its halo";
+  if (in.row_need.size() < static_cast<size_t>(in.r1 - in.r0) || in.col_need.size() < static_cast<size_t>(in.c1 - in.c0))
+    return "tile_maxima: row_need or col_need is smaller than the tile";
+  if (in.frames > static_cast<int64_t>(UINT32_MAX)) return "tile_maxima: frame indices must fit 32 bits";
+  return {};
+}
+
+void select_tile_maxima(const TileMaximaInput& in, const float* s, TileMaximaOutput& out) {
+  const int64_t n = in.frames, hr0 = std::max<int64_t>(0, in.r0 - 1), hc0 = std::max<int64_t>(0, in.c0 - 1);
+  const int64_t cols = std::min(n, in.c1 + 1) - hc0;
+  auto cx = [&](int64_t f) { return in.clip_end_x[f - hr0]; };
+  auto cy = [&](int64_t f) { return in.clip_end_y[f - hc0]; };
+  auto at = [&](int64_t i, int64_t j) { return s[(i - hr0) * cols + (j - hc0)]; };
+  out.count = 0;
+  out.best_similarity = -std::numeric_limits<float>::infinity();
+  for (int64_t i = in.r0; i < in.r1; ++i) {
+    int64_t j0 = std::max(in.c0, i + 1);
+    if (cx(i) > i + 1) j0 = std::max(j0, std::min<int64_t>(i + std::max(in.gap, 1), cx(i)));
+    const bool up_ok = i > 0 && cx(i - 1) == cx(i), dn_ok = i + 1 < n && cx(i + 1) == cx(i);
+    const float row_need = in.row_need[i - in.r0];
+    for (int64_t j = j0; j < in.c1; ++j) {
+      const float v = at(i, j);
+      out.best_similarity = std::max(out.best_similarity, v);
+      if (!(v >= in.threshold) || !(v >= std::min(row_need, in.col_need[j - in.c0]))) continue;
+      const bool l_ok = j > 0 && cy(j - 1) == cy(j), r_ok = j + 1 < n && cy(j + 1) == cy(j);
+      if ((l_ok && at(i, j - 1) >= v) || (r_ok && at(i, j + 1) > v)) continue;
+      if (up_ok && (at(i - 1, j) >= v || (l_ok && at(i - 1, j - 1) >= v) || (r_ok && at(i - 1, j + 1) >= v))) continue;
+      if (dn_ok && (at(i + 1, j) > v || (l_ok && at(i + 1, j - 1) > v) || (r_ok && at(i + 1, j + 1) > v))) continue;
+      if (out.count < static_cast<int64_t>(out.maxima.size()))
+        out.maxima[out.count] = {static_cast<uint32_t>(i), static_cast<uint32_t>(j), v};
+      ++out.count;
+    }
+  }
 }
 
 std::string validate(const SpectrogramInput& in, const SpectrogramOutput& out) {

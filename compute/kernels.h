@@ -22,6 +22,45 @@ struct SimilarityOutput {
 };
 std::string validate(const SimilarityInput& in, const SimilarityOutput& out);
 
+// The candidate transitions of one similarity tile (host/graph/candidates), fused with the tile's
+// similarities so that only the candidates leave the device. The tile is rows [r0, r1) and
+// columns [c0, c1) of S = X * Y^T over the library's `frames` frames; x holds the rows' frames with
+// a one-frame halo, [hr0, hr1) = [max(0, r0 - 1), min(frames, r1 + 1)), and y the columns' frames
+// [hc0, hc1) likewise. clip_end_x / clip_end_y give, for each of those frames, one past the last
+// frame of its clip (two frames share a clip when their clip_end is equal). A pair (i, j) with
+// v = S(i, j) is a candidate when all of these hold:
+//   - j >= j0(i) = i + 1, raised to min(i + max(gap, 1), clip_end(i)) when clip_end(i) > i + 1;
+//   - v >= threshold, and v >= min(row_need[i - r0], col_need[j - c0]) (the rows' admission bars);
+//   - v is a local maximum over its 8 neighbours that share its clips: strictly above the row's
+//     left neighbour and the three in row i - 1, at least the right neighbour and the three in
+//     row i + 1 (one maximum per plateau).
+// The candidates come out sorted by (i, j): at most `capacity` of them, with `count` the number
+// there are (when it exceeds capacity, call again with more room). best_similarity is the largest
+// v over the eligible pairs (j >= j0(i)), candidate or not (-inf when there are none): what the
+// graph build reports when no pair reaches the threshold.
+struct TileMaximum {
+  uint32_t i = 0, j = 0;  // library frames
+  float similarity = 0;
+};
+struct TileMaximaInput {
+  std::span<const float> x, y;
+  int dim = 0;
+  int64_t frames = 0, r0 = 0, r1 = 0, c0 = 0, c1 = 0;
+  std::span<const int32_t> clip_end_x, clip_end_y;  // hr1 - hr0 and hc1 - hc0 entries
+  std::span<const float> row_need, col_need;        // r1 - r0 and c1 - c0 entries
+  float threshold = 0;
+  int gap = 0;
+};
+struct TileMaximaOutput {
+  std::span<TileMaximum> maxima;  // capacity
+  int64_t count = 0;
+  float best_similarity = 0;
+};
+std::string validate(const TileMaximaInput& in, const TileMaximaOutput& out);
+// The rule above applied to the tile's similarities with their halo, s ((hr1 - hr0) x (hc1 - hc0),
+// row-major): the CPU reference, in (i, j) order, into out (count set, at most capacity written).
+void select_tile_maxima(const TileMaximaInput& in, const float* s, TileMaximaOutput& out);
+
 // Power spectrogram of a mono signal: frame t covers samples [t*hop, t*hop + nfft), multiplied
 // by a periodic Hann window (samples past the end are zero). power[t*bins + k] = |X_t(k)|^2 for
 // k in [0, nfft/2], bins = nfft/2 + 1.

@@ -47,6 +47,13 @@ DG_PUSH_BLOCK(PathScorePush, PATH_SCORE) {
 } DG_PUSH_END(PATH_SCORE)
 #endif
 
+#if defined(__cplusplus) || defined(DG_TILE_MAXIMA_SHADER)
+DG_PUSH_BLOCK(TileMaximaPush, TILE_MAXIMA) {
+  DG_UINT frames; DG_UINT r0; DG_UINT r1; DG_UINT c0; DG_UINT c1; DG_UINT hr0; DG_UINT hc0; DG_UINT cols;
+  DG_UINT gap; DG_UINT threshold_bits; DG_UINT capacity;
+} DG_PUSH_END(TILE_MAXIMA)
+#endif
+
 #ifdef __cplusplus
 }  // namespace dg::shaders
 #include <cstddef>
@@ -56,6 +63,7 @@ static_assert(sizeof(dg::shaders::StftFramesPush) == 24 && offsetof(dg::shaders:
 static_assert(sizeof(dg::shaders::PowerSpectrumPush) == 8 && offsetof(dg::shaders::PowerSpectrumPush, frames_in_chunk) == 4);
 static_assert(sizeof(dg::shaders::OnsetPush) == 24 && offsetof(dg::shaders::OnsetPush, out_count) == 20);
 static_assert(sizeof(dg::shaders::PathScorePush) == 20 && offsetof(dg::shaders::PathScorePush, with_mood) == 16);
+static_assert(sizeof(dg::shaders::TileMaximaPush) == 44 && offsetof(dg::shaders::TileMaximaPush, capacity) == 40);
 #endif
 #undef DG_UINT
 #undef DG_PUSH_BLOCK

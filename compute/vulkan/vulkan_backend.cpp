@@ -6,6 +6,7 @@
 #include <xmmintrin.h>
 #endif
 #include <cstring>
+#include <limits>
 #include <map>
 #include <memory>
 
@@ -20,6 +21,7 @@
 #include "power_spectrum.spv.h"
 #include "similarity.spv.h"
 #include "stft_frames.spv.h"
+#include "tile_maxima.spv.h"
 
 namespace dg::compute {
 namespace {
@@ -55,13 +57,14 @@ class VulkanBackend final : public Backend {
   ~VulkanBackend() override {
     vk::FpStateGuard fp;
     spectrogram_ws_ = SpectrogramWorkspace{};  // the plan and buffers go before the device
+    tile_ws_ = TileWorkspace{};
     pipelines_.clear();
   }
 
   std::string name() const override { return "vulkan"; }
   std::string device_name() const override { return ctx_->info().name; }
   // Fewer, larger dispatches; one queue, so one call at a time.
-  BackendTraits traits() const override { return {1024, false}; }
+  BackendTraits traits() const override { return {1024, false, true}; }
 
   void similarity(const SimilarityInput& in, SimilarityOutput& out) override {
     vk::FpStateGuard fp;
@@ -98,6 +101,71 @@ class VulkanBackend final : public Backend {
       }
     }
     record_timing("similarity", seconds);
+  }
+
+  // Fused candidates: similarity.comp writes the tile with its halo into a device buffer,
+  // tile_maxima.comp selects the candidates from it, and only those come back. Buffers are kept
+  // between calls (one tile after another) and the list grows when a tile has more.
+  void tile_maxima(const TileMaximaInput& in, TileMaximaOutput& out) override {
+    vk::FpStateGuard fp;
+    check_valid(in, out);
+    out.count = 0;
+    if (in.r1 <= in.r0 || in.c1 <= in.c0) return;
+    const int64_t hr0 = std::max<int64_t>(0, in.r0 - 1), hc0 = std::max<int64_t>(0, in.c0 - 1);
+    const int64_t hx = std::min(in.frames, in.r1 + 1) - hr0, hy = std::min(in.frames, in.c1 + 1) - hc0;
+    const uint64_t row_bytes = static_cast<uint64_t>(in.dim) * 4;
+    if (hx * row_bytes > limit_ || hy * row_bytes > limit_ || static_cast<uint64_t>(hx * hy) * 4 > limit_)
+      throw device_error("Vulkan: a similarity tile of " + std::to_string(hx) + " x " + std::to_string(hy) +
+                         " exceeds the storage-buffer limit; use a smaller --tile");
+    auto& sim = pipeline("similarity", spirv(spv_similarity), 3, sizeof(shaders::SimilarityPush), {16, 16, 16});
+    auto& sel = pipeline("tile_maxima", spirv(spv_tile_maxima), 6, sizeof(shaders::TileMaximaPush), {16, 16});
+    TileWorkspace& ws = tile_workspace(hx * row_bytes, hy * row_bytes, static_cast<uint64_t>(hx * hy) * 4, hx, hy);
+    std::memcpy(ws.x->data(), in.x.data(), hx * row_bytes);
+    std::memcpy(ws.y->data(), in.y.data(), hy * row_bytes);
+    std::memcpy(ws.clip_x->data(), in.clip_end_x.data(), hx * 4);
+    std::memcpy(ws.clip_y->data(), in.clip_end_y.data(), hy * 4);
+    std::memcpy(ws.row_need->data(), in.row_need.data(), (in.r1 - in.r0) * 4);
+    std::memcpy(ws.col_need->data(), in.col_need.data(), (in.c1 - in.c0) * 4);
+    float threshold = in.threshold;
+    uint32_t threshold_bits = 0;
+    std::memcpy(&threshold_bits, &threshold, 4);
+    double seconds = 0;
+    for (;;) {
+      ws.out->as<uint32_t>()[0] = 0;  // count
+      ws.out->as<uint32_t>()[1] = 0;  // best_key: below every float's
+      const shaders::SimilarityPush spush{static_cast<uint32_t>(hx), static_cast<uint32_t>(hy), static_cast<uint32_t>(in.dim)};
+      const shaders::TileMaximaPush mpush{static_cast<uint32_t>(in.frames), static_cast<uint32_t>(in.r0),
+                                          static_cast<uint32_t>(in.r1), static_cast<uint32_t>(in.c0),
+                                          static_cast<uint32_t>(in.c1), static_cast<uint32_t>(hr0),
+                                          static_cast<uint32_t>(hc0), static_cast<uint32_t>(hy),
+                                          static_cast<uint32_t>(std::max(in.gap, 0)), threshold_bits,
+                                          static_cast<uint32_t>(ws.capacity)};
+      const vk::Buffer* sbufs[] = {ws.x.get(), ws.y.get(), ws.s.get()};
+      const vk::Buffer* mbufs[] = {ws.s.get(), ws.clip_x.get(), ws.clip_y.get(), ws.row_need.get(), ws.col_need.get(), ws.out.get()};
+      sim.reset_sets();
+      sel.reset_sets();
+      vk::Recorder rec(*ctx_);
+      rec.begin();
+      rec.dispatch(sim, sbufs, &spush, groups(hy, 64), groups(hx, 64));
+      rec.barrier();
+      rec.dispatch(sel, mbufs, &mpush, groups(in.c1 - in.c0, 16), groups(in.r1 - in.r0, 16));
+      seconds += rec.run();
+      const uint32_t count = *ws.out->as<uint32_t>();
+      if (count <= ws.capacity) {
+        const auto* m = reinterpret_cast<const TileMaximum*>(ws.out->as<uint32_t>() + 4);
+        std::vector<TileMaximum> got(m, m + count);
+        std::sort(got.begin(), got.end(), [](const TileMaximum& a, const TileMaximum& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+        std::copy_n(got.begin(), std::min<size_t>(got.size(), out.maxima.size()), out.maxima.begin());
+        out.count = count;
+        const uint32_t key = ws.out->as<uint32_t>()[1];
+        const uint32_t bits = key & 0x80000000u ? key & 0x7fffffffu : ~key;
+        std::memcpy(&out.best_similarity, &bits, 4);
+        if (key == 0) out.best_similarity = -std::numeric_limits<float>::infinity();
+        break;
+      }
+      grow_tile_list(ws, count);  // more candidates than room: again with room for all
+    }
+    record_timing("tile_maxima", seconds);
   }
 
   void spectrogram(const SpectrogramInput& in, SpectrogramOutput& out) override {
@@ -222,6 +290,33 @@ class VulkanBackend final : public Backend {
     auto p = std::make_unique<vk::Pipeline>(*ctx_, code, bindings, push, std::move(spec), name);
     return *pipelines_.emplace(name, std::move(p)).first->second;
   }
+  // The fused candidates' buffers, kept from tile to tile and grown when a tile needs more.
+  struct TileWorkspace {
+    std::unique_ptr<vk::Buffer> x, y, s, clip_x, clip_y, row_need, col_need, out;
+    uint32_t capacity = 0;  // candidates the list holds
+  };
+  static void ensure(std::unique_ptr<vk::Buffer>& b, const vk::Context& ctx, uint64_t bytes) {
+    if (!b || b->bytes() < bytes) b = std::make_unique<vk::Buffer>(ctx, std::max<uint64_t>(bytes, 16));
+  }
+  TileWorkspace& tile_workspace(uint64_t x_bytes, uint64_t y_bytes, uint64_t s_bytes, int64_t hx, int64_t hy) {
+    TileWorkspace& ws = tile_ws_;
+    ensure(ws.x, *ctx_, x_bytes);
+    ensure(ws.y, *ctx_, y_bytes);
+    ensure(ws.s, *ctx_, s_bytes);
+    ensure(ws.clip_x, *ctx_, hx * 4);
+    ensure(ws.clip_y, *ctx_, hy * 4);
+    ensure(ws.row_need, *ctx_, hx * 4);
+    ensure(ws.col_need, *ctx_, hy * 4);
+    if (!ws.out) grow_tile_list(ws, 4 * static_cast<uint32_t>(std::max(hx, hy)));
+    return ws;
+  }
+  void grow_tile_list(TileWorkspace& ws, uint32_t candidates) {
+    const uint64_t most = (limit_ - 16) / sizeof(TileMaximum);
+    if (candidates > most) throw device_error("Vulkan: a tile's candidates exceed the storage-buffer limit; use a smaller --tile");
+    ws.capacity = static_cast<uint32_t>(std::min<uint64_t>(most, std::max<uint64_t>(candidates, 2ull * ws.capacity)));
+    ws.out = std::make_unique<vk::Buffer>(*ctx_, 16 + static_cast<uint64_t>(ws.capacity) * sizeof(TileMaximum));
+  }
+
   // The spectrogram's buffers and its VkFFT plan (bound to the work buffer), kept from call to call
   // and grown only when a call needs more: the streaming analysis calls once per block, and a plan
   // costs far more to create (VkFFT compiles its shaders) than a block costs to transform. A plan
@@ -253,6 +348,7 @@ class VulkanBackend final : public Backend {
   std::unique_ptr<vk::Context> ctx_;
   std::map<std::string, std::unique_ptr<vk::Pipeline>> pipelines_;
   SpectrogramWorkspace spectrogram_ws_;
+  TileWorkspace tile_ws_;
   uint64_t limit_ = 0;
 };
 

@@ -57,6 +57,9 @@ void print_graph_stats(const MotionGraph& g, FILE* out) {
                (long long)s.kept, (long long)s.component_frames, (long long)s.dropped_frames, (long long)s.dropped_transitions);
   std::fprintf(out, "  time: similarity %.2f s (%.1f GFLOP/s on %s), transitions %.2f s, pruning %.2f s\n", s.seconds_similarity,
                s.gflops, s.backend.c_str(), s.seconds_transitions, s.seconds_prune);
+  if (s.fused)
+    std::fprintf(out, "  fused candidates on the device: device %.2f s (timestamps), host waited %.2f s, merged %.2f s (overlapped)\n",
+                 s.seconds_device, s.seconds_waiting, s.seconds_merging);
 }
 
 // ---- outputs of dance and demo -------------------------------------------------------------

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <future>
 #include <mutex>
 #include <Eigen/Core>
 
@@ -159,6 +160,7 @@ struct CandidatePass {
   void tile_done();
   void run_parallel_tiles();
   void run_serial_tiles();
+  void run_fused_tiles();
   void merge_best(double local_best) {
     std::lock_guard<std::mutex> lock(merge);
     best_sim = std::max(best_sim, local_best);
@@ -172,6 +174,7 @@ struct CandidatePass {
   std::vector<int> clip_of;
   std::vector<int64_t> clip_end;  // one past the last frame of each frame's clip
   std::vector<uint8_t> interior;  // 1 where both neighbours of a frame lie in its clip
+  std::vector<int32_t> clip_end32;  // clip_end for the device
   int64_t gap = 0, B = 0, nb = 0;
   std::vector<std::pair<int64_t, int64_t>> tiles;
   RowTopK top;
@@ -181,6 +184,7 @@ struct CandidatePass {
   std::atomic<bool> stop{false};       // interrupted: the remaining tiles are skipped
   std::mutex merge;
   double best_sim = -1e30;
+  double seconds_waiting = 0, seconds_merging = 0;  // the fused path: host waits for the device, host merges
   Stopwatch since_report;
 };
 
@@ -192,6 +196,7 @@ CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();
   for (int64_t f = 1; f + 1 < n; ++f) interior[f] = clip_end[f - 1] == clip_end[f] && f + 1 < clip_end[f];
+  clip_end32.assign(clip_end.begin(), clip_end.end());
   gap = static_cast<int64_t>(std::llround(p.min_gap * fps));
   B = p.tile_side(backend.traits());
   nb = (n + B - 1) / B;
@@ -343,6 +348,74 @@ void CandidatePass::run_serial_tiles() {
   }
 }
 
+// Fused on the device (Vulkan): each tile's candidates come back alone, and the device works on
+// tile k + 1 while this thread merges tile k's into the top-k. Tile k + 1's admission bars are
+// read before tile k is merged: lower than they could be, so they filter less, never wrongly.
+void CandidatePass::run_fused_tiles() {
+  struct Result {
+    std::vector<compute::TileMaximum> maxima;
+    int64_t count = 0;
+    float best = 0;
+    std::vector<float> row_need, col_need;
+  };
+  auto device = [this](size_t k, Result& res) {
+    const int64_t r = tiles[k].first, c = tiles[k].second;
+    const TileBounds t = bounds(r, c);
+    const float th = static_cast<float>(p.threshold);
+    res.row_need.resize(static_cast<size_t>(t.r1 - t.r0));
+    res.col_need.resize(static_cast<size_t>(t.c1 - t.c0));
+    for (int64_t f = t.r0; f < t.r1; ++f) res.row_need[f - t.r0] = std::max(th, top.bar(f));
+    for (int64_t f = t.c0; f < t.c1; ++f) res.col_need[f - t.c0] = std::max(th, top.bar(f));
+    compute::TileMaximaInput in;
+    in.x = std::span<const float>(desc.data() + t.hr0 * kDescriptorDim, (t.hr1 - t.hr0) * kDescriptorDim);
+    in.y = std::span<const float>(desc.data() + t.hc0 * kDescriptorDim, (t.hc1 - t.hc0) * kDescriptorDim);
+    in.dim = kDescriptorDim;
+    in.frames = n, in.r0 = t.r0, in.r1 = t.r1, in.c0 = t.c0, in.c1 = t.c1;
+    in.clip_end_x = std::span<const int32_t>(clip_end32.data() + t.hr0, t.hr1 - t.hr0);
+    in.clip_end_y = std::span<const int32_t>(clip_end32.data() + t.hc0, t.hc1 - t.hc0);
+    in.row_need = res.row_need;
+    in.col_need = res.col_need;
+    in.threshold = th;
+    in.gap = static_cast<int>(gap);
+    for (;;) {
+      if (res.maxima.empty()) res.maxima.resize(4096);
+      compute::TileMaximaOutput out{res.maxima};
+      backend.tile_maxima(in, out);
+      res.best = out.best_similarity;
+      if (out.count <= static_cast<int64_t>(res.maxima.size())) {
+        res.count = out.count;
+        break;
+      }
+      res.maxima.resize(static_cast<size_t>(out.count));
+    }
+    double f = flops.load();
+    while (!flops.compare_exchange_weak(f, f + 2.0 * (t.hr1 - t.hr0) * (t.hc1 - t.hc0) * kDescriptorDim)) {
+    }
+  };
+  Result results[2];
+  std::vector<Transition> local;
+  std::future<void> pending;
+  if (!tiles.empty()) pending = std::async(std::launch::async, device, size_t{0}, std::ref(results[0]));
+  for (size_t k = 0; k < tiles.size(); ++k) {
+    Stopwatch waited;
+    pending.get();  // rethrows a device error
+    seconds_waiting += waited.seconds();
+    Result& res = results[k % 2];
+    if (k + 1 < tiles.size() && !stop)
+      pending = std::async(std::launch::async, device, k + 1, std::ref(results[(k + 1) % 2]));
+    const Stopwatch merging;
+    best_sim = std::max(best_sim, static_cast<double>(res.best));
+    for (int64_t m = 0; m < res.count; ++m) local.push_back({res.maxima[m].i, res.maxima[m].j, 0, res.maxima[m].similarity});
+    flush(local, tiles[k].first, tiles[k].second);
+    seconds_merging += merging.seconds();
+    tile_done();
+    if (stop) {
+      if (pending.valid()) pending.wait();
+      break;
+    }
+  }
+}
+
 }  // namespace
 
 TileSplit split_tiles(int64_t frames, int64_t tile, int ranks) {
@@ -369,7 +442,9 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
                                               CandidateStats* stats, TileShare* share) {
   const int rank = share ? share->rank() : 0, ranks = share ? std::max(1, share->size()) : 1;
   CandidatePass pass(lib, p, fps, backend, progress, rank, ranks);
-  if (backend.traits().concurrent_calls) pass.run_parallel_tiles();
+  const compute::BackendTraits traits = backend.traits();
+  if (traits.fused_candidates) pass.run_fused_tiles();
+  else if (traits.concurrent_calls) pass.run_parallel_tiles();
   else pass.run_serial_tiles();
   throw_if_interrupted();
   if (progress) progress("similarity", 1.0);
@@ -392,6 +467,9 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
     stats->flops = flops;
     stats->best_similarity = best;
     stats->split = split_tiles(pass.n, pass.B, ranks);
+    stats->fused = traits.fused_candidates;
+    stats->seconds_waiting = pass.seconds_waiting;
+    stats->seconds_merging = pass.seconds_merging;
   }
   return local;
 }

@@ -87,6 +87,10 @@ struct CandidateStats {
   double flops = 0;
   double best_similarity = -1e30;  // the most similar eligible pair, above threshold or not
   TileSplit split;  // how the tiles fell to the ranks (one rank alone)
+  // The fused device path (the backend's tile_maxima): how long the host waited for the device
+  // and how long it spent merging candidates, overlapped with the device's next tile.
+  bool fused = false;
+  double seconds_waiting = 0, seconds_merging = 0;
 };
 // The candidates of the whole library, by source frame. `progress` hears "similarity". With a
 // share of more than one rank, only rank 0 returns them (the others return none).

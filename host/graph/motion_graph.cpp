@@ -83,6 +83,11 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   std::vector<Transition> all = similarity_candidates(g.library, p, mp.fps, backend, progress, &cs, share);
   g.stats.seconds_similarity = watch.lap();
   g.stats.tiles_per_rank = cs.split.tiles;
+  g.stats.fused = cs.fused;
+  g.stats.seconds_waiting = cs.seconds_waiting;
+  g.stats.seconds_merging = cs.seconds_merging;
+  for (const auto& t : backend.timings())
+    if (t.kernel == "tile_maxima") g.stats.seconds_device += t.seconds;
   g.stats.rank_imbalance = cs.split.imbalance;
   if (share && share->size() > 1 && share->rank() != 0) {
     g.stats.worker = true;

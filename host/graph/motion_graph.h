@@ -27,6 +27,10 @@ struct GraphStats {
   std::string backend;
   std::vector<int64_t> tiles_per_rank;  // the similarity tiles each MPI rank computed (one entry alone)
   double rank_imbalance = 1;            // the busiest rank's work over the mean (a diagonal tile counts half)
+  // The fused device path: the device's own time on the tiles (its timestamps), the host's time
+  // waiting for it and merging their candidates (overlapped with the device's next tile).
+  bool fused = false;
+  double seconds_device = 0, seconds_waiting = 0, seconds_merging = 0;
   bool worker = false;  // an MPI rank other than 0: it computed its tiles and has no graph
 };
 

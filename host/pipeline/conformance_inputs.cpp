@@ -21,6 +21,9 @@ compute::RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
   r.descriptors = pose_descriptors(lib, GraphParams{}.alpha);
   r.descriptor_rows = lib.frames();
   r.descriptor_dim = kDescriptorDim;
+  for (size_t c = 0; c < lib.clips.size(); ++c)
+    for (size_t f = 0; f < lib.clips[c].size(); ++f)
+      r.clip_end.push_back(static_cast<int32_t>(lib.offset[c] + lib.clips[c].size()));
   // A batch of real paths: windows of 90 frames over the library's clip features.
   compute::OwnedPathScoreInput& p = r.paths;
   for (auto& c : lib.clips)
