@@ -47,25 +47,61 @@ double max_tilt_speed(const MotionLibrary& lib, double percentile) {
   return w.empty() ? 0.5 : std::max(dg::percentile(std::move(w), percentile / 100.0), 0.5);
 }
 
+namespace {
+
+// Eq. 10's cubic for one link between frames a and b over T frames: v(f) = c3 f^3 + c2 f^2 + da f + va.
+struct LinkCubic {
+  glm::dvec3 va, vb, da, c3, c2;
+  LinkCubic(const MotionClip& A, int fa, const MotionClip& B, int fb, int l, int T) {
+    va = A.links[fa][l], vb = B.links[fb][l];
+    da = link_velocity(A, fa, l);
+    const glm::dvec3 db = link_velocity(B, fb, l);
+    const double Td = T;  // f in frames
+    c3 = (Td * (db - da) - 2.0 * (vb - va - da * Td)) / (Td * Td * Td);
+    c2 = (-Td * (db - da) + 3.0 * (vb - va - da * Td)) / (Td * Td);
+  }
+  glm::dvec3 at(int f, int T) const {
+    const double x = f;
+    glm::dvec3 v = x * x * x * c3 + x * x * c2 + x * da + va;
+    const double len = glm::length(v);
+    return len > 1e-9 ? v / len : (f * 2 < T ? va : vb);
+  }
+};
+
+// Whether a transition of T frames keeps every link within its maximum angular speed. Link by
+// link, frame by frame, stopping at the first step that is too fast: the same curve values and
+// comparisons as transition_links followed by a check of all of them, without building them.
+// The acos is taken only near the limit: a step whose cosine is clearly above or below the limit's
+// (by far more than acos's own rounding) is decided by the cosine, with the same answer.
+bool within_angular_speeds(const MotionClip& A, int fa, const MotionClip& B, int fb, int T, double fps,
+                           const std::array<double, kLinks>& omega_max) {
+  for (int l = 0; l < kLinks; ++l) {
+    const double limit = omega_max[l] * 1.0000001;  // rad/s
+    const double step = limit / fps;                // rad per frame
+    const bool any_step = step >= 3.14159265358979;  // every angle is within it
+    const double cos_sure_ok = std::cos(step * (1 - 1e-9)), cos_sure_fast = std::cos(step * (1 + 1e-9));
+    const LinkCubic cubic(A, fa, B, fb, l, T);
+    glm::dvec3 prev = cubic.at(0, T);
+    for (int f = 0; f < T && !any_step; ++f) {
+      const glm::dvec3 next = cubic.at(f + 1, T);
+      const double c = std::clamp(glm::dot(prev, next) / std::max(1e-12, glm::length(prev) * glm::length(next)), -1.0, 1.0);
+      if (c < cos_sure_fast) return false;
+      if (c <= cos_sure_ok && std::acos(c) * fps > limit) return false;
+      prev = next;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T) {
   auto [ca, fa] = lib.locate(a);
   auto [cb, fb] = lib.locate(b);
-  const MotionClip& A = lib.clips[ca];
-  const MotionClip& B = lib.clips[cb];
   std::vector<std::array<glm::dvec3, kLinks>> out(T + 1);
   for (int l = 0; l < kLinks; ++l) {
-    const glm::dvec3 va = A.links[fa][l], vb = B.links[fb][l];
-    const glm::dvec3 da = link_velocity(A, fa, l), db = link_velocity(B, fb, l);
-    // Eq. 10 with f in frames.
-    const double Td = T;
-    const glm::dvec3 ca3 = (Td * (db - da) - 2.0 * (vb - va - da * Td)) / (Td * Td * Td);
-    const glm::dvec3 cb2 = (-Td * (db - da) + 3.0 * (vb - va - da * Td)) / (Td * Td);
-    for (int f = 0; f <= T; ++f) {
-      const double x = f;
-      glm::dvec3 v = x * x * x * ca3 + x * x * cb2 + x * da + va;
-      const double len = glm::length(v);
-      out[f][l] = len > 1e-9 ? v / len : (f * 2 < T ? va : vb);
-    }
+    const LinkCubic cubic(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), l, T);
+    for (int f = 0; f <= T; ++f) out[f][l] = cubic.at(f, T);
   }
   return out;
 }
@@ -83,14 +119,9 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const st
   // in 5 frames sweeps the feet half a metre per frame however slowly the links turn.
   if (omega_tilt > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
     need = std::max(need, 1.5 * tilt_angle(lib.clips[ca].frames[fa].R, lib.clips[cb].frames[fb].R) * fps / omega_tilt);
-  for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T) {
-    auto v = transition_links(lib, a, b, T);
-    bool ok = true;
-    for (int f = 0; f < T && ok; ++f)
-      for (int l = 0; l < kLinks && ok; ++l)
-        if (angle(v[f][l], v[f + 1][l]) * fps > omega_max[l] * 1.0000001) ok = false;
-    if (ok) return T;
-  }
+  for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T)
+    if (within_angular_speeds(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), T, fps, omega_max))
+      return T;
   return 0;
 }
 
