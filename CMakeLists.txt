@@ -38,8 +38,9 @@ find_package(glslang CONFIG REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(TinyGLTF REQUIRED)
-find_package(MPI REQUIRED COMPONENTS C)  # Open MPI: the distributed graph build (host/dist)  # Debian's libtinygltf-dev: a shared library with a CMake config
+find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf-dev: a shared library with a CMake config
+find_package(assimp REQUIRED)    # Debian's libassimp-dev: rigs in FBX, COLLADA and the other formats it reads
+find_package(MPI REQUIRED COMPONENTS C)  # Open MPI: the distributed graph build (host/dist)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavfilter libavutil libswresample libswscale)
@@ -110,7 +111,7 @@ add_library(dg_backends STATIC compute/backend_select.cpp)
 target_link_libraries(dg_backends PUBLIC dg_compute PRIVATE dg_vulkan)
 
 dg_layer(dg_io DIRS host/io DEPS dg_util PkgConfig::FFMPEG)
-target_link_libraries(dg_io PRIVATE TinyGLTF::TinyGLTF)
+target_link_libraries(dg_io PRIVATE TinyGLTF::TinyGLTF assimp::assimp)
 dg_layer(dg_assets DIRS assets DEPS dg_io)
 dg_layer(dg_motion DIRS host/motion DEPS dg_io)
 dg_layer(dg_music DIRS host/music DEPS dg_compute dg_io)

@@ -8,7 +8,7 @@ target_link_libraries(dancegraph_tests PRIVATE dancegraph_lib PkgConfig::OIIO GT
 target_include_directories(dancegraph_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(dancegraph_tests PRIVATE
   DG_SOURCE_DIR="${CMAKE_SOURCE_DIR}" DG_BINARY="$<TARGET_FILE:dancegraph>" DG_WEB_DIR="${CMAKE_BINARY_DIR}/web")
-target_link_libraries(dancegraph_tests PRIVATE TinyGLTF::TinyGLTF)
+target_link_libraries(dancegraph_tests PRIVATE TinyGLTF::TinyGLTF assimp::assimp)
 
 # The clients the glTF tests check outputs with (tests/web: the Khronos glTF Validator, three.js,
 # playwright-core), installed from npm into build/web. Offline, the build goes on without them and

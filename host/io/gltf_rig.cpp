@@ -54,16 +54,20 @@ GltfRig read_gltf_rig(const std::string& path) {
       if (c < 0 || static_cast<size_t>(c) >= N || rig.parent_node[c] >= 0) throw input_error(path + ": a node hierarchy that is not a tree");
       rig.parent_node[c] = static_cast<int>(i);
     }
-  // Rest world matrices, parents first (a depth-first walk from the roots).
+  // Rest world matrices, parents first: a depth-first walk from the roots, children in their
+  // order, which is the order a BVH file lists its joints in (so the channels line up).
   rig.node_rest_world.assign(N, glm::dmat4(1.0));
-  std::vector<int> order;
-  for (size_t i = 0; i < N; ++i)
-    if (rig.parent_node[i] < 0) order.push_back(static_cast<int>(i));
-  for (size_t k = 0; k < order.size(); ++k) {
-    const int i = order[k];
+  std::vector<int> order, stack;
+  for (size_t i = N; i-- > 0;)
+    if (rig.parent_node[i] < 0) stack.push_back(static_cast<int>(i));
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    order.push_back(i);
     const glm::dmat4 local = node_local(model.nodes[i]);
     rig.node_rest_world[i] = rig.parent_node[i] < 0 ? local : rig.node_rest_world[rig.parent_node[i]] * local;
-    for (int c : model.nodes[i].children) order.push_back(c);
+    const auto& children = model.nodes[i].children;
+    for (auto c = children.rbegin(); c != children.rend(); ++c) stack.push_back(*c);
   }
   std::vector<int> joint_of_node(N, -1);
   for (int n : skin.joints) {

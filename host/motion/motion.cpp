@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "host/io/gltf_rig.h"
+#include "host/io/model_rig.h"
 #include "host/motion/figures.h"
 #include "host/motion/foot_contacts.h"
 #include "host/util/interrupt.h"
@@ -246,7 +247,10 @@ double rest_body_height(const BvhClip& skeleton, const SkeletonMapping& mapping)
 }
 
 MotionClip load_rig(const std::string& path, const MotionParams& p) {
-  BvhClip bvh = is_gltf_path(path) ? read_gltf_rig(path).skeleton : read_bvh(path);
+  const std::string ext = std::filesystem::path(path).extension().string();
+  BvhClip bvh = is_gltf_path(path)              ? read_gltf_rig(path).skeleton
+                : ext == ".bvh" || ext == ".BVH" ? read_bvh(path)
+                                                 : read_model_skeleton(path);  // FBX, DAE...: Assimp
   MotionClip c;
   c.name = std::filesystem::path(path).filename().string();
   c.path = path;

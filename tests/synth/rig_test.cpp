@@ -5,6 +5,9 @@
 // and a rig that lacks joints is refused by name.
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/scene.h>
 
 #include <cmath>
 #include <filesystem>
@@ -162,7 +165,7 @@ TEST(Rig, DanceWritesTheBvhAndGltfOnTheRig) {
 // scales centimetres to metres, and every joint node turned by a rest rotation of its own (30
 // degrees about an axis that varies), with its children's translations and the inverse bind
 // matrices recomputed so that the rest shape is the same.
-std::string write_gltf_rig(const std::string& dir, const MotionClip& demo) {
+std::string write_gltf_rig(const std::string& dir, const MotionClip& demo, const std::string& prefix = "mixamorig:") {
   BvhClip rest = demo.skeleton;
   rest.frames = 1;
   rest.frame_time = 1.0 / 30;
@@ -202,7 +205,7 @@ std::string write_gltf_rig(const std::string& dir, const MotionClip& demo) {
     m.nodes[i].translation = {t.x, t.y, t.z};
     m.nodes[i].rotation = {q.x, q.y, q.z, q.w};
     if (std::abs(sc.x - 1) > 1e-9) m.nodes[i].scale = {sc.x, sc.y, sc.z};
-    m.nodes[i].name = "mixamorig:" + m.nodes[i].name;
+    m.nodes[i].name = prefix + m.nodes[i].name;
   }
   // The inverse bind matrices of the new rest pose.
   const tinygltf::Accessor& acc = m.accessors[m.skins[0].inverseBindMatrices];
@@ -286,6 +289,17 @@ TEST(Rig, AGltfRigKeepsItsMeshSkinAndRestPoseAndDancesTheScaledPose) {
     for (auto& p : f.joints) p *= s;
   const BvhClip dance = retarget_to_bvh(rig, scaled, ch.fps);
   write_gltf_on_model(dir + "/on_rig.glb", dance, path);
+  // Its BVH (the rest rotations baked out) lists the joints depth first, as the file is read back:
+  // the reloaded file moves as the dance does.
+  const BvhClip reloaded = parse_bvh(format_bvh(dance), "on_rig.bvh");
+  std::vector<glm::dmat4> wa, wb;
+  double bvh_worst = 0;
+  for (int64_t f = 0; f < dance.frames; f += 50) {
+    forward_kinematics(dance, f, wa);
+    forward_kinematics(reloaded, f, wb);
+    for (size_t j = 0; j < wa.size(); ++j) bvh_worst = std::max(bvh_worst, glm::length(glm::dvec3(wa[j][3]) - glm::dvec3(wb[j][3])));
+  }
+  EXPECT_LT(bvh_worst, 1e-4);
 
   tinygltf::Model in, out;
   tinygltf::TinyGLTF io;
@@ -314,6 +328,54 @@ TEST(Rig, AGltfRigKeepsItsMeshSkinAndRestPoseAndDancesTheScaledPose) {
       worst = std::max(worst, glm::length(pos[gr.node_of_joint[rig.mapping.joint[k]]] - scaled[f].joints[k]));
   }
   EXPECT_LT(worst, 0.03 * s) << "metres";
+}
+
+// FBX and COLLADA rigs go through Assimp: the Mixamo-like glTF rig above, written by Assimp's own
+// exporters, reads back as the same skeleton (names, bones, rest shape, whatever the rest
+// rotations and the Armature's scale), and the dance on it follows the scaled pose. (Debian's
+// Assimp 5.2.4 writes binary FBX that its own importer refuses, "block offset is out of range":
+// the FBX here is its ASCII FBX.)
+TEST(Rig, FbxAndColladaRigsReadThroughAssimpAsTheSameSkeleton) {
+  const std::string dir = test::temp_dir("rig-assimp");
+  const DemoDance d = demo_dance(dir);
+  // (COLLADA ids cannot hold a ':', which Assimp's exporter turns into 'w': these names use '_'.)
+  const std::string glb = write_gltf_rig(dir, d.graph.library.clips[0], "mixamorig_");
+  const MotionClip from_glb = load_rig(glb, MotionParams{});
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(glb, 0);
+  ASSERT_TRUE(scene) << importer.GetErrorString();
+  Assimp::Exporter exporter;
+  for (const auto& [format, ext] : {std::pair<const char*, const char*>{"collada", ".dae"}, {"fbxa", ".fbx"}}) {
+    const std::string path = dir + "/rig" + ext;
+    ASSERT_EQ(exporter.Export(scene, format, path), aiReturn_SUCCESS) << exporter.GetErrorString();
+    const MotionClip rig = load_rig(path, MotionParams{});
+    ASSERT_EQ(rig.skeleton.joints.size(), from_glb.skeleton.joints.size()) << ext;
+    for (size_t j = 0; j < rig.skeleton.joints.size(); ++j)
+      EXPECT_EQ(rig.skeleton.joints[j].name, from_glb.skeleton.joints[j].name) << ext;
+    EXPECT_NEAR(rig.body_height, from_glb.body_height, 1e-3 * from_glb.body_height) << ext << ": " << rig.mapping.units;
+    const double s = rig.body_height / rest_body_height(d.graph.library.clips[0].skeleton, d.graph.library.clips[0].mapping);
+    std::vector<OutputFrame> scaled = d.frames;
+    for (auto& f : scaled)
+      for (auto& p : f.joints) p *= s;
+    const BvhClip out = retarget_to_bvh(rig, scaled, d.choreo.fps);
+    std::vector<glm::dmat4> w;
+    double worst = 0;
+    for (int64_t f = 0; f < out.frames; f += 7) {
+      forward_kinematics(out, f, w);
+      for (int k = 0; k < kModelJoints; ++k)
+        worst = std::max(worst, glm::length(to_world(rig.mapping, glm::dvec3(w[rig.mapping.joint[k]][3])) - scaled[f].joints[k]));
+    }
+    EXPECT_LT(worst, 0.03 * s) << ext << ": metres";
+  }
+  std::ofstream(dir + "/empty.dae") << "<?xml version=\"1.0\"?><COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" "
+                                       "version=\"1.4.1\"><scene/></COLLADA>";
+  try {
+    load_rig(dir + "/empty.dae", MotionParams{});
+    ADD_FAILURE() << "a model without a skeleton was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Input);
+    EXPECT_NE(std::string(e.what()).find("empty.dae"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Rig, ARigThatLacksBodyModelJointsIsRefusedByName) {
