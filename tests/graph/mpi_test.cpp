@@ -43,7 +43,7 @@ bool have_mpirun() {
   return false;
 }
 
-TEST(Mpi, TwoAndThreeRanksWriteTheSameGraphAsOneProcess) {
+TEST(Mpi, OneToFourRanksWriteTheSameGraphAsOneProcess) {
   if (!have_mpirun()) GTEST_SKIP() << "mpirun is not installed";
   const std::string dir = test::temp_dir("mpi");
   std::filesystem::create_directories(dir + "/clips");
@@ -55,12 +55,15 @@ TEST(Mpi, TwoAndThreeRanksWriteTheSameGraphAsOneProcess) {
   ASSERT_EQ(run(mpirun(2, args + "/two.dgraph"), out), 0) << out;
   EXPECT_NE(out.find("MPI: 2 ranks, tiles 46/45, imbalance 1.01"), std::string::npos) << out;
   EXPECT_EQ(out.find("wrote"), out.rfind("wrote")) << "only rank 0 writes:\n" << out;
-  ASSERT_EQ(run(mpirun(3, args + "/three.dgraph"), out), 0) << out;
-  EXPECT_NE(out.find("MPI: 3 ranks"), std::string::npos) << out;
   const std::string one = read_all(dir + "/one.dgraph");
   ASSERT_GT(one.size(), 1000u);
   EXPECT_TRUE(read_all(dir + "/two.dgraph") == one);
-  EXPECT_TRUE(read_all(dir + "/three.dgraph") == one);
+  for (int r : {1, 3, 4}) {
+    const std::string file = dir + "/r" + std::to_string(r) + ".dgraph";
+    ASSERT_EQ(run(mpirun(r, args + "/r" + std::to_string(r) + ".dgraph"), out), 0) << out;
+    if (r > 1) EXPECT_NE(out.find("MPI: " + std::to_string(r) + " ranks"), std::string::npos) << out;
+    EXPECT_TRUE(read_all(file) == one) << r << " ranks";
+  }
 }
 
 TEST(Mpi, ARanksErrorEndsEveryRankWithItsMessage) {
