@@ -61,7 +61,9 @@ TEST(Mpi, OneToFourRanksWriteTheSameGraphAsOneProcess) {
   for (int r : {1, 3, 4}) {
     const std::string file = dir + "/r" + std::to_string(r) + ".dgraph";
     ASSERT_EQ(run(mpirun(r, args + "/r" + std::to_string(r) + ".dgraph"), out), 0) << out;
-    if (r > 1) EXPECT_NE(out.find("MPI: " + std::to_string(r) + " ranks"), std::string::npos) << out;
+    if (r > 1) {
+      EXPECT_NE(out.find("MPI: " + std::to_string(r) + " ranks"), std::string::npos) << out;
+    }
     EXPECT_TRUE(read_all(file) == one) << r << " ranks";
   }
 }
