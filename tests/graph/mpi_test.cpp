@@ -3,6 +3,7 @@
 // a clear message instead of leaving the others waiting.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -21,9 +22,14 @@ std::string read_all(const std::string& path) {
   return ss.str();
 }
 
-// mpirun as this machine allows it: as root only when told so, and more ranks than cores.
+// mpirun as this machine allows it: as root only when told so, and more ranks than cores. Under
+// the sanitizers the ranks do not check leaks: Open MPI unloads its components in MPI_Finalize,
+// and what they keep is then reported from "<unknown module>", which no suppression can name
+// (the same graph code is leak-checked by the one-process tests).
 std::string mpirun(int ranks, const std::string& args) {
-  return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 timeout 300 mpirun --oversubscribe -n " +
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 ASAN_OPTIONS=" +
+         std::string(asan ? asan : "") + ":detect_leaks=0 timeout 300 mpirun --oversubscribe -x ASAN_OPTIONS -n " +
          std::to_string(ranks) + " " + DG_BINARY + " " + args;
 }
 
