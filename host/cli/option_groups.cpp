@@ -66,7 +66,7 @@ void print_graph_stats(const MotionGraph& g, FILE* out) {
 
 void add_output_options(ArgParser& p, DanceRequest& req) {
   p.option("o", "OUT.mp4", "write the music video (H.264 + AAC, MP4)");
-  p.option("bvh", "OUT.bvh", "write the dance as BVH on the library's first skeleton");
+  p.option("bvh", "OUT.bvh", "write the dance as BVH on the library's first skeleton (or on --skeleton)");
   p.option("gltf", "OUT.glb|OUT.gltf", "write the dance as glTF 2.0 (the skeleton animated, with a stick figure skinned to it)");
   p.option("skeleton", "RIG.bvh|.glb|.fbx|.dae", "put the BVH and glTF dance on this skeleton (its names, hierarchy, offsets and rest pose), scaled to its height; a skinned glTF model keeps its mesh in the glTF output; FBX, COLLADA and other formats through Assimp");
   p.option("skeleton-mapping", "FILE.json", "the rig's body-model mapping overrides, as --mapping for the library");
