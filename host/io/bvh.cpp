@@ -315,6 +315,19 @@ void write_bvh(const std::string& path, const BvhClip& clip, const BvhFrameFn& f
   file.commit();
 }
 
+int add_baked_joint(BvhClip& clip, const std::string& name, int parent, const glm::dvec3& offset) {
+  BvhJoint j;
+  j.name = name;
+  j.parent = parent;
+  j.offset = offset;
+  if (parent < 0) j.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
+  for (BvhChannel c : {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation}) j.channels.push_back(c);
+  j.first_channel = clip.channels;
+  clip.channels += static_cast<int>(j.channels.size());
+  clip.joints.push_back(j);
+  return static_cast<int>(clip.joints.size() - 1);
+}
+
 glm::dmat3 channel_rotation(const BvhJoint& j, const double* values) {
   glm::dmat4 r(1.0);
   for (size_t c = 0; c < j.channels.size(); ++c) {

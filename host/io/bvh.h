@@ -33,6 +33,11 @@ struct BvhClip {
   int find(const std::string& joint_name) const;
 };
 
+// Appends a joint whose rest rotation is the identity (a rig read with its rest rotations baked
+// out): a root (parent < 0) gets position and rotation channels, any other joint Z, X, Y
+// rotations. Returns its index.
+int add_baked_joint(BvhClip& clip, const std::string& name, int parent, const glm::dvec3& offset);
+
 BvhClip read_bvh(const std::string& path);            // throws dg::Error(Input) "file:line: problem"
 BvhClip parse_bvh(const std::string& text, const std::string& name);  // the same, from memory
 void write_bvh(const std::string& path, const BvhClip& clip);       // atomic; throws dg::Error(Output)

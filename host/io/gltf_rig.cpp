@@ -82,20 +82,10 @@ GltfRig read_gltf_rig(const std::string& path) {
     if (joint_of_node[n] < 0) continue;
     int p = rig.parent_node[n];
     while (p >= 0 && joint_of_node[p] < 0) p = rig.parent_node[p];
-    BvhJoint j;
-    j.name = model.nodes[n].name.empty() ? "node" + std::to_string(n) : model.nodes[n].name;
-    j.parent = p >= 0 ? joint_of_node[p] : -1;
     const glm::dvec3 at(rig.node_rest_world[n][3]);
-    j.offset = p >= 0 ? at - glm::dvec3(rig.node_rest_world[p][3]) : at;
-    if (p < 0) {
-      ++roots;
-      j.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
-    }
-    for (BvhChannel c : {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation}) j.channels.push_back(c);
-    j.first_channel = sk.channels;
-    sk.channels += static_cast<int>(j.channels.size());
-    joint_of_node[n] = static_cast<int>(sk.joints.size());
-    sk.joints.push_back(j);
+    roots += p < 0;
+    joint_of_node[n] = add_baked_joint(sk, model.nodes[n].name.empty() ? "node" + std::to_string(n) : model.nodes[n].name,
+                                       p >= 0 ? joint_of_node[p] : -1, p >= 0 ? at - glm::dvec3(rig.node_rest_world[p][3]) : at);
     rig.node_of_joint.push_back(n);
   }
   if (roots != 1) throw input_error(path + ": the skin's joints form " + std::to_string(roots) + " separate skeletons; one is needed");

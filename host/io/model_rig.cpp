@@ -39,21 +39,10 @@ BvhClip read_model_skeleton(const std::string& path) {
     const glm::dmat4 world = parent_world * local;
     int joint = parent_joint;
     if (bones.count(node->mName.C_Str())) {
-      BvhJoint j;
-      j.name = node->mName.C_Str();
-      j.parent = parent_joint;
       const glm::dvec3 at(world[3]);
-      j.offset = parent_joint >= 0 ? at - joint_world[parent_joint] : at;
+      roots += parent_joint < 0;
+      joint = add_baked_joint(sk, node->mName.C_Str(), parent_joint, parent_joint >= 0 ? at - joint_world[parent_joint] : at);
       joint_world.push_back(at);
-      if (parent_joint < 0) {
-        ++roots;
-        j.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
-      }
-      for (BvhChannel ch : {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation}) j.channels.push_back(ch);
-      j.first_channel = sk.channels;
-      sk.channels += static_cast<int>(j.channels.size());
-      joint = static_cast<int>(sk.joints.size());
-      sk.joints.push_back(j);
     }
     for (unsigned c = 0; c < node->mNumChildren; ++c) walk(node->mChildren[c], world, joint);
   };
