@@ -169,8 +169,7 @@ MotionGraph load_motion_graph(const std::string& path) {
   g.library.index();
   require_keyframes(g.library, g.motion_params);
   g.transitions = std::move(fc.transitions);
-  g.omega_max = max_angular_speeds(g.library, g.params.omega_percentile);
-  g.omega_tilt = max_tilt_speed(g.library, g.params.omega_percentile);
+  g.limits = transition_limits(g.library, g.params.omega_percentile);
   g.stats.frames = g.library.frames();
   prune_to_component(g);
   return g;

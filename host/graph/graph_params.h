@@ -13,6 +13,7 @@ struct GraphParams {
   double max_transition = 1.5;  // s: longest transition considered
   double min_transition = 0.1;  // s
   double omega_percentile = 99.5;  // percentile of link angular speeds taken as "the maximum"
+  double stance_tolerance = 0.15;   // h: how far the feet's stance may differ across a transition with both feet planted
   int tile = 0;               // frames per similarity tile side; 0: the backend's preferred tile
   int candidate_factor = 4;   // candidates kept per frame in the similarity pass, x max_out
   static const std::vector<ParamDecl<GraphParams>>& params();

@@ -20,6 +20,8 @@ const std::vector<ParamDecl<GraphParams>>& GraphParams::params() {
       {"max-transition", "s", 0.05, 10.0, &GraphParams::max_transition, "longest transition motion"},
       {"min-transition", "s", 0.0, 5.0, &GraphParams::min_transition, "shortest transition motion"},
       {"omega-percentile", "%", 50.0, 100.0, &GraphParams::omega_percentile, "percentile of link angular speed taken as the maximum"},
+      {"stance-tolerance", "h", 0.0, 10.0, &GraphParams::stance_tolerance,
+       "where both feet are planted at both ends of a transition, the vector between them may differ by at most this (else the feet would skate past each other)"},
       {"tile", "frames", 64, 8192, &GraphParams::tile, "similarity tile side (0: the backend's, 768 on the CPU, 1024 on Vulkan)", {}, kZeroAllowed},
       {"candidate-factor", "", 1, 64, &GraphParams::candidate_factor, "candidates each frame keeps in the similarity pass, as a multiple of max-out (room for the infeasible)"},
   };
@@ -75,8 +77,7 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   if (n < 2) throw input_error("the motion library has fewer than two frames");
   require_keyframes(g.library, mp);
   validate_params("motion graph", p);
-  g.omega_max = max_angular_speeds(g.library, p.omega_percentile);
-  g.omega_tilt = max_tilt_speed(g.library, p.omega_percentile);
+  g.limits = transition_limits(g.library, p.omega_percentile);
 
   Stopwatch watch;
   CandidateStats cs;
@@ -105,8 +106,8 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   // Transition durations (Eq. 10 and the angular-speed limit).
   const int tmin = std::max(2, static_cast<int>(std::lround(p.min_transition * mp.fps)));
   const int tmax = std::max(tmin, static_cast<int>(std::lround(p.max_transition * mp.fps)));
-  g.transitions = feasible_transitions(g.library, std::move(all), g.omega_max, g.omega_tilt, p.max_out, tmin, tmax,
-                                       &g.stats.too_fast);
+  g.transitions = feasible_transitions(g.library, std::move(all), g.limits, p.stance_tolerance,
+                                       p.max_out, tmin, tmax, &g.stats.too_fast, &g.stats.stance_mismatch);
   g.stats.seconds_transitions = watch.lap();
   throw_if_interrupted();
 

@@ -20,7 +20,7 @@ namespace dg {
 class TileShare;  // host/graph/candidates.h
 
 struct GraphStats {
-  int64_t frames = 0, candidates = 0, too_fast = 0, kept = 0, component_frames = 0, dropped_frames = 0,
+  int64_t frames = 0, candidates = 0, too_fast = 0, stance_mismatch = 0, kept = 0, component_frames = 0, dropped_frames = 0,
           dropped_transitions = 0;
   double best_similarity = 0;  // the most similar eligible pair, whether or not above threshold
   double seconds_similarity = 0, seconds_transitions = 0, seconds_prune = 0, gflops = 0;
@@ -38,8 +38,7 @@ struct MotionGraph {
   MotionLibrary library;
   GraphParams params;
   MotionParams motion_params;
-  std::array<double, kLinks> omega_max{};  // rad/s
-  double omega_tilt = 0;                   // rad/s: the body frame's tilt
+  TransitionLimits limits;                 // the data's maxima that transitions keep within
   std::vector<Transition> transitions;     // sorted by (from, to)
   std::vector<uint32_t> out_begin;         // CSR over transitions by source frame (frames + 1)
   std::vector<uint8_t> in_component;       // per frame

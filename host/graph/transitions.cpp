@@ -47,6 +47,17 @@ double max_tilt_speed(const MotionLibrary& lib, double percentile) {
   return w.empty() ? 0.5 : std::max(dg::percentile(std::move(w), percentile / 100.0), 0.5);
 }
 
+double max_rise_speed(const MotionLibrary& lib, double percentile) {
+  std::vector<double> w;
+  for (auto& c : lib.clips)
+    for (size_t f = 0; f + 1 < c.frames.size(); ++f) w.push_back(std::abs(c.frames[f + 1].t.y - c.frames[f].t.y) * c.fps);
+  return w.empty() ? 0.1 : std::max(dg::percentile(std::move(w), percentile / 100.0), 0.1);
+}
+
+TransitionLimits transition_limits(const MotionLibrary& lib, double percentile) {
+  return {max_angular_speeds(lib, percentile), max_tilt_speed(lib, percentile), max_rise_speed(lib, percentile)};
+}
+
 namespace {
 
 // Eq. 10's cubic for one link between frames a and b over T frames: v(f) = c3 f^3 + c2 f^2 + da f + va.
@@ -106,8 +117,9 @@ std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary
   return out;
 }
 
-int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const std::array<double, kLinks>& omega_max,
-                        double omega_tilt, int tmin, int tmax) {
+int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const TransitionLimits& limits, int tmin,
+                        int tmax) {
+  const std::array<double, kLinks>& omega_max = limits.omega;
   const double fps = lib.clips[lib.locate(a).first].fps;
   auto [ca, fa] = lib.locate(a);
   auto [cb, fb] = lib.locate(b);
@@ -117,29 +129,56 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const st
     need = std::max(need, angle(lib.clips[ca].links[fa][l], lib.clips[cb].links[fb][l]) * fps / omega_max[l]);
   // The links are in the body frame, which the transition turns too: a 55-degree change of lean
   // in 5 frames sweeps the feet half a metre per frame however slowly the links turn.
-  if (omega_tilt > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
-    need = std::max(need, 1.5 * tilt_angle(lib.clips[ca].frames[fa].R, lib.clips[cb].frames[fb].R) * fps / omega_tilt);
+  if (limits.tilt > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
+    need = std::max(need, 1.5 * tilt_angle(lib.clips[ca].frames[fa].R, lib.clips[cb].frames[fb].R) * fps / limits.tilt);
+  // The root's height follows a cubic from the one end to the other: rising from a crouch into a
+  // jump in four frames throws the whole body upwards faster than any clip does.
+  if (limits.rise > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
+    need = std::max(need, 1.5 * std::abs(lib.clips[cb].frames[fb].t.y - lib.clips[ca].frames[fa].t.y) * fps / limits.rise);
   for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T)
     if (within_angular_speeds(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), T, fps, omega_max))
       return T;
   return 0;
 }
 
+bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double tolerance) {
+  auto stance = [&](int64_t g, glm::dvec3& v) {
+    auto [c, f] = lib.locate(g);
+    const MotionClip& clip = lib.clips[c];
+    for (int foot = 0; foot < 2; ++foot)
+      if (clip.contacts[foot].size() <= static_cast<size_t>(f) || !clip.contacts[foot][f]) return false;
+    const Pose& p = clip.poses[f];
+    v = yaw_matrix(-yaw_of(clip.frames[f].R)) * (p[kRAnkle] - p[kLAnkle]);
+    v.y = 0;
+    return true;
+  };
+  glm::dvec3 va, vb;
+  if (!stance(a, va) || !stance(b, vb)) return true;
+  const double h = 0.5 * (lib.clips[lib.locate(a).first].body_height + lib.clips[lib.locate(b).first].body_height);
+  return glm::length(va - vb) <= tolerance * h;
+}
+
 std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> all,
-                                             const std::array<double, kLinks>& omega_max, double omega_tilt,
-                                             int max_out, int tmin, int tmax, int64_t* too_fast) {
+                                             const TransitionLimits& limits, double stance_tolerance, int max_out, int tmin, int tmax,
+                                             int64_t* too_fast, int64_t* stance_mismatch) {
   keep_top_k(all, max_out * 2);
+  std::vector<uint8_t> apart(all.size(), 0);
 #pragma omp parallel for schedule(dynamic, 64)
-  for (size_t i = 0; i < all.size(); ++i)
-    all[i].duration = static_cast<uint16_t>(transition_duration(lib, all[i].from, all[i].to, omega_max, omega_tilt, tmin, tmax));
+  for (size_t i = 0; i < all.size(); ++i) {
+    apart[i] = !stance_holds(lib, all[i].from, all[i].to, stance_tolerance);
+    if (!apart[i])
+      all[i].duration = static_cast<uint16_t>(transition_duration(lib, all[i].from, all[i].to, limits, tmin, tmax));
+  }
   std::vector<Transition> feasible;
-  int64_t slow = 0;
-  for (auto& c : all) {
-    if (c.duration == 0) ++slow;
-    else feasible.push_back(c);
+  int64_t slow = 0, mismatched = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (apart[i]) ++mismatched;
+    else if (all[i].duration == 0) ++slow;
+    else feasible.push_back(all[i]);
   }
   keep_top_k(feasible, max_out);
   if (too_fast) *too_fast = slow;
+  if (stance_mismatch) *stance_mismatch = mismatched;
   return feasible;
 }
 

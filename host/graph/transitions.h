@@ -26,19 +26,36 @@ void keep_top_k(std::vector<Transition>& t, int k);
 std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile);
 // The same for the body frame's tilt (tilt_angle() of body_model.h between frames), rad/s.
 double max_tilt_speed(const MotionLibrary& lib, double percentile);
+// The same for the root's vertical speed, m/s (at least 0.1 m/s).
+double max_rise_speed(const MotionLibrary& lib, double percentile);
+
+// How fast a transition may move: the data's maxima at one percentile.
+struct TransitionLimits {
+  std::array<double, kLinks> omega{};  // rad/s per link
+  double tilt = 0;                     // rad/s: the body frame's tilt
+  double rise = 0;                     // m/s: the root's height
+};
+TransitionLimits transition_limits(const MotionLibrary& lib, double percentile);
 
 // Eq. 10 transition motion: link directions for f = 0..T (renormalised), from frame a to b.
 std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary& lib, int64_t a, int64_t b, int T);
-// The smallest duration in [tmin, tmax] frames whose angular speeds stay within omega_max, and
-// whose body tilt (blended by a smoothstep, at most 1.5 x its mean rate) within omega_tilt, or 0.
-int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const std::array<double, kLinks>& omega_max,
-                        double omega_tilt, int tmin, int tmax);
+// The smallest duration in [tmin, tmax] frames whose angular speeds stay within limits.omega, whose
+// body tilt (blended by a smoothstep, at most 1.5 x its mean rate) within limits.tilt, and whose
+// change of root height (a cubic, at most 1.5 x its mean rate) within limits.rise; or 0.
+int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const TransitionLimits& limits, int tmin,
+                        int tmax);
+
+// Whether the feet can stay planted through a transition from a to b: where both feet are planted
+// at both ends, the horizontal vector from one to the other, in the body's heading, differs by at
+// most `tolerance` body heights. Eq. 10 turns the legs from the one stance to the other, and no
+// placement of the root keeps two planted feet still while they swap places.
+bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double tolerance);
 
 // The candidates' durations (Eq. 10 and the angular-speed limit): of each source frame's
-// 2 x max_out most similar, the max_out most similar feasible ones. `too_fast` counts the
-// infeasible.
+// 2 x max_out most similar, the max_out most similar feasible ones. `too_fast` counts those with
+// no feasible duration, `stance_mismatch` those whose planted feet cannot hold (stance_holds).
 std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> candidates,
-                                             const std::array<double, kLinks>& omega_max, double omega_tilt,
-                                             int max_out, int tmin, int tmax, int64_t* too_fast);
+                                             const TransitionLimits& limits, double stance_tolerance, int max_out, int tmin, int tmax,
+                                             int64_t* too_fast, int64_t* stance_mismatch);
 
 }  // namespace dg

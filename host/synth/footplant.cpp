@@ -14,6 +14,8 @@ const std::vector<ParamDecl<FootplantParams>>& FootplantParams::params() {
        "a contact label holds only where the dance's ankle is within this of its floor (its 2nd-percentile height)"},
       {"foot-max-correction", "h", 0.0, 2.0, &FootplantParams::foot_max_correction,
        "a hold that would move the ankle further than this lets go (fading out by twice it): where a transition sweeps the foot, it is not planted"},
+      {"foot-carry-root", "h/s", 0.0, 10.0, &FootplantParams::foot_carry_root,
+       "the root travels over a planted foot; the corrected root moves at most this fast, or as fast as before (0: off)"},
       {"foot-max-shift", "h", 0.0, 1.0, &FootplantParams::foot_max_shift,
        "a contact whose foot wanders further than this (across a transition) is held as two, blended (holding one spot would stretch the leg)"},
   };
@@ -161,6 +163,45 @@ std::vector<double> root_drops(const std::vector<OutputFrame>& frames, const std
   return drop;
 }
 
+// The root's horizontal path carried by the planted feet, before the legs are solved: where a
+// foot is held on two consecutive frames, the whole pose moves by minus that foot's horizontal
+// step (both feet's mean where both are held), so the stance foot stays where it is and the body
+// travels over it, as a walker's does. Eq. 10 turns the links while the root follows its own
+// spline, and without this the planted foot skates by the difference. The shift accumulates (the
+// camera follows the root). The corrected root moves at most `cap` metres a frame, or as far as it
+// did before where that is more, so a transition that swings a labelled leg fast cannot throw it.
+void carry_root_with_stance(std::vector<OutputFrame>& frames, const FootContacts& held, double cap) {
+  const size_t n = frames.size();
+  glm::dvec3 offset(0.0);
+  std::vector<glm::dvec3> shift(n, glm::dvec3(0.0));
+  for (size_t f = 1; f < n; ++f) {
+    glm::dvec3 step(0.0);
+    int feet = 0;
+    for (int foot = 0; foot < 2; ++foot) {
+      if (f >= held[foot].size() || !held[foot][f] || !held[foot][f - 1]) continue;
+      glm::dvec3 d = frames[f].joints[ankle_of(foot)] - frames[f - 1].joints[ankle_of(foot)];
+      d.y = 0;
+      step += d;
+      ++feet;
+    }
+    if (feet > 0) {
+      glm::dvec3 corr = -step / double(feet);
+      // The corrected root step stays within max(its own length, cap).
+      glm::dvec3 r = frames[f].body.t - frames[f - 1].body.t;
+      r.y = 0;
+      const double limit = std::max(glm::length(r), cap);
+      const double a = glm::dot(corr, corr), b = glm::dot(r, corr), c = glm::dot(r, r) - limit * limit;
+      if (a > 0 && a + 2 * b + c > 0) corr *= std::clamp((-b + std::sqrt(std::max(0.0, b * b - a * c))) / a, 0.0, 1.0);
+      offset += corr;
+    }
+    shift[f] = offset;
+  }
+  for (size_t f = 0; f < n; ++f) {
+    for (auto& j : frames[f].joints) j += shift[f];
+    frames[f].body.t += shift[f];
+  }
+}
+
 }  // namespace
 
 FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootContacts& contacts, double fps,
@@ -181,6 +222,7 @@ FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootCon
     for (size_t f = 0; f < poses.size() && f < held[foot].size(); ++f)
       if (poses[f][ankle].y > floor + p.foot_floor_height * h) held[foot][f] = 0;
   }
+  if (p.foot_carry_root > 0) carry_root_with_stance(frames, held, p.foot_carry_root * h / fps);
   const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, rep.contacts);
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<std::array<glm::dvec3, 2>> targets(n);

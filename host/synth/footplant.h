@@ -19,6 +19,7 @@ struct FootplantParams {
   double foot_max_shift = 0.2;   // h
   double foot_floor_height = 0.05;  // h
   double foot_max_correction = 0.15;  // h
+  double foot_carry_root = 1.5;  // h/s
   static const std::vector<ParamDecl<FootplantParams>>& params();
 };
 

@@ -211,13 +211,50 @@ TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
     for (int f = 0; f < t.duration; ++f)
       for (int l = 0; l < kLinks; ++l) {
         const double a = std::acos(std::clamp(glm::dot(v[f][l], v[f + 1][l]), -1.0, 1.0)) * 30;
-        EXPECT_LE(a, g.omega_max[l] * (1 + 1e-6));
+        EXPECT_LE(a, g.limits.omega[l] * (1 + 1e-6));
       }
+    // The root's height changes no faster than the data's (a cubic peaks at 1.5 x its mean rate).
+    const double rise = std::abs(g.library.clips[cb].frames[fb].t.y - g.library.clips[ca].frames[fa].t.y);
+    EXPECT_LE(1.5 * rise * 30 / t.duration, g.limits.rise * (1 + 1e-9));
     // And the duration is the shortest that does so.
     if (t.duration > 3) {
-      EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.omega_max, g.omega_tilt, 3, t.duration - 1), 0);
+      EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.limits, 3, t.duration - 1), 0);
     }
   }
+}
+
+// Two stances with both feet planted: the left foot forward and the right back, and the mirror.
+// A transition between them would slide both feet past each other, so the graph has none; the
+// same stance, or one with a lifted foot, passes.
+TEST(Graph, FeetPlantedApartCannotBeJoined) {
+  auto stance = [](double left_z, bool right_planted) {
+    MotionClip c;
+    c.name = "stance";
+    c.fps = 30;
+    c.body_height = 1.7;
+    for (int f = 0; f < 10; ++f) {
+      Pose p{};
+      p[kHips] = glm::dvec3(0, 0.95, 0), p[kChest] = glm::dvec3(0, 1.25, 0), p[kNeck] = glm::dvec3(0, 1.5, 0);
+      p[kHead] = glm::dvec3(0, 1.7, 0);
+      p[kLShoulder] = glm::dvec3(0.18, 1.45, 0), p[kRShoulder] = glm::dvec3(-0.18, 1.45, 0);
+      p[kLThigh] = glm::dvec3(0.1, 0.93, 0), p[kRThigh] = glm::dvec3(-0.1, 0.93, 0);
+      p[kLAnkle] = glm::dvec3(0.1, 0.08, left_z), p[kRAnkle] = glm::dvec3(-0.1, 0.08, -left_z);
+      c.poses.push_back(p);
+      c.frames.push_back(body_frame(p.data()));
+    }
+    c.contacts[0].assign(10, 1);
+    c.contacts[1].assign(10, right_planted ? 1 : 0);
+    return c;
+  };
+  MotionLibrary lib;
+  lib.clips = {stance(0.25, true), stance(-0.25, true), stance(-0.25, false), stance(0.22, true)};
+  lib.index();
+  const double tol = GraphParams{}.stance_tolerance;
+  EXPECT_FALSE(stance_holds(lib, 0, 10 + 5, tol)) << "left forward to left back, both feet planted";
+  EXPECT_FALSE(stance_holds(lib, 10 + 5, 0, tol));
+  EXPECT_TRUE(stance_holds(lib, 0, 5, tol)) << "the same stance";
+  EXPECT_TRUE(stance_holds(lib, 0, 30 + 5, tol)) << "6 cm apart: within the tolerance";
+  EXPECT_TRUE(stance_holds(lib, 0, 20 + 5, tol)) << "the right foot is lifted: the root can travel over the left";
 }
 
 TEST(Graph, NoTransitionAboveThresholdSaysWhichThresholdWould) {

@@ -88,6 +88,7 @@ TEST(Footplant, ADriftingPlantedFootIsHeldAndTheLegsKeepTheirLengths) {
   c[kRightFoot].assign(poses.size(), 0);
   for (int f = 20; f < 60; ++f) c[kLeftFoot][f] = 1;
   FootplantParams p;
+  p.foot_carry_root = 0;  // the hold and the IK alone (the carried root has its own test)
   const FootplantReport r = clean_footplants(frames, c, 30, p);
   EXPECT_EQ(r.contacts, 1);
   const int blend = static_cast<int>(std::lround(p.foot_blend * 30));
@@ -151,6 +152,60 @@ TEST(Footplant, OffLeavesThePosesAlone) {
   for (size_t f = 0; f < frames.size(); ++f) EXPECT_EQ(frames[f].joints, poses[f]);
 }
 
+// The left foot is planted while its leg swings back under the body by 12 cm, and the root stands
+// still (as Eq. 10 turns the legs of a transition while the root follows its own spline): the
+// body travels forward over the foot, which stays where it is, and the root keeps a steady pace.
+TEST(Footplant, TheBodyTravelsOverAPlantedFoot) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 60; ++f) {
+    Pose p = standing();
+    const double back = f < 20 ? 0.0 : (f >= 44 ? 0.12 : 0.005 * (f - 20));
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].z -= back;
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 1);
+  c[kRightFoot].assign(poses.size(), 0);
+  const FootplantReport r = clean_footplants(frames, c, 30, FootplantParams{});
+  EXPECT_EQ(r.contacts, 1);
+  for (size_t f = 1; f < frames.size(); ++f) {
+    EXPECT_LT(glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]), 1e-3) << f;
+    const glm::dvec3 step = frames[f].joints[kHips] - frames[f - 1].joints[kHips];
+    EXPECT_LT(glm::length(step), 0.0051) << f;  // the leg's own 5 mm a frame, no jump
+  }
+  EXPECT_NEAR(frames[59].joints[kHips].z - poses[59][kHips].z, 0.12, 1e-6) << "the body travelled over the foot";
+  EXPECT_NEAR(frames[59].joints[kLAnkle].z, poses[0][kLAnkle].z, 1e-3);
+  // The carried root moves the body rigidly: the upper body keeps its shape over the hips.
+  for (size_t f = 0; f < frames.size(); ++f)
+    for (int j : {kHead, kLWrist, kRWrist}) {
+      EXPECT_NEAR(glm::length((frames[f].joints[j] - frames[f].joints[kHips]) - (poses[f][j] - poses[f][kHips])), 0, 1e-9) << f;
+    }
+}
+
+// A labelled foot that sweeps 20 cm a frame (a transition that swings the leg, not a stance) may
+// not throw the root: the corrected root moves at most foot-carry-root (in h/s).
+TEST(Footplant, ASweepingLabelledFootCannotThrowTheRoot) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 30; ++f) {
+    Pose p = standing();
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += 0.2 * std::sin(0.9 * f);
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 1);
+  c[kRightFoot].assign(poses.size(), 0);
+  const FootplantParams p;
+  clean_footplants(frames, c, 30, p);
+  const double h = body_height(poses);
+  for (size_t f = 1; f < frames.size(); ++f) {
+    glm::dvec3 step = frames[f].body.t - frames[f - 1].body.t;
+    step.y = 0;
+    EXPECT_LE(glm::length(step), p.foot_carry_root * h / 30 + 1e-9) << f;
+  }
+}
+
 // Two contacts of the same foot at places 12 cm apart, with a short step between: the ankle moves
 // from one hold to the other without a jump.
 TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
@@ -180,7 +235,8 @@ TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
 
 // Golden images, kept after looking at them: five frames of a planted foot that drifts 15 cm,
 // overlaid (each pixel the darkest of the five), before and after the cleanup. Before, the left
-// foot is smeared along the floor; after, it stands in one place while the knee follows the hip.
+// foot is smeared along the floor; after, both feet stand in one place, the body travels half the
+// drift over them (the root carried by the stance) and the knee follows the hip.
 // Regenerate with DANCEGRAPH_UPDATE_GOLDEN=1 and look at them.
 TEST(Footplant, GoldenImagesOfAPlantedFootBeforeAndAfter) {
   std::vector<Pose> poses;
