@@ -75,19 +75,26 @@ std::vector<double> kinematic_beats(const std::vector<double>& speed, double fps
   return beats;
 }
 
+// Per ankle and frame: its horizontal speed (h/s) where it is on the floor, else -1.
+std::array<std::vector<double>, 2> foot_slide_samples(const std::vector<Pose>& poses, double fps, double h,
+                                                      const FigureParams& p) {
+  std::array<std::vector<double>, 2> out;
+  for (int foot = 0; foot < 2; ++foot) {
+    const int ankle = foot == 0 ? kLAnkle : kRAnkle;
+    const double floor = floor_height(poses, ankle);
+    out[foot] = horizontal_speed(poses, ankle, fps);
+    for (size_t f = 0; f < poses.size(); ++f)
+      out[foot][f] = poses[f][ankle].y > floor + p.floor_height * h ? -1.0 : out[foot][f] / h;
+  }
+  return out;
+}
+
 double foot_slide(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
-  const size_t n = poses.size();
   double slide = 0;
   size_t on_floor = 0;
-  for (int ankle : {kLAnkle, kRAnkle}) {
-    const double floor = floor_height(poses, ankle);
-    const std::vector<double> speed = horizontal_speed(poses, ankle, fps);
-    for (size_t f = 0; f < n; ++f) {
-      if (poses[f][ankle].y > floor + p.floor_height * h) continue;
-      slide += speed[f] / h;
-      ++on_floor;
-    }
-  }
+  for (const auto& samples : foot_slide_samples(poses, fps, h, p))
+    for (double s : samples)
+      if (s >= 0) slide += s, ++on_floor;
   return on_floor ? slide / on_floor : 0;
 }
 
@@ -179,6 +186,22 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
   if (repeat_frames > 0) all.repeat_fraction /= repeat_frames;
   if (clips > 0) all.pfc /= clips;
   return all;
+}
+
+double played_frames_foot_slide(const MotionLibrary& lib, const std::vector<int64_t>& frames) {
+  std::vector<std::array<std::vector<double>, 2>> samples(lib.clips.size());
+  double slide = 0;
+  size_t on_floor = 0;
+  for (int64_t g : frames) {
+    if (g < 0) continue;
+    const auto [c, f] = lib.locate(g);
+    const MotionClip& clip = lib.clips[c];
+    if (clip.size() < 2) continue;
+    if (samples[c][0].empty()) samples[c] = foot_slide_samples(clip.poses, clip.fps, body_height(clip.poses), FigureParams{});
+    for (int foot = 0; foot < 2; ++foot)
+      if (samples[c][foot][f] >= 0) slide += samples[c][foot][f], ++on_floor;
+  }
+  return on_floor ? slide / on_floor : 0;
 }
 
 double beat_alignment_score(const std::vector<double>& kin, const std::vector<double>& beats, double sigma) {

@@ -61,6 +61,12 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
 // frames must not cost each dance minutes.
 MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_frames = 20000);
 
+// The library's own foot slide (each clip measured alone, as library_figures does) over the given
+// global frames, each counted as often as it is given: what the source material of a dance
+// slides by itself, on the frames the dance plays (frames < 0, transitions, are skipped). A
+// dance that plays a library's liveliest passages plays its sweeping steps too.
+double played_frames_foot_slide(const MotionLibrary& lib, const std::vector<int64_t>& frames);
+
 // Beat alignment (Bailando form): the mean over music beats of exp(-d^2 / 2 sigma^2), d the
 // distance to the nearest kinematic beat.
 double beat_alignment_score(const std::vector<double>& kinematic_beats, const std::vector<double>& music_beats,

@@ -145,6 +145,12 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     timing["bvh_s"] = watch.lap();
   }
   res.library_figures = library_figures(req.graph.library);
+  {
+    std::vector<int64_t> played;
+    played.reserve(res.choreo.items.size());
+    for (const PlayItem& it : res.choreo.items) played.push_back(it.frame);
+    res.played_frames_slide = played_frames_foot_slide(req.graph.library, played);
+  }
   res.report = dance_report(req, res, res.quality, backend);
   if (!req.out.plot.empty()) plot_stage(req, res);
   throw_if_interrupted();

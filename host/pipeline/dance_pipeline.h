@@ -59,6 +59,7 @@ struct DanceResult {
   FootplantReport footplant;
   DanceQuality quality;
   MotionFigures library_figures;  // the library's own clips, measured as the dance is
+  double played_frames_slide = 0;  // the library's own foot slide over the clip frames the dance plays, h/s
   nlohmann::json report;
   nlohmann::json timing;  // seconds per stage
 };

@@ -103,6 +103,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                                {"still_fraction", res.library_figures.still_fraction},
                                {"repeat_fraction", res.library_figures.repeat_fraction},
                                {"foot_slide_h_per_s", res.library_figures.foot_slide},
+                               {"played_frames_foot_slide_h_per_s", res.played_frames_slide},
                                {"root_speed_p999_h_per_s", res.library_figures.root_speed_p999},
                                {"pfc", res.library_figures.pfc}}}};
   r["graph"] = {{"clips", req.graph.library.clips.size()}, {"frames", req.graph.stats.frames},
