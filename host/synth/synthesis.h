@@ -46,7 +46,7 @@ struct SynthParams {
   double passage_gain = 0.3;       // target percentile per standard deviation of momentary loudness
   double passage_min_db = 1.5;     // dB: the least standard deviation passages are measured in
   double passage_smooth = 0.5;     // s
-  double mood_weight = 0.6;        // mood-term cost in units of the step's best beat score
+  double mood_weight = 1.5;        // mood-term cost in units of the step's best beat score
   static const std::vector<ParamDecl<SynthParams>>& params();
   static const std::vector<ParamRule>& param_rules();
 };

@@ -319,7 +319,7 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
   for (auto& f : find_bvh_files({data + "/bvh/cmu_05_dance_cc"})) lib.clips.push_back(load_motion_clip(f, MotionParams{}));
   MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
   double hit = 0, hit_rw = 0, hit_shift = 0, bas = 0, bas_rw = 0, bas_shift = 0, corr = 0, corr_rhythm = 0;
-  double gain = 0, gain_rw = 0;
+  double gain = 0, gain_rw = 0, bas_sig = 0, bas_sig_rw = 0;
   std::vector<double> loudness, energy;
   int n = 0;
   for (const char* song : {"gtzan/pop.00001", "gtzan/country.00001", "gtzan/hiphop.00002", "gtzan/metal.00002",
@@ -353,6 +353,7 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
     EXPECT_LE(q.figures.repeat_fraction, 0.30) << song;
     gain += q.beat_alignment_significant - q.beat_alignment_shifted;
     gain_rw += qr.beat_alignment_significant - qr.beat_alignment_shifted;
+    bas_sig += q.beat_alignment_significant, bas_sig_rw += qr.beat_alignment_significant;
     loudness.push_back(m.loudness.integrated_lufs);
     energy.push_back(q.figures.energy);
     hit += q.beat_hit_fraction, hit_rw += qr.beat_hit_fraction, hit_shift += qs.beat_hit_fraction;
@@ -361,7 +362,7 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
     ++n;
   }
   hit /= n, hit_rw /= n, hit_shift /= n, bas /= n, bas_rw /= n, bas_shift /= n, corr /= n, corr_rhythm /= n;
-  gain /= n, gain_rw /= n;
+  gain /= n, gain_rw /= n, bas_sig /= n, bas_sig_rw /= n;
   auto ranks = [](const std::vector<double>& v) {
     std::vector<double> r(v.size());
     for (size_t i = 0; i < v.size(); ++i)
@@ -373,7 +374,8 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
   for (size_t i = 0; i < rl.size(); ++i) d2 += (rl[i] - re[i]) * (rl[i] - re[i]);
   const double spearman = 1 - 6 * d2 / (n * (double(n) * n - 1));
   std::cout << "significant-beat alignment gain over shifted beats: " << gain << " (random walk " << gain_rw
-            << ")\nSpearman(integrated loudness, energy) over " << n << " songs: " << spearman << "\n";
+            << ")\nsignificant-beat alignment: " << bas_sig << " (random walk " << bas_sig_rw << ")\nSpearman(integrated loudness, energy) over "
+            << n << " songs: " << spearman << "\n";
   EXPECT_GT(gain, gain_rw + 0.05);
   EXPECT_GE(spearman, 0.5);
   std::cout << "beats with a keyframe within 50 ms: " << hit << " (random walk " << hit_rw << ", shifted beats " << hit_shift
@@ -381,7 +383,10 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
             << ")\nintensity correlation: " << corr << " (rhythm only " << corr_rhythm << ")\n";
   EXPECT_GT(hit, hit_rw + 0.1);
   EXPECT_GT(hit, hit_shift + 0.1);
-  EXPECT_GT(bas, bas_rw + 0.05);
+  // Against the random walk, which stands still most of the time on this library, the beat
+  // alignment counts only significant kinematic beats: the older score takes every minimum of the
+  // joint speed, and a standing figure's mocap noise has one every few frames (issue 13).
+  EXPECT_GT(bas_sig, bas_sig_rw + 0.05);
   EXPECT_GT(bas, bas_shift + 0.05);
   EXPECT_GT(corr, corr_rhythm);
 }
