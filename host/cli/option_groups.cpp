@@ -51,8 +51,8 @@ void apply_motion_options(const ArgParser& p, MotionParams& mp) {
 void print_graph_stats(const MotionGraph& g, FILE* out) {
   const auto& s = g.stats;
   std::fprintf(out, "motion graph: %zu clips, %lld frames at %.0f fps\n", g.library.clips.size(), (long long)s.frames, g.motion_params.fps);
-  std::fprintf(out, "  candidate transitions (local maxima above %.3g): %lld; too fast for the data's angular speeds: %lld; "
-               "feet planted apart: %lld\n",
+  std::fprintf(out, "  candidate transitions (local maxima above %.3g): %lld; of those examined (each frame's most similar first, "
+               "until max-out are feasible), too fast for the data's speeds: %lld, feet planted apart: %lld\n",
                g.params.threshold, (long long)s.candidates, (long long)s.too_fast, (long long)s.stance_mismatch);
   std::fprintf(out, "  kept transitions: %lld; largest strongly connected component: %lld frames (dropped %lld frames, %lld transitions)\n",
                (long long)s.kept, (long long)s.component_frames, (long long)s.dropped_frames, (long long)s.dropped_transitions);

@@ -159,24 +159,37 @@ bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double toleran
 }
 
 std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> all,
-                                             const TransitionLimits& limits, double stance_tolerance, int max_out, int tmin, int tmax,
-                                             int64_t* too_fast, int64_t* stance_mismatch) {
-  keep_top_k(all, max_out * 2);
-  std::vector<uint8_t> apart(all.size(), 0);
+                                             const TransitionLimits& limits, double stance_tolerance,
+                                             int max_out, int tmin, int tmax, int64_t* too_fast, int64_t* stance_mismatch) {
+  keep_top_k(all, max_out * 2);  // sorted by source frame, then most similar first
+  std::vector<size_t> group;     // where each source frame's candidates begin
+  for (size_t i = 0; i < all.size(); ++i)
+    if (i == 0 || all[i].from != all[i - 1].from) group.push_back(i);
+  group.push_back(all.size());
+  // Per source frame, the candidates in order until max_out are feasible: the kept set is the one
+  // that computing every duration and keeping the max_out most similar feasible ones would give.
+  enum : uint8_t { kUnexamined, kFeasible, kTooFast, kApart };
+  std::vector<uint8_t> state(all.size(), kUnexamined);
+  const size_t groups = group.size() - 1;
 #pragma omp parallel for schedule(dynamic, 64)
-  for (size_t i = 0; i < all.size(); ++i) {
-    apart[i] = !stance_holds(lib, all[i].from, all[i].to, stance_tolerance);
-    if (!apart[i])
+  for (size_t g = 0; g < groups; ++g) {
+    int found = 0;
+    for (size_t i = group[g]; i < group[g + 1] && found < max_out; ++i) {
+      if (!stance_holds(lib, all[i].from, all[i].to, stance_tolerance)) {
+        state[i] = kApart;
+        continue;
+      }
       all[i].duration = static_cast<uint16_t>(transition_duration(lib, all[i].from, all[i].to, limits, tmin, tmax));
+      state[i] = all[i].duration ? kFeasible : kTooFast;
+      found += state[i] == kFeasible;
+    }
   }
   std::vector<Transition> feasible;
   int64_t slow = 0, mismatched = 0;
   for (size_t i = 0; i < all.size(); ++i) {
-    if (apart[i]) ++mismatched;
-    else if (all[i].duration == 0) ++slow;
-    else feasible.push_back(all[i]);
+    slow += state[i] == kTooFast, mismatched += state[i] == kApart;
+    if (state[i] == kFeasible) feasible.push_back(all[i]);
   }
-  keep_top_k(feasible, max_out);
   if (too_fast) *too_fast = slow;
   if (stance_mismatch) *stance_mismatch = mismatched;
   return feasible;

@@ -52,8 +52,9 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const Tr
 bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double tolerance);
 
 // The candidates' durations (Eq. 10 and the angular-speed limit): of each source frame's
-// 2 x max_out most similar, the max_out most similar feasible ones. `too_fast` counts those with
-// no feasible duration, `stance_mismatch` those whose planted feet cannot hold (stance_holds).
+// 2 x max_out most similar, the max_out most similar feasible ones, examined most similar first
+// until max_out are found. Of the candidates examined, `too_fast` counts those with no feasible
+// duration, `stance_mismatch` those whose planted feet cannot hold (stance_holds).
 std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> candidates,
                                              const TransitionLimits& limits, double stance_tolerance, int max_out, int tmin, int tmax,
                                              int64_t* too_fast, int64_t* stance_mismatch);
