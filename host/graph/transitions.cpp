@@ -85,8 +85,8 @@ struct LinkCubic {
 // The acos is taken only near the limit: a step whose cosine is clearly above or below the limit's
 // (by far more than acos's own rounding) is decided by the cosine, with the same answer.
 bool within_angular_speeds(const MotionClip& A, int fa, const MotionClip& B, int fb, int T, double fps,
-                           const std::array<double, kLinks>& omega_max) {
-  for (int l = 0; l < kLinks; ++l) {
+                           const std::array<double, kLinks>& omega_max, const std::array<int, kLinks>& order) {
+  for (int l : order) {
     const double limit = omega_max[l] * 1.0000001;  // rad/s
     const double step = limit / fps;                // rad per frame
     const bool any_step = step >= 3.14159265358979;  // every angle is within it
@@ -125,8 +125,16 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const Tr
   auto [cb, fb] = lib.locate(b);
   // Lower bound: every link must turn through its angular distance at no more than its maximum.
   double need = tmin;
-  for (int l = 0; l < kLinks; ++l)
-    need = std::max(need, angle(lib.clips[ca].links[fa][l], lib.clips[cb].links[fb][l]) * fps / omega_max[l]);
+  std::array<double, kLinks> link_need;
+  for (int l = 0; l < kLinks; ++l) {
+    link_need[l] = angle(lib.clips[ca].links[fa][l], lib.clips[cb].links[fb][l]) * fps / omega_max[l];
+    need = std::max(need, link_need[l]);
+  }
+  // The links that must turn furthest for their speed are checked first: a duration that is too
+  // short fails there soonest (the answer is the same in any order).
+  std::array<int, kLinks> order;
+  for (int l = 0; l < kLinks; ++l) order[l] = l;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return link_need[a] > link_need[b] || (link_need[a] == link_need[b] && a < b); });
   // The links are in the body frame, which the transition turns too: a 55-degree change of lean
   // in 5 frames sweeps the feet half a metre per frame however slowly the links turn.
   if (limits.tilt > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
@@ -136,7 +144,7 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const Tr
   if (limits.rise > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
     need = std::max(need, 1.5 * std::abs(lib.clips[cb].frames[fb].t.y - lib.clips[ca].frames[fa].t.y) * fps / limits.rise);
   for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T)
-    if (within_angular_speeds(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), T, fps, omega_max))
+    if (within_angular_speeds(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), T, fps, omega_max, order))
       return T;
   return 0;
 }
