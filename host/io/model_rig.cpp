@@ -1,5 +1,6 @@
 #include "host/io/model_rig.h"
 
+#include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/scene.h>
 
@@ -8,9 +9,16 @@
 #include <set>
 #include <vector>
 
+#include "host/io/gltf_rig.h"
 #include "host/util/error.h"
 
 namespace dg {
+
+bool is_assimp_model_path(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return ext != ".bvh" && !is_gltf_path(path);
+}
 
 BvhClip read_model_skeleton(const std::string& path) {
   std::error_code ec;
@@ -49,6 +57,16 @@ BvhClip read_model_skeleton(const std::string& path) {
   walk(scene->mRootNode, glm::dmat4(1.0), -1);
   if (roots != 1) throw input_error(path + ": the model's bones form " + std::to_string(roots) + " separate skeletons; one is needed");
   return sk;
+}
+
+void export_model_as_glb(const std::string& model_path, const std::string& glb_path) {
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(model_path, 0);
+  if (!scene || !scene->mRootNode)
+    throw input_error(model_path + ": not a model Assimp can read (" + std::string(importer.GetErrorString()) + ")");
+  Assimp::Exporter exporter;
+  if (exporter.Export(scene, "glb2", glb_path) != aiReturn_SUCCESS)
+    throw input_error(model_path + ": Assimp cannot convert the model to glTF (" + std::string(exporter.GetErrorString()) + ")");
 }
 
 }  // namespace dg

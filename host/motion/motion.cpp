@@ -247,10 +247,9 @@ double rest_body_height(const BvhClip& skeleton, const SkeletonMapping& mapping)
 }
 
 MotionClip load_rig(const std::string& path, const MotionParams& p) {
-  const std::string ext = std::filesystem::path(path).extension().string();
-  BvhClip bvh = is_gltf_path(path)              ? read_gltf_rig(path).skeleton
-                : ext == ".bvh" || ext == ".BVH" ? read_bvh(path)
-                                                 : read_model_skeleton(path);  // FBX, DAE...: Assimp
+  BvhClip bvh = is_gltf_path(path)           ? read_gltf_rig(path).skeleton
+                : is_assimp_model_path(path) ? read_model_skeleton(path)  // FBX, DAE...
+                                             : read_bvh(path);
   MotionClip c;
   c.name = std::filesystem::path(path).filename().string();
   c.path = path;

@@ -6,6 +6,7 @@
 
 #include "host/graph/graph_file.h"
 #include "host/io/gltf_rig.h"
+#include "host/io/model_rig.h"
 #include "host/pipeline/report.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/gltf_export.h"
@@ -83,9 +84,23 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, res.choreo.fps);
   const BvhClip dance = retarget_to_bvh(skeleton, frames, res.choreo.fps);
   if (!req.out.bvh.empty()) write_bvh(req.out.bvh, dance);
-  // A glTF rig gets the dance on its own model (mesh, skin and rest pose kept).
-  if (req.rig && is_gltf_path(req.rig->path)) write_gltf_on_model(req.out.gltf, dance, req.rig->path);
-  else write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
+  // A rig gets the dance on its own model (mesh, skin and rest pose kept); an FBX or COLLADA one
+  // through Assimp's glTF conversion of it, written beside the output as a partial file.
+  if (req.rig && is_gltf_path(req.rig->path)) {
+    write_gltf_on_model(req.out.gltf, dance, req.rig->path);
+  } else if (req.rig && is_assimp_model_path(req.rig->path)) {
+    struct RemoveOnExit {
+      std::string path;
+      ~RemoveOnExit() {
+        std::error_code ec;
+        std::filesystem::remove(path, ec);
+      }
+    } converted{begin_partial(req.out.gltf + ".model.glb")};
+    export_model_as_glb(req.rig->path, converted.path);
+    write_gltf_on_model(req.out.gltf, dance, converted.path, req.rig->path);
+  } else {
+    write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
+  }
 }
 
 // The feature plot, titled with the song and the library, with the report's quality figures.

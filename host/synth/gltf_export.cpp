@@ -293,11 +293,17 @@ void check_dance(const std::string& path, const BvhClip& dance) {
 
 }  // namespace
 
-void write_gltf_on_model(const std::string& path, const BvhClip& dance, const std::string& model_path) {
+void write_gltf_on_model(const std::string& path, const BvhClip& dance, const std::string& model_path,
+                         const std::string& model_name) {
   check_dance(path, dance);
+  const std::string name = model_name.empty() ? model_path : model_name;
   const GltfRig rig = read_gltf_rig(model_path);
-  if (rig.skeleton.joints.size() != dance.joints.size())
-    throw internal_error(path + ": the dance is not on the skeleton of " + model_path);
+  bool same = rig.skeleton.joints.size() == dance.joints.size();
+  for (size_t j = 0; same && j < dance.joints.size(); ++j) same = rig.skeleton.joints[j].name == dance.joints[j].name;
+  if (!same)
+    throw input_error(name + ": the model's first skin (" + std::to_string(rig.skeleton.joints.size()) +
+                      " joints) is not the skeleton the dance is on (" + std::to_string(dance.joints.size()) +
+                      " joints); a model whose meshes are skinned to different bones needs them in one skin");
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
   std::string err, warn;
@@ -309,6 +315,44 @@ void write_gltf_on_model(const std::string& path, const BvhClip& dance, const st
                       " buffers is not supported; re-export it as one .glb");
   if (!model.buffers.empty()) model.buffers[0].uri.clear();  // written as the output's own buffer
   model.animations.clear();
+  // Inverse bind matrices must be affine to the bit (glTF 2.0, 3.7.3.1); Assimp's FBX importer
+  // leaves float rounding in their last row, which is set to (0, 0, 0, 1).
+  for (const tinygltf::Skin& skin : model.skins) {
+    if (skin.inverseBindMatrices < 0) continue;
+    tinygltf::Accessor& a = model.accessors[skin.inverseBindMatrices];
+    if (a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || a.type != TINYGLTF_TYPE_MAT4 || a.bufferView < 0) continue;
+    const tinygltf::BufferView& v = model.bufferViews[a.bufferView];
+    const size_t stride = v.byteStride ? v.byteStride : 64;
+    std::vector<unsigned char>& data = model.buffers[v.buffer].data;
+    for (size_t i = 0; i < a.count; ++i) {
+      const size_t at = v.byteOffset + a.byteOffset + i * stride;
+      if (at + 64 > data.size()) break;
+      for (int k : {3, 7, 11, 15}) {
+        const float value = k == 15 ? 1.0f : 0.0f;
+        std::memcpy(&data[at + 4 * k], &value, 4);
+      }
+    }
+    for (std::vector<double>* bound : {&a.minValues, &a.maxValues})
+      if (bound->size() == 16)
+        for (int k : {3, 7, 11, 15}) (*bound)[k] = k == 15 ? 1.0 : 0.0;
+  }
+  // An animated node may not carry a matrix (glTF 2.0, 3.7.2.1): a joint given as one (Assimp's
+  // exporter writes them so) is written as its translation, rotation and scale.
+  for (size_t j = 0; j < dance.joints.size(); ++j) {
+    tinygltf::Node& node = model.nodes[rig.node_of_joint[j]];
+    if (node.matrix.size() != 16) continue;
+    glm::dmat4 m;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m[c][r] = node.matrix[c * 4 + r];
+    glm::dvec3 scale, t, skew;
+    glm::dvec4 persp;
+    glm::dquat q;
+    glm::decompose(m, scale, q, t, skew, persp);
+    node.matrix.clear();
+    node.translation = {t.x, t.y, t.z};
+    node.rotation = {q.x, q.y, q.z, q.w};
+    node.scale = {scale.x, scale.y, scale.z};
+  }
   BufferWriter bw(model);
   const int64_t n = dance.frames;
   const size_t J = dance.joints.size();
@@ -345,7 +389,7 @@ void write_gltf_on_model(const std::string& path, const BvhClip& dance, const st
     if (!trans[j].empty()) anim.channel(rig.node_of_joint[j], "translation", bw.floats(trans[j], TINYGLTF_TYPE_VEC3, 3));
   }
   model.animations.push_back(anim.take());
-  model.asset.generator = "dancegraph (on " + std::filesystem::path(model_path).filename().string() + ")";
+  model.asset.generator = "dancegraph (on " + std::filesystem::path(name).filename().string() + ")";
   save(model, path);
 }
 

@@ -17,7 +17,10 @@ void write_gltf(const std::string& path, const BvhClip& dance, double metres_per
 // The dance put on a skinned glTF model's own nodes: `dance` is on that model's skeleton as
 // read_gltf_rig gives it (in metres), and the output is the model (its meshes, skin, inverse bind
 // matrices, materials) with its animations replaced by the dance, each joint's rotation (its rest
-// rotation included) and the root's translation per frame.
-void write_gltf_on_model(const std::string& path, const BvhClip& dance, const std::string& model_path);
+// rotation included) and the root's translation per frame. `model_name` names the model in errors
+// and in the asset's generator where `model_path` is a conversion of it (default: model_path).
+// Throws dg::Error(Input) naming the model when its first skin is not the dance's skeleton.
+void write_gltf_on_model(const std::string& path, const BvhClip& dance, const std::string& model_path,
+                         const std::string& model_name = "");
 
 }  // namespace dg

@@ -75,4 +75,27 @@ std::string usage_message(const std::function<void()>& f) {
   return {};
 }
 
+std::string web_dir() { return DG_WEB_DIR; }
+bool web_clients_ready() {
+  return std::filesystem::exists(web_dir() + "/node_modules/.dancegraph-installed") &&
+         std::system("command -v node > /dev/null") == 0;
+}
+nlohmann::json run_node(const std::string& script_and_args) {
+  const std::string cmd = "node " + web_dir() + "/" + script_and_args + " 2>&1";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  const int status = ::pclose(f);
+  EXPECT_EQ(status, 0) << cmd << "\n" << out;
+  const size_t brace = out.rfind("\n{") == std::string::npos ? out.find('{') : out.rfind("\n{") + 1;
+  try {
+    return nlohmann::json::parse(out.substr(brace == std::string::npos ? 0 : brace));
+  } catch (const std::exception&) {
+    ADD_FAILURE() << cmd << " printed no JSON:\n" << out;
+    return {};
+  }
+}
+
 }  // namespace dg::test

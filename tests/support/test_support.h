@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "compute/backend.h"
@@ -23,6 +24,21 @@ bool in_ci();
 std::unique_ptr<compute::Backend> vulkan_backend_or_skip(uint64_t max_buffer_bytes = 0);
 std::string temp_dir(const std::string& name);  // a fresh folder under the build tree
 int run_cli(const std::string& args, std::string* output = nullptr);  // runs the dancegraph binary
+
+// The npm clients of tests/web (the Khronos glTF Validator, three.js in headless Chromium),
+// installed in the build tree: whether they are, and one script's JSON answer (the last JSON
+// object it prints; a test failure when it exits non-zero or prints none). Outside CI a test
+// skips when they are absent; under CI=true it fails.
+bool web_clients_ready();
+std::string web_dir();
+nlohmann::json run_node(const std::string& script_and_args);
+#define REQUIRE_WEB_CLIENTS()                                                                             \
+  do {                                                                                                    \
+    if (!::dg::test::web_clients_ready()) {                                                               \
+      if (::dg::test::in_ci()) FAIL() << "CI=true but the npm clients are not installed in " << ::dg::test::web_dir(); \
+      GTEST_SKIP() << "node or the npm clients (" << ::dg::test::web_dir() << ") are not installed";      \
+    }                                                                                                     \
+  } while (0)
 
 // A BVH of two joints (Hips, Chest) with CRLF and a leading-dot frame time: it parses, but it
 // is no person.

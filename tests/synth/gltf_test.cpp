@@ -122,36 +122,6 @@ TEST(Gltf, GlbAndGltfReloadToTheBvhJointPositionsInMetres) {
   EXPECT_THROW(write_gltf("/nonexistent-folder/d.glb", clip, scale), Error);
 }
 
-// The npm clients of tests/web, installed in the build tree; skip outside CI when absent.
-std::string web_dir() { return DG_WEB_DIR; }
-bool web_clients_ready() {
-  return std::filesystem::exists(web_dir() + "/node_modules/.dancegraph-installed") &&
-         std::system("command -v node > /dev/null") == 0;
-}
-nlohmann::json run_node(const std::string& script_and_args) {
-  const std::string cmd = "node " + web_dir() + "/" + script_and_args + " 2>&1";
-  FILE* f = ::popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
-  const int status = ::pclose(f);
-  EXPECT_EQ(status, 0) << cmd << "\n" << out;
-  const size_t brace = out.rfind("\n{") == std::string::npos ? out.find('{') : out.rfind("\n{") + 1;
-  try {
-    return nlohmann::json::parse(out.substr(brace == std::string::npos ? 0 : brace));
-  } catch (const std::exception&) {
-    ADD_FAILURE() << cmd << " printed no JSON:\n" << out;
-    return {};
-  }
-}
-#define REQUIRE_WEB_CLIENTS()                                                                           \
-  do {                                                                                                  \
-    if (!web_clients_ready()) {                                                                         \
-      if (::dg::test::in_ci()) FAIL() << "CI=true but the npm clients are not installed in " << web_dir(); \
-      GTEST_SKIP() << "node or the npm clients (" << web_dir() << ") are not installed";                \
-    }                                                                                                   \
-  } while (0)
 
 // The demo's dance (its own skeleton) and a centimetre skeleton, as .glb and .gltf+.bin.
 TEST(Gltf, PassesTheKhronosValidatorWithNoErrorsOrWarnings) {
@@ -161,7 +131,7 @@ TEST(Gltf, PassesTheKhronosValidatorWithNoErrorsOrWarnings) {
   write_gltf(dir + "/d.glb", clip, 1.0);
   write_gltf(dir + "/d.gltf", clip, 1.0);
   for (const char* name : {"/d.glb", "/d.gltf"}) {
-    const nlohmann::json r = run_node("validate_gltf.mjs " + dir + name);
+    const nlohmann::json r = test::run_node("validate_gltf.mjs " + dir + name);
     EXPECT_EQ(r.value("errors", -1), 0) << name << ": " << r.dump(1);
     EXPECT_EQ(r.value("warnings", -1), 0) << name << ": " << r.dump(1);
     EXPECT_EQ(r.value("animations", 0), 1) << name;
@@ -180,7 +150,7 @@ TEST(Gltf, ADancePlaysInThreeJsInHeadlessChromium) {
   std::ifstream report(dir + "/demo.json");
   const double song_s = nlohmann::json::parse(report)["duration_s"].get<double>();
   const BvhClip bvh = read_bvh(dir + "/demo.bvh");
-  const nlohmann::json r = run_node("play_gltf.mjs " + dir + "/demo.glb " + dir + "/frame.png");
+  const nlohmann::json r = test::run_node("play_gltf.mjs " + dir + "/demo.glb " + dir + "/frame.png");
   ASSERT_FALSE(r.contains("error")) << r.dump(1);
   EXPECT_FALSE(r.contains("page_errors")) << r.dump(1);
   EXPECT_NEAR(r.value("duration", 0.0), song_s, 1.0 / 30 + 1e-3);

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #define GLM_ENABLE_EXPERIMENTAL
 #include <glm/gtc/matrix_transform.hpp>
@@ -237,8 +238,15 @@ std::vector<glm::dvec3> gltf_world_positions(const tinygltf::Model& m, size_t k)
   const size_t N = m.nodes.size();
   std::vector<glm::dvec3> t(N, glm::dvec3(0.0)), sc(N, glm::dvec3(1.0));
   std::vector<glm::dquat> r(N, glm::dquat(1, 0, 0, 0));
+  std::vector<int> has_matrix(N, 0);
+  std::vector<glm::dmat4> matrix(N, glm::dmat4(1.0));
   for (size_t i = 0; i < N; ++i) {
     const auto& n = m.nodes[i];
+    if (n.matrix.size() == 16) {  // a node given as a matrix (never an animated one)
+      has_matrix[i] = 1;
+      for (int c = 0; c < 4; ++c)
+        for (int row = 0; row < 4; ++row) matrix[i][c][row] = n.matrix[c * 4 + row];
+    }
     if (n.translation.size() == 3) t[i] = {n.translation[0], n.translation[1], n.translation[2]};
     if (n.rotation.size() == 4) r[i] = glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
     if (n.scale.size() == 3) sc[i] = {n.scale[0], n.scale[1], n.scale[2]};
@@ -266,7 +274,7 @@ std::vector<glm::dvec3> gltf_world_positions(const tinygltf::Model& m, size_t k)
   for (size_t i = 0; i < N; ++i) {
     glm::dmat4 w(1.0);
     for (int n = static_cast<int>(i); n >= 0; n = parent[n])
-      w = glm::scale(glm::translate(glm::dmat4(1.0), t[n]) * glm::mat4_cast(r[n]), sc[n]) * w;
+      w = (has_matrix[n] ? matrix[n] : glm::scale(glm::translate(glm::dmat4(1.0), t[n]) * glm::mat4_cast(r[n]), sc[n])) * w;
     pos[i] = glm::dvec3(w[3]);
   }
   return pos;
@@ -375,6 +383,81 @@ TEST(Rig, FbxAndColladaRigsReadThroughAssimpAsTheSameSkeleton) {
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::Input);
     EXPECT_NE(std::string(e.what()).find("empty.dae"), std::string::npos) << e.what();
+  }
+}
+
+// `dance --skeleton rig.fbx|rig.dae --gltf`: the output is the model itself (its mesh and skin,
+// through Assimp's glTF conversion) dancing, and its joints move as the BVH written on the same
+// rig does; the conversion leaves no file behind.
+TEST(Rig, FbxAndColladaRigsCarryTheirMeshIntoTheGltf) {
+  const std::string dir = test::temp_dir("rig-assimp-mesh");
+  std::filesystem::create_directories(dir + "/clips");
+  MotionClip first;
+  for (auto& c : assets::make_demo_motion_library()) {
+    write_bvh(dir + "/clips/" + c.name + ".bvh", c.bvh);
+    if (first.name.empty()) first = make_motion_clip(c.bvh, c.name, 0, MotionParams{});
+  }
+  auto song = assets::make_demo_song();
+  write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
+  const std::string glb = write_gltf_rig(dir, first, "mixamorig_");
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(glb, 0);
+  ASSERT_TRUE(scene) << importer.GetErrorString();
+  Assimp::Exporter exporter;
+  for (const auto& [format, ext] : {std::pair<const char*, const char*>{"collada", ".dae"}, {"fbxa", ".fbx"}}) {
+    const std::string model = dir + "/rig" + ext, out = dir + "/on" + ext;
+    ASSERT_EQ(exporter.Export(scene, format, model), aiReturn_SUCCESS) << exporter.GetErrorString();
+    std::string log;
+    ASSERT_EQ(test::run_cli("dance --music " + dir + "/song.wav --motion " + dir + "/clips --quiet --skeleton " + model +
+                                " --bvh " + out + ".bvh --gltf " + out + ".glb",
+                            &log),
+              0)
+        << log;
+    tinygltf::Model m;
+    tinygltf::TinyGLTF io;
+    std::string err, warn;
+    ASSERT_TRUE(io.LoadBinaryFromFile(&m, &err, &warn, out + ".glb")) << err;
+    EXPECT_GE(m.meshes.size(), 1u) << ext;
+    ASSERT_EQ(m.skins.size(), 1u) << ext;
+    ASSERT_EQ(m.animations.size(), 1u) << ext;
+    EXPECT_NE(m.asset.generator.find("rig" + std::string(ext)), std::string::npos) << m.asset.generator;
+    // Animated nodes carry no matrix, and the inverse bind matrices are affine to the bit.
+    for (int j : m.skins[0].joints) EXPECT_TRUE(m.nodes[j].matrix.empty()) << m.nodes[j].name;
+    const auto& a = m.accessors[m.skins[0].inverseBindMatrices];
+    const auto& v = m.bufferViews[a.bufferView];
+    const float* ibm = reinterpret_cast<const float*>(m.buffers[0].data.data() + v.byteOffset + a.byteOffset);
+    for (size_t i = 0; i < a.count; ++i) EXPECT_EQ(ibm[16 * i + 15], 1.0f) << ext << " joint " << i;
+    // The skinned joints follow the BVH on the same rig (both in the rig's units: centimetres).
+    const BvhClip bvh = read_bvh(out + ".bvh");
+    const MotionClip rig = load_rig(model, MotionParams{});
+    std::map<std::string, int> node;
+    for (size_t i = 0; i < m.nodes.size(); ++i) node[m.nodes[i].name] = static_cast<int>(i);
+    std::vector<glm::dmat4> w;
+    double worst = 0;
+    for (int64_t f = 0; f < bvh.frames; f += 11) {
+      forward_kinematics(bvh, f, w);
+      const auto pos = gltf_world_positions(m, static_cast<size_t>(f));
+      for (int k = 0; k < kModelJoints; ++k) {
+        const int j = rig.mapping.joint[k];
+        ASSERT_TRUE(node.count(bvh.joints[j].name)) << bvh.joints[j].name;
+        worst = std::max(worst, glm::length(pos[node[bvh.joints[j].name]] - glm::dvec3(w[j][3]) * rig.mapping.scale));
+      }
+    }
+    EXPECT_LT(worst, 0.01) << ext << ": metres";
+    // What users open it with: the Khronos validator finds no error (Assimp's conversion leaves
+    // infos and one warning of its own: the skinned mesh's node is not a scene root), and three.js
+    // plays it for the song's length with every bone.
+    if (test::web_clients_ready()) {
+      const nlohmann::json r = test::run_node("validate_gltf.mjs " + out + ".glb");
+      EXPECT_EQ(r.value("errors", -1), 0) << ext << ": " << r.dump(1);
+      const nlohmann::json p = test::run_node("play_gltf.mjs " + out + ".glb");
+      EXPECT_NEAR(p.value("duration", 0.0), (bvh.frames - 1) * bvh.frame_time, 0.05) << p.dump();
+      EXPECT_EQ(p.value("bones", 0), static_cast<int>(bvh.joints.size())) << p.dump();
+    } else if (test::in_ci()) {
+      ADD_FAILURE() << "CI=true but the npm clients are not installed in " << test::web_dir();
+    }
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+      EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
   }
 }
 
