@@ -6,6 +6,7 @@
 #include "host/cli/option_groups.h"
 #include "host/cli/subcommands.h"
 #include "host/util/interrupt.h"
+#include "host/motion/figures.h"
 #include "host/motion/motion.h"
 #include "host/util/atomic_file.h"
 
@@ -44,6 +45,12 @@ int cmd_motion(const std::vector<std::string>& args) {
     for (int s = 0; s < 2; ++s)
       if (c.mapping.clavicle[s] >= 0) map[s ? "right_clavicle" : "left_clavicle"] = c.skeleton.joints[c.mapping.clavicle[s]].name;
     j["mapping"] = map;
+    // The viewer's figures (figures.h), from the joint positions: the same as a dance reports, so
+    // that any BVH (a dance's output, on any rig) can be measured alike.
+    const MotionFigures fig = motion_figures(c.poses, c.fps);
+    j["figures"] = {{"body_height_m", fig.body_height}, {"energy_h_per_s", fig.energy}, {"still_fraction", fig.still_fraction},
+                    {"foot_slide_h_per_s", fig.foot_slide}, {"root_speed_p999_h_per_s", fig.root_speed_p999},
+                    {"pfc", fig.pfc}};
     for (int h = 0; h < 2; ++h) {
       std::vector<double> t;
       for (int f : c.keyframes[h]) t.push_back(f / c.fps);
@@ -62,6 +69,11 @@ int cmd_motion(const std::vector<std::string>& args) {
       text += "  mapping:";
       for (auto& [k, v] : map.items()) text += " " + k + "=" + v.get<std::string>();
       text += "\n";
+      std::snprintf(line, sizeof line,
+                    "  figures: body height %.2f m, energy %.2f h/s, still %.2f, foot slide %.2f h/s, root speed p99.9 %.2f h/s, "
+                    "PFC %.2f\n",
+                    fig.body_height, fig.energy, fig.still_fraction, fig.foot_slide, fig.root_speed_p999, fig.pfc);
+      text += line;
       for (int h = 0; h < 2; ++h) {
         text += h ? "  right-hand keyframes (s):" : "  left-hand keyframes (s):";
         for (int f : c.keyframes[h]) {

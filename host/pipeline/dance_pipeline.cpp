@@ -71,15 +71,21 @@ double render_stage(DanceRequest& req, DanceResult& res) {
 // ratio of the two skeletons' rest heights (about the floor's origin, so strides scale with the legs).
 void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   const MotionClip& skeleton = req.rig ? *req.rig : req.graph.library.clips[0];
-  std::vector<OutputFrame> scaled;
+  std::vector<OutputFrame> frames = res.frames;
   if (req.rig) {
     const MotionClip& own = req.graph.library.clips[0];
     const double s = req.rig->body_height / rest_body_height(own.skeleton, own.mapping);
-    scaled = res.frames;
-    for (auto& f : scaled)
+    for (auto& f : frames)
       for (auto& p : f.joints) p *= s;
   }
-  const std::vector<OutputFrame>& frames = req.rig ? scaled : res.frames;
+  // The skeleton's bones are not the pose sequence's (each clip's median lengths, blended in the
+  // transitions; a rig's proportions are its own), so its feet land elsewhere: the cleanup runs
+  // again on the dance as the skeleton plays it. (This copy of the poses, about 1 KB a frame, is
+  // what a BVH or glTF output costs on top of the dance.)
+  if (!req.foot.no_foot_cleanup) {
+    play_on_skeleton(skeleton, frames);
+    clean_footplants(frames, contacts_along(req.graph, res.choreo), res.choreo.fps, req.foot);
+  }
   // The BVH alone streams its frames; the glTF's accessors need the whole motion.
   if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, res.choreo.fps);
   const BvhClip dance = retarget_to_bvh(skeleton, frames, res.choreo.fps);

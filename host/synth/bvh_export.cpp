@@ -193,6 +193,18 @@ BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& f
   return out;
 }
 
+void play_on_skeleton(const MotionClip& src, std::vector<OutputFrame>& frames) {
+  const Rig rig = make_rig(src);
+  std::vector<glm::dmat3> wr(src.skeleton.joints.size());
+  std::vector<glm::dvec3> wp(src.skeleton.joints.size());
+  std::vector<double> values(src.skeleton.channels);
+  for (OutputFrame& f : frames) {
+    retarget_frame(rig, f.joints, wr, wp, values.data());
+    for (int k = 0; k < kModelJoints; ++k) f.joints[k] = to_world(src.mapping, wp[src.mapping.joint[k]]);
+    f.body = body_frame(f.joints.data());
+  }
+}
+
 void write_retargeted_bvh(const std::string& path, const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
   const Rig rig = make_rig(src);
   const BvhClip header = dance_header(src, frames.size(), fps);

@@ -12,6 +12,10 @@
 namespace dg {
 
 BvhClip retarget_to_bvh(const MotionClip& skeleton_source, const std::vector<OutputFrame>& frames, double fps);
+// Each frame's model joints replaced by where the skeleton, retargeted, puts them (metres, Y up):
+// the dance as a viewer of the BVH sees it, with the skeleton's own bone lengths. On a rig of
+// other proportions its feet are where the cleanup must hold them.
+void play_on_skeleton(const MotionClip& skeleton_source, std::vector<OutputFrame>& frames);
 // The same written straight to a BVH file frame by frame, its motion never held (a long dance).
 void write_retargeted_bvh(const std::string& path, const MotionClip& skeleton_source, const std::vector<OutputFrame>& frames,
                           double fps);

@@ -25,6 +25,7 @@
 #include "host/graph/motion_graph.h"
 #include "host/io/audio.h"
 #include "host/io/gltf_rig.h"
+#include "host/motion/figures.h"
 #include "host/music/analysis.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/footplant.h"
@@ -459,6 +460,33 @@ TEST(Rig, FbxAndColladaRigsCarryTheirMeshIntoTheGltf) {
     for (const auto& e : std::filesystem::directory_iterator(dir))
       EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
   }
+}
+
+// A rig whose thighs and shins are 20% longer than the library's (a real clip's skeleton, edited):
+// the cleanup runs again on the dance as the rig plays it. Measured from the BVHs as any clip is,
+// the rig slides 0.63 h/s against the library skeleton's 0.49, and 0.85 without the cleanup.
+TEST(Rig, ARigWithLongerLegsIsCleanedUpOnItsOwnLegs) {
+  DG_REQUIRE_DATA(data);
+  const std::string dir = test::temp_dir("rig-long-legs");
+  std::filesystem::create_directories(dir + "/clips");
+  for (const char* c : {"005_05", "005_06", "005_07", "005_13", "005_15"})
+    std::filesystem::copy_file(data + "/bvh/cmu_05_dance_cc/" + std::string(c) + ".bvh", dir + "/clips/" + c + ".bvh");
+  BvhClip rig = read_bvh(dir + "/clips/005_05.bvh");
+  for (auto& j : rig.joints)
+    if (j.name == "CC_Base_L_Calf" || j.name == "CC_Base_R_Calf" || j.name == "CC_Base_L_Foot" || j.name == "CC_Base_R_Foot")
+      j.offset *= 1.2;
+  write_bvh(dir + "/long_legs.bvh", rig);
+  const std::string base = "dance --music " + data + "/audio_beats/gtzan/disco.00002.wav --motion " + dir + "/clips --quiet";
+  std::string log;
+  ASSERT_EQ(test::run_cli(base + " --bvh " + dir + "/own.bvh", &log), 0) << log;
+  ASSERT_EQ(test::run_cli(base + " --skeleton " + dir + "/long_legs.bvh --bvh " + dir + "/rig.bvh", &log), 0) << log;
+  ASSERT_EQ(test::run_cli(base + " --skeleton " + dir + "/long_legs.bvh --bvh " + dir + "/raw.bvh --no-foot-cleanup", &log), 0) << log;
+  auto slide = [](const std::string& path) { return motion_figures(load_motion_clip(path, MotionParams{}).poses, 30).foot_slide; };
+  const double own = slide(dir + "/own.bvh"), on_rig = slide(dir + "/rig.bvh"), raw = slide(dir + "/raw.bvh");
+  std::cout << "foot slide from the BVH: own skeleton " << own << " h/s, the long-legged rig " << on_rig
+            << ", that rig without the cleanup " << raw << "\n";
+  EXPECT_LT(on_rig, 1.35 * own);
+  EXPECT_LT(on_rig, 0.85 * raw);
 }
 
 TEST(Rig, ARigThatLacksBodyModelJointsIsRefusedByName) {
