@@ -38,6 +38,14 @@ std::vector<OutputFrame> frames_of(const std::vector<Pose>& poses) {
   return out;
 }
 
+// The left foot labelled planted on every frame, the right one never.
+FootContacts left_foot_planted(size_t frames) {
+  FootContacts c;
+  c[kLeftFoot].assign(frames, 1);
+  c[kRightFoot].assign(frames, 0);
+  return c;
+}
+
 double leg_length(const Pose& p, int foot) {
   return glm::length(p[knee_of(foot)] - p[thigh_of(foot)]) + glm::length(p[ankle_of(foot)] - p[knee_of(foot)]);
 }
@@ -128,9 +136,7 @@ TEST(Footplant, AHoldOutOfReachLowersThePelvisInsteadOfStretchingTheLeg) {
     poses.push_back(p);
   }
   std::vector<OutputFrame> frames = frames_of(poses);
-  FootContacts c;
-  c[kLeftFoot].assign(poses.size(), 1);
-  c[kRightFoot].assign(poses.size(), 0);
+  const FootContacts c = left_foot_planted(poses.size());
   const FootplantReport r = clean_footplants(frames, c, 30, FootplantParams{});
   EXPECT_GT(r.max_root_drop_m, 0.01);
   for (size_t f = 0; f < frames.size(); ++f) {
@@ -164,9 +170,7 @@ TEST(Footplant, TheBodyTravelsOverAPlantedFoot) {
     poses.push_back(p);
   }
   std::vector<OutputFrame> frames = frames_of(poses);
-  FootContacts c;
-  c[kLeftFoot].assign(poses.size(), 1);
-  c[kRightFoot].assign(poses.size(), 0);
+  const FootContacts c = left_foot_planted(poses.size());
   const FootplantReport r = clean_footplants(frames, c, 30, FootplantParams{});
   EXPECT_EQ(r.contacts, 1);
   for (size_t f = 1; f < frames.size(); ++f) {
@@ -193,9 +197,7 @@ TEST(Footplant, ASweepingLabelledFootCannotThrowTheRoot) {
     poses.push_back(p);
   }
   std::vector<OutputFrame> frames = frames_of(poses);
-  FootContacts c;
-  c[kLeftFoot].assign(poses.size(), 1);
-  c[kRightFoot].assign(poses.size(), 0);
+  const FootContacts c = left_foot_planted(poses.size());
   const FootplantParams p;
   clean_footplants(frames, c, 30, p);
   const double h = body_height(poses);

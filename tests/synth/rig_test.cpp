@@ -89,6 +89,20 @@ DemoDance demo_dance(const std::string& dir) {
   return d;
 }
 
+// The command line's inputs: the demo library's clips as BVH files in DIR/clips and the demo song
+// as DIR/song.wav. Returns the first clip, analysed.
+MotionClip write_demo_inputs(const std::string& dir) {
+  std::filesystem::create_directories(dir + "/clips");
+  MotionClip first;
+  for (auto& c : assets::make_demo_motion_library()) {
+    write_bvh(dir + "/clips/" + c.name + ".bvh", c.bvh);
+    if (first.name.empty()) first = make_motion_clip(c.bvh, c.name, 0, MotionParams{});
+  }
+  auto song = assets::make_demo_song();
+  write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
+  return first;
+}
+
 TEST(Rig, TheDanceOnARigOfItsOwnFollowsTheScaledPoseAndKeepsItsFeet) {
   const std::string dir = test::temp_dir("rig");
   const DemoDance d = demo_dance(dir);
@@ -135,15 +149,8 @@ TEST(Rig, TheDanceOnARigOfItsOwnFollowsTheScaledPoseAndKeepsItsFeet) {
 // names and offsets; without --bvh or --gltf, or without the mapping its names need, it says why.
 TEST(Rig, DanceWritesTheBvhAndGltfOnTheRig) {
   const std::string dir = test::temp_dir("rig-cli");
-  std::filesystem::create_directories(dir + "/clips");
-  MotionClip first;
-  for (auto& c : assets::make_demo_motion_library()) {
-    write_bvh(dir + "/clips/" + c.name + ".bvh", c.bvh);
-    if (first.name.empty()) first = make_motion_clip(c.bvh, c.name, 0, MotionParams{});
-  }
+  const MotionClip first = write_demo_inputs(dir);
   const std::string rig = write_rig(dir, first);
-  auto song = assets::make_demo_song();
-  write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
   const std::string base = "dance --music " + dir + "/song.wav --motion " + dir + "/clips --quiet --skeleton " + rig;
   std::string out;
   ASSERT_EQ(test::run_cli(base + " --skeleton-mapping " + dir + "/rig.json --bvh " + dir + "/d.bvh --gltf " + dir + "/d.glb", &out), 0) << out;
@@ -392,14 +399,7 @@ TEST(Rig, FbxAndColladaRigsReadThroughAssimpAsTheSameSkeleton) {
 // rig does; the conversion leaves no file behind.
 TEST(Rig, FbxAndColladaRigsCarryTheirMeshIntoTheGltf) {
   const std::string dir = test::temp_dir("rig-assimp-mesh");
-  std::filesystem::create_directories(dir + "/clips");
-  MotionClip first;
-  for (auto& c : assets::make_demo_motion_library()) {
-    write_bvh(dir + "/clips/" + c.name + ".bvh", c.bvh);
-    if (first.name.empty()) first = make_motion_clip(c.bvh, c.name, 0, MotionParams{});
-  }
-  auto song = assets::make_demo_song();
-  write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
+  const MotionClip first = write_demo_inputs(dir);
   const std::string glb = write_gltf_rig(dir, first, "mixamorig_");
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(glb, 0);
