@@ -46,8 +46,11 @@ int cmd_motion(const std::vector<std::string>& args) {
       if (c.mapping.clavicle[s] >= 0) map[s ? "right_clavicle" : "left_clavicle"] = c.skeleton.joints[c.mapping.clavicle[s]].name;
     j["mapping"] = map;
     // The viewer's figures (figures.h), from the joint positions: the same as a dance reports, so
-    // that any BVH (a dance's output, on any rig) can be measured alike.
-    const MotionFigures fig = motion_figures(c.poses, c.fps);
+    // that any BVH (a dance's output, on any rig) can be measured alike. Not the repeat fraction:
+    // it compares all pairs of frames, minutes on a long take (library_figures bounds it alike).
+    FigureParams no_repeats;
+    no_repeats.repeat_min_gap = 1e9;
+    const MotionFigures fig = motion_figures(c.poses, c.fps, 0, no_repeats);
     j["figures"] = {{"body_height_m", fig.body_height}, {"energy_h_per_s", fig.energy}, {"still_fraction", fig.still_fraction},
                     {"foot_slide_h_per_s", fig.foot_slide}, {"root_speed_p999_h_per_s", fig.root_speed_p999},
                     {"pfc", fig.pfc}};

@@ -197,7 +197,7 @@ double played_frames_foot_slide(const MotionLibrary& lib, const std::vector<int6
     const auto [c, f] = lib.locate(g);
     const MotionClip& clip = lib.clips[c];
     if (clip.size() < 2) continue;
-    if (samples[c][0].empty()) samples[c] = foot_slide_samples(clip.poses, clip.fps, body_height(clip.poses), FigureParams{});
+    if (samples[c][0].empty()) samples[c] = foot_slide_samples(clip.poses, clip.fps, clip.body_height, FigureParams{});
     for (int foot = 0; foot < 2; ++foot)
       if (samples[c][foot][f] >= 0) slide += samples[c][foot][f], ++on_floor;
   }
