@@ -116,8 +116,9 @@ void print_dance_summary(const DanceResult& r, const DanceRequest& req) {
               r.report["segments"].size());
   const DanceQuality& q = r.quality;
   const MotionFigures& lib = r.library_figures;
-  std::printf("quality: beats with a keyframe within 50 ms %.3f, beat alignment score %.3f, intensity correlation %.3f\n",
-              q.beat_hit_fraction, q.beat_alignment, q.intensity_correlation);
+  std::printf("quality: beats with a keyframe within 50 ms %.3f, beat alignment score %.3f, intensity correlation %.3f, "
+              "%d of %d keyframes snapped to beats (speed within x%.2f)\n",
+              q.beat_hit_fraction, q.beat_alignment, q.intensity_correlation, r.snap.snapped, r.snap.keyframes, r.snap.max_rate);
   std::printf("motion: energy %.2f h/s (library %.2f), still %.2f (library %.2f), repeats %.2f (library %.2f), "
               "loud/quiet third %.2f/%.2f h/s, significant-beat alignment %.3f (shifted %.3f)\n",
               q.figures.energy, lib.energy, q.figures.still_fraction, lib.still_fraction, q.figures.repeat_fraction,

@@ -24,6 +24,17 @@ std::vector<double> major_joint_speed(const std::vector<Pose>& poses, double fps
   return speed;
 }
 
+std::vector<double> root_speed(const std::vector<Pose>& poses, double fps, double h) {
+  const size_t n = poses.size();
+  std::vector<double> v(n);
+  for (size_t f = 0; f < n; ++f) {
+    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+    const glm::dvec3 ra = 0.5 * (poses[a][kLThigh] + poses[a][kRThigh]), rb = 0.5 * (poses[b][kLThigh] + poses[b][kRThigh]);
+    v[f] = a == b ? 0 : glm::length(rb - ra) * fps / double(b - a) / h;
+  }
+  return v;
+}
+
 namespace {
 
 // The major joints relative to the root, rotated so that the pelvis faces +Z: the pose a
@@ -98,16 +109,7 @@ double foot_slide(const std::vector<Pose>& poses, double fps, double h, const Fi
   return on_floor ? slide / on_floor : 0;
 }
 
-double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) {
-  const size_t n = poses.size();
-  std::vector<double> v(n);
-  for (size_t f = 0; f < n; ++f) {
-    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-    const glm::dvec3 ra = 0.5 * (poses[a][kLThigh] + poses[a][kRThigh]), rb = 0.5 * (poses[b][kLThigh] + poses[b][kRThigh]);
-    v[f] = glm::length(rb - ra) * fps / double(b - a) / h;
-  }
-  return percentile(v, 0.999);
-}
+double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) { return percentile(root_speed(poses, fps, h), 0.999); }
 
 double physical_foot_contact(const std::vector<Pose>& poses, double fps) {
   const size_t n = poses.size();

@@ -50,6 +50,9 @@ struct FigureParams {
 // Per frame: the mean speed of the major joints, h/s (central differences, unsmoothed).
 std::vector<double> major_joint_speed(const std::vector<Pose>& poses, double fps, double h);
 
+// Per frame: the speed of the root (the hips' midpoint), h/s (central differences).
+std::vector<double> root_speed(const std::vector<Pose>& poses, double fps, double h);
+
 // `h` > 0 measures in that body height (a dance in its library's); 0 measures the motion's own.
 MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h = 0,
                              const FigureParams& p = FigureParams{});

@@ -44,6 +44,22 @@ void synthesis_stage(DanceRequest& req, DanceResult& res, compute::Backend& back
                  req.synth.max_paths);
 }
 
+// The chosen hand stops onto the beats: the poses, their contacts and the motion features along
+// them, warped alike. The random walk, a baseline without beat matching, is left as it walks.
+void beat_snap_stage(const DanceRequest& req, DanceResult& res) {
+  res.snap.source.resize(res.frames.size());
+  for (size_t i = 0; i < res.frames.size(); ++i) res.snap.source[i] = static_cast<double>(i);
+  if (req.synth.random_walk || req.synth.beat_snap <= 0) return;
+  res.snap = beat_snap(req.graph, res.choreo, res.frames, res.music.beats, res.music.asc_beat, req.synth.beat_snap, req.synth.beat_snap_rate,
+                       library_root_speed_limit(req.graph.library));
+  res.frames = warp_frames(res.frames, res.snap);
+  res.contacts = warp_contacts(res.contacts, res.snap);
+  Choreography& ch = res.choreo;
+  ch.mc_stop = warp_feature(ch.mc_stop, res.snap);
+  ch.mc_intensity = warp_feature(ch.mc_intensity, res.snap);
+  ch.mc_intensity_scaled = warp_feature(ch.mc_intensity_scaled, res.snap);
+}
+
 // The video and/or the PNG frames; returns the time spent rendering alone.
 double render_stage(DanceRequest& req, DanceResult& res) {
   const double fps = res.choreo.fps;
@@ -84,7 +100,7 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   // what a BVH or glTF output costs on top of the dance.)
   if (!req.foot.no_foot_cleanup) {
     play_on_skeleton(skeleton, frames);
-    clean_footplants(frames, contacts_along(req.graph, res.choreo), res.choreo.fps, req.foot);
+    clean_footplants(frames, res.contacts, res.choreo.fps, req.foot);
   }
   // The BVH alone streams its frames; the glTF's accessors need the whole motion.
   if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, res.choreo.fps);
@@ -154,7 +170,9 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   synthesis_stage(req, res, backend);
   timing["synthesis_s"] = watch.lap();
   res.frames = pose_sequence(req.graph, res.choreo);
-  res.footplant = clean_footplants(res.frames, contacts_along(req.graph, res.choreo), res.choreo.fps, req.foot);
+  res.contacts = contacts_along(req.graph, res.choreo);
+  beat_snap_stage(req, res);
+  res.footplant = clean_footplants(res.frames, res.contacts, res.choreo.fps, req.foot);
   timing["poses_s"] = watch.lap();
   throw_if_interrupted();
 

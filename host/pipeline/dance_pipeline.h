@@ -12,6 +12,7 @@
 #include "host/io/audio.h"
 #include "host/io/loudness.h"
 #include "host/motion/figures.h"
+#include "host/synth/beat_snap.h"
 #include "host/synth/footplant.h"
 #include "host/synth/quality.h"
 #include "host/music/analysis.h"
@@ -56,6 +57,8 @@ struct DanceResult {
   MusicFeatures music;
   Choreography choreo;
   std::vector<OutputFrame> frames;
+  FootContacts contacts;  // along the frames
+  BeatSnap snap;          // the time warp that put the chosen hand stops on the beats
   FootplantReport footplant;
   DanceQuality quality;
   MotionFigures library_figures;  // the library's own clips, measured as the dance is

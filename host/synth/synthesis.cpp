@@ -45,6 +45,10 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
       {"passage-smooth", "s", 0.0, 10.0, &SynthParams::passage_smooth, "Gaussian smoothing of the momentary loudness"},
       {"mood-weight", "", 0.0, 100.0, &SynthParams::mood_weight,
        "the mood term's cost, before BP is chosen: a path whose energy is off its target by 1 (half the scale) on average loses this x the step's best beat score (0: off)"},
+      {"beat-snap", "s", 0.0, 0.5, &SynthParams::beat_snap,
+       "a chosen hand stop this near a beat is moved onto it by a time warp of the dance (1.5 x Eq. 1's sigma1: the stops Eq. 11 counts as on the beat; 0: off, as under --random-walk)"},
+      {"beat-snap-rate", "", 0.01, 1.0, &SynthParams::beat_snap_rate,
+       "the warp's playback speed stays within 1/(1+r) .. 1+r of the capture's (a dancer's rubato, within the angular speeds the transitions keep)"},
       {"rhythm-only", "", 0, 0, &SynthParams::rhythm_only, "ignore intensity: choose by the beat score alone (the paper's Fig. 8 comparison)"},
       {"random-walk", "", 0, 0, &SynthParams::random_walk, "walk the same graph at random (baseline)"},
   };

@@ -47,6 +47,10 @@ struct SynthParams {
   double passage_min_db = 1.5;     // dB: the least standard deviation passages are measured in
   double passage_smooth = 0.5;     // s
   double mood_weight = 1.5;        // mood-term cost in units of the step's best beat score
+  // Beat snapping (host/synth/beat_snap.h): the chosen keyframes within beat_snap of a beat are
+  // moved onto it by a time warp whose playback speed stays within 1/(1+r) .. 1+r.
+  double beat_snap = 0.15;         // s (0: off)
+  double beat_snap_rate = 0.2;
   static const std::vector<ParamDecl<SynthParams>>& params();
   static const std::vector<ParamRule>& param_rules();
 };

@@ -1,0 +1,194 @@
+#include "host/synth/beat_snap.h"
+
+#include <algorithm>
+#include <cmath>
+#include <glm/gtc/quaternion.hpp>
+#include <limits>
+
+#include "host/motion/figures.h"
+#include "host/util/signal.h"
+
+namespace dg {
+
+namespace {
+
+// An anchor of the warp: output frame u shows unwarped frame s.
+struct Anchor {
+  double s = 0, u = 0, weight = 0;
+};
+
+bool keeps_rate(const Anchor& a, const Anchor& b, double rate) {
+  const double ds = b.s - a.s, du = b.u - a.u;
+  if (ds <= 0 || du <= 0) return false;
+  const double speed = ds / du;
+  return speed <= 1 + rate && speed >= 1 / (1 + rate);
+}
+
+// The chain of anchors from the first (0, 0) to the last (n-1, n-1) of greatest total weight whose
+// consecutive pairs keep the rate (the heaviest path through a DAG, in order of s). Two anchors
+// further apart than `far` frames always keep it (both are within `reach` of the diagonal), so
+// only the nearer predecessors are tested one by one; the rest come from a running maximum.
+std::vector<Anchor> best_chain(std::vector<Anchor> nodes, double rate, double far) {
+  std::sort(nodes.begin(), nodes.end(), [](const Anchor& a, const Anchor& b) { return a.s != b.s ? a.s < b.s : a.u < b.u; });
+  const size_t n = nodes.size();
+  const double none = -std::numeric_limits<double>::infinity();
+  std::vector<double> best(n, none);
+  std::vector<int> from(n, -1);
+  best[0] = 0;
+  size_t settled = 0;  // nodes[0 .. settled) are all further than `far` before the current one
+  double settled_best = none;
+  int settled_arg = -1;
+  for (size_t j = 1; j < n; ++j) {
+    while (settled < j && nodes[settled].s <= nodes[j].s - far) {
+      if (best[settled] > settled_best) settled_best = best[settled], settled_arg = static_cast<int>(settled);
+      ++settled;
+    }
+    double b = settled_best;
+    int arg = settled_arg;
+    for (size_t i = settled; i < j; ++i)
+      if (best[i] > b && keeps_rate(nodes[i], nodes[j], rate)) b = best[i], arg = static_cast<int>(i);
+    if (arg < 0) continue;
+    best[j] = b + nodes[j].weight;
+    from[j] = arg;
+  }
+  std::vector<Anchor> chain;
+  for (int k = static_cast<int>(n) - 1; k >= 0; k = from[k]) chain.push_back(nodes[k]);
+  std::reverse(chain.begin(), chain.end());
+  return chain;
+}
+
+// Drops anchors until no stretch between two is sped up past the root-speed limit. A merged
+// stretch's speed lies between its parts' (a mediant), so the rate bound still holds.
+void keep_root_speed(std::vector<Anchor>& chain, const std::vector<double>& root, double limit) {
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t k = 0; k + 1 < chain.size(); ++k) {
+      const Anchor &a = chain[k], &b = chain[k + 1];
+      const double speed = (b.s - a.s) / (b.u - a.u);
+      if (speed <= 1) continue;
+      const size_t s0 = static_cast<size_t>(std::floor(a.s)), s1 = std::min(root.size() - 1, static_cast<size_t>(std::ceil(b.s)));
+      const double fastest = *std::max_element(root.begin() + s0, root.begin() + s1 + 1);
+      if (fastest * speed <= limit) continue;
+      // The interior end of lesser weight goes (an end of the dance stays).
+      const size_t drop = k == 0 ? 1 : k + 2 == chain.size() ? k : (a.weight <= b.weight ? k : k + 1);
+      chain.erase(chain.begin() + static_cast<std::ptrdiff_t>(drop));
+      changed = true;
+      break;
+    }
+  }
+}
+
+}  // namespace
+
+double library_root_speed_limit(const MotionLibrary& lib) {
+  double limit = 0;
+  for (const MotionClip& c : lib.clips)
+    if (c.size() > 1 && c.body_height > 0) limit = std::max(limit, percentile(root_speed(c.poses, c.fps, c.body_height), 0.999));
+  return limit;
+}
+
+BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vector<OutputFrame>& frames,
+                   const std::vector<double>& beats, const std::vector<double>& asc_beat, double reach, double rate,
+                   double root_speed_limit) {
+  BeatSnap snap;
+  const size_t n = ch.items.size();
+  snap.source.resize(n);
+  for (size_t i = 0; i < n; ++i) snap.source[i] = static_cast<double>(i);
+  if (n < 3) return snap;
+  const double last = static_cast<double>(n - 1), reach_frames = reach * ch.fps;
+  std::vector<Anchor> nodes{{0, 0, 0}, {last, last, 0}};
+  for (size_t i = 0; i < n; ++i) {
+    const PlayItem& it = ch.items[i];
+    if (it.frame < 0) continue;  // transition frames carry no keyframe of their own
+    auto [c, f] = g.library.locate(it.frame);
+    const MotionClip& clip = g.library.clips[c];
+    for (int h = 0; h < 2; ++h) {
+      const auto& kf = clip.keyframes[h];
+      const auto at = std::lower_bound(kf.begin(), kf.end(), f);
+      if (at == kf.end() || *at != f) continue;
+      ++snap.keyframes;
+      if (reach_frames <= 0 || beats.empty()) continue;
+      // The nearest beat, on the output grid.
+      const double t = static_cast<double>(i) / ch.fps;
+      size_t b = static_cast<size_t>(std::lower_bound(beats.begin(), beats.end(), t) - beats.begin());
+      if (b == beats.size() || (b > 0 && t - beats[b - 1] < beats[b] - t)) --b;
+      const double u = beats[b] * ch.fps;
+      if (std::abs(u - static_cast<double>(i)) > reach_frames || u <= 0 || u >= last) continue;
+      const double strength = clip.stop_strength[h][static_cast<size_t>(at - kf.begin())];
+      nodes.push_back({static_cast<double>(i), u, strength * (b < asc_beat.size() ? std::max(0.0, asc_beat[b]) : 1.0)});
+    }
+  }
+  if (nodes.size() == 2 || rate <= 0) return snap;
+  const double far = 2 * reach_frames * (1 + rate) / rate + 1;
+  std::vector<Anchor> chain = best_chain(std::move(nodes), rate, far);
+  const std::vector<Pose> poses = joint_positions(frames);
+  const double h = body_height(poses);
+  if (h > 0) keep_root_speed(chain, root_speed(poses, ch.fps, h), root_speed_limit);
+  snap.snapped = static_cast<int>(chain.size()) - 2;
+  for (const Anchor& a : chain) snap.anchors.push_back({a.u, a.s});
+  for (size_t k = 0; k + 1 < chain.size(); ++k) {
+    const Anchor &a = chain[k], &b = chain[k + 1];
+    const double speed = (b.s - a.s) / (b.u - a.u);
+    snap.max_rate = std::max({snap.max_rate, speed, 1 / speed});
+    const size_t u0 = static_cast<size_t>(std::ceil(a.u)), u1 = static_cast<size_t>(std::floor(b.u));
+    for (size_t u = u0; u <= u1 && u < n; ++u) snap.source[u] = a.s + (static_cast<double>(u) - a.u) * speed;
+  }
+  return snap;
+}
+
+std::vector<OutputFrame> warp_frames(const std::vector<OutputFrame>& frames, const BeatSnap& snap) {
+  if (snap.identity()) return frames;
+  std::vector<OutputFrame> out(snap.source.size());
+  const size_t n = frames.size();
+  for (size_t i = 0; i < out.size(); ++i) {
+    const double s = std::clamp(snap.source[i], 0.0, static_cast<double>(n - 1));
+    const size_t a = static_cast<size_t>(std::floor(s)), b = std::min(a + 1, n - 1);
+    const double w = s - static_cast<double>(a);
+    const OutputFrame &A = frames[a], &B = frames[b];
+    if (w < 1e-9 || a == b) {
+      out[i] = A;
+      continue;
+    }
+    OutputFrame& o = out[i];
+    o.body.t = glm::mix(A.body.t, B.body.t, w);
+    o.body.R = glm::mat3_cast(glm::slerp(glm::quat_cast(A.body.R), glm::quat_cast(B.body.R), w));
+    o.joints[kHips] = o.body.t;
+    for (int l = 0; l < kLinks; ++l) {
+      const Link& k = kModelLinks[l];
+      o.links[l] = glm::normalize(glm::mix(A.links[l], B.links[l], w));
+      const double len = (1 - w) * glm::length(A.joints[k.to] - A.joints[k.from]) + w * glm::length(B.joints[k.to] - B.joints[k.from]);
+      o.joints[k.to] = o.joints[k.from] + o.body.R * o.links[l] * len;
+    }
+    o.mc_stop = static_cast<float>((1 - w) * A.mc_stop + w * B.mc_stop);
+    o.mc_intensity = static_cast<float>((1 - w) * A.mc_intensity + w * B.mc_intensity);
+  }
+  return out;
+}
+
+std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap) {
+  if (snap.identity() || feature.empty()) return feature;
+  std::vector<float> out(snap.source.size());
+  const size_t n = feature.size();
+  for (size_t i = 0; i < out.size(); ++i) {
+    const double s = std::clamp(snap.source[i], 0.0, static_cast<double>(n - 1));
+    const size_t a = static_cast<size_t>(std::floor(s)), b = std::min(a + 1, n - 1);
+    const double w = s - static_cast<double>(a);
+    out[i] = static_cast<float>((1 - w) * feature[a] + w * feature[b]);
+  }
+  return out;
+}
+
+FootContacts warp_contacts(const FootContacts& contacts, const BeatSnap& snap) {
+  if (snap.identity()) return contacts;
+  FootContacts out;
+  for (int foot = 0; foot < 2; ++foot) {
+    const auto& c = contacts[foot];
+    if (c.empty()) continue;
+    out[foot].resize(snap.source.size());
+    for (size_t i = 0; i < out[foot].size(); ++i)
+      out[foot][i] = c[std::min(static_cast<size_t>(std::lround(std::max(0.0, snap.source[i]))), c.size() - 1)];
+  }
+  return out;
+}
+
+}  // namespace dg
