@@ -25,7 +25,7 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
       {"reuse-window", "s", 0.0, 600.0, &SynthParams::reuse_window,
        "no library frame is played twice within this, unless every path does (0: off)"},
       {"reuse-weight", "", 0.0, 100.0, &SynthParams::reuse_weight,
-       "beat-score cost of a path that replays its whole window once (older plays; 0: off)"},
+       "beat-score cost of a path that replays its whole window once (older plays; 0: off; at 0.5 a loud song could come back to the library's liveliest stretches every 10 s)"},
       {"reuse-half-life", "s", 1.0, 3600.0, &SynthParams::reuse_half_life,
        "how fast the memory of a played frame fades"},
       {"mood-quiet-lufs", "LUFS", -70.0, 0.0, &SynthParams::mood_quiet_lufs,

@@ -28,7 +28,7 @@ struct SynthParams {
   // one; older plays cost reuse_weight per frame played once, their count halving every
   // reuse_half_life.
   double reuse_window = 10;     // s
-  double reuse_weight = 0.5;    // beat-score units per replayed frame, over a window
+  double reuse_weight = 1.5;    // beat-score units per replayed frame, over a window
   double reuse_half_life = 30;  // s
   // Mood (Sec. III): the song's loudness and onset density map to a target percentile of the
   // library's motion energy, between energy_calm and energy_lively; within the song the target
