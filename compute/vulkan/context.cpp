@@ -6,7 +6,37 @@
 
 #include "host/util/error.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <dlfcn.h>
+#include <link.h>
+
+#include <string>
+#include <vector>
+#endif
+
 namespace dg::vk {
+
+namespace {
+
+// LeakSanitizer names a leaked allocation's module only while that module is loaded. The Vulkan
+// loader unloads the driver at vkDestroyInstance, so the allocations Mesa's lavapipe keeps for the
+// life of the process (22.3.6-1+deb12u2) read "<unknown module>" at exit, and scripts/lsan.supp
+// cannot match them. Under AddressSanitizer every library loaded so far stays loaded until exit.
+void keep_loaded_libraries_resident() {
+#if defined(__SANITIZE_ADDRESS__)
+  std::vector<std::string> names;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* out) {
+        if (info->dlpi_name && info->dlpi_name[0]) static_cast<std::vector<std::string>*>(out)->emplace_back(info->dlpi_name);
+        return 0;
+      },
+      &names);
+  // dlopen outside the iteration, which holds the loader's lock.
+  for (const std::string& n : names) dlopen(n.c_str(), RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
+}
+
+}  // namespace
 
 std::atomic<int> g_validation_errors{0};
 int validation_error_count() { return g_validation_errors.load(); }
@@ -134,6 +164,7 @@ Instance::Instance(bool validation) {
   ci.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
   ci.ppEnabledExtensionNames = extensions.data();
   check(vkCreateInstance(&ci, nullptr, &instance_), "vkCreateInstance");
+  keep_loaded_libraries_resident();
   if (validation_) {
     auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
         vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
@@ -196,6 +227,7 @@ Context::Context(std::shared_ptr<Instance> instance, int device_index) : instanc
   di.queueCreateInfoCount = 1;
   di.pQueueCreateInfos = &qi;
   check(vkCreateDevice(physical_, &di, nullptr, &device_), "vkCreateDevice");
+  keep_loaded_libraries_resident();
   vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
   VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
