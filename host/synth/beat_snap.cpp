@@ -136,14 +136,27 @@ BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vect
   return snap;
 }
 
+namespace {
+
+// The two frames of an n-frame sequence around fractional frame s, and the weight of the second.
+struct Blend {
+  size_t a, b;
+  double w;
+};
+Blend blend_at(double s, size_t n) {
+  s = std::clamp(s, 0.0, static_cast<double>(n - 1));
+  const size_t a = static_cast<size_t>(std::floor(s));
+  return {a, std::min(a + 1, n - 1), s - static_cast<double>(a)};
+}
+
+}  // namespace
+
 std::vector<OutputFrame> warp_frames(const std::vector<OutputFrame>& frames, const BeatSnap& snap) {
   if (snap.identity()) return frames;
   std::vector<OutputFrame> out(snap.source.size());
   const size_t n = frames.size();
   for (size_t i = 0; i < out.size(); ++i) {
-    const double s = std::clamp(snap.source[i], 0.0, static_cast<double>(n - 1));
-    const size_t a = static_cast<size_t>(std::floor(s)), b = std::min(a + 1, n - 1);
-    const double w = s - static_cast<double>(a);
+    const auto [a, b, w] = blend_at(snap.source[i], n);
     const OutputFrame &A = frames[a], &B = frames[b];
     if (w < 1e-9 || a == b) {
       out[i] = A;
@@ -170,9 +183,7 @@ std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSna
   std::vector<float> out(snap.source.size());
   const size_t n = feature.size();
   for (size_t i = 0; i < out.size(); ++i) {
-    const double s = std::clamp(snap.source[i], 0.0, static_cast<double>(n - 1));
-    const size_t a = static_cast<size_t>(std::floor(s)), b = std::min(a + 1, n - 1);
-    const double w = s - static_cast<double>(a);
+    const auto [a, b, w] = blend_at(snap.source[i], n);
     out[i] = static_cast<float>((1 - w) * feature[a] + w * feature[b]);
   }
   return out;
