@@ -23,8 +23,9 @@ if(DANCEGRAPH_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(DANCEGRAPH_FUZZ)
-  # Coverage instrumentation and sanitizers for the whole library; the targets add the driver.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  # Coverage instrumentation and sanitizers for the whole library; the fuzz targets add the driver,
+  # and the tests of the same tree run under the sanitizers (scripts/build-sanitized).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(DANCEGRAPH_NATIVE AND NOT DANCEGRAPH_SANITIZE AND NOT DANCEGRAPH_FUZZ)
@@ -122,7 +123,15 @@ dg_layer(dg_render DIRS render DEPS dg_motion dg_io PkgConfig::FFMPEG ${CMAKE_DL
 
 # The rasterizer's per-pixel loops vectorise only when floor() and sqrt() may ignore FP traps
 # and errno (nothing in it reads either).
-set_source_files_properties(render/rasterizer.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+set(DG_RASTERIZER_OPTIONS -fno-math-errno -fno-trapping-math)
+if(DANCEGRAPH_FUZZ)
+  # clang 14 miscompiles the capsule pass (half of each capsule vanishes in a staircase) when
+  # libFuzzer's coverage instrumentation, ASan and UBSan are all on at -O2 with OpenMP; any two of
+  # them, and the uninstrumented build, render it right. No fuzz target reaches the rasterizer, so
+  # it goes without coverage and keeps both sanitizers.
+  list(APPEND DG_RASTERIZER_OPTIONS -fno-sanitize=fuzzer-no-link)
+endif()
+set_source_files_properties(render/rasterizer.cpp PROPERTIES COMPILE_OPTIONS "${DG_RASTERIZER_OPTIONS}")
 
 # OpenImageIO, with the ~260 shared libraries Debian builds it with, is loaded only when an image
 # is written: a module beside the program (render/oiio_module/), so that start-up stays fast.
@@ -157,8 +166,11 @@ target_compile_options(dancegraph_shared PRIVATE ${DG_WARNINGS})
 target_compile_definitions(dancegraph_shared PRIVATE DG_VERSION="${PROJECT_VERSION}")
 target_include_directories(dancegraph_shared PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
   INTERFACE $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_options(dancegraph_shared PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/host/api/exports.map
-  -Wl,--no-undefined)
+target_link_options(dancegraph_shared PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/host/api/exports.map)
+# Every symbol resolved at link time; clang's sanitizer runtime, though, is linked into programs only.
+if(NOT DANCEGRAPH_FUZZ)
+  target_link_options(dancegraph_shared PRIVATE -Wl,--no-undefined)
+endif()
 set_target_properties(dancegraph_shared PROPERTIES OUTPUT_NAME dancegraph EXPORT_NAME dancegraph
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/api/exports.map)

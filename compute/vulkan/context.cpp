@@ -6,7 +6,16 @@
 
 #include "host/util/error.h"
 
+// GCC defines __SANITIZE_ADDRESS__ under -fsanitize=address; clang answers __has_feature.
 #if defined(__SANITIZE_ADDRESS__)
+#define DG_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DG_ADDRESS_SANITIZER 1
+#endif
+#endif
+
+#if defined(DG_ADDRESS_SANITIZER)
 #include <dlfcn.h>
 #include <link.h>
 
@@ -23,7 +32,7 @@ namespace {
 // life of the process (22.3.6-1+deb12u2) read "<unknown module>" at exit, and scripts/lsan.supp
 // cannot match them. Under AddressSanitizer every library loaded so far stays loaded until exit.
 void keep_loaded_libraries_resident() {
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(DG_ADDRESS_SANITIZER)
   std::vector<std::string> names;
   dl_iterate_phdr(
       [](dl_phdr_info* info, size_t, void* out) {
