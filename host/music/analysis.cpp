@@ -37,12 +37,17 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"intensity-range-db", "dB", 10.0, 200.0, &MusicParams::intensity_range_db, "ASC_intensity is floored this far below its maximum (silence does not dominate the scale)"},
       {"lowest-band-hz", "Hz", 20.0, 500.0, &MusicParams::lowest_band_hz, "upper edge of the novelty's lowest octave band (kick, bass)"},
       {"low-band-hz", "Hz", 60.0, 1000.0, &MusicParams::low_band_hz, "upper edge of the kick-and-bass band that tells a beat from its off-beat"},
+      {"high-band-hz", "Hz", 500.0, 8000.0, &MusicParams::high_band_hz, "lower edge of the snare-and-hat band whose onsets mark the backbeat"},
       {"swing-share", "", 0.05, 1.0, &MusicParams::swing_share,
        "an onset a third of a beat after the tracked beat, at least this share of the beat's and twice what lies two thirds after, marks the tracked beat a swung off-beat"},
       {"subdivision-floor", "", 0.0, 1.0, &MusicParams::subdivision_floor,
        "a beat counts as divided in three when both its thirds carry at least this share of its own onset (less is the beat's decay)"},
       {"chroma-min-hz", "Hz", 30.0, 1000.0, &MusicParams::chroma_min_hz, "lower edge of the beat-synchronous chroma (harmonic change at bar lines)"},
       {"chroma-max-hz", "Hz", 200.0, 8000.0, &MusicParams::chroma_max_hz, "upper edge of the beat-synchronous chroma"},
+      {"bar-repetition-weight", "", 0.0, 10.0, &MusicParams::bar_repetition_weight,
+       "weight of bar-length repetition (beats 4 and 8 apart alike, against 3 and 6) in the bar decoder, per standardised unit of harmonic change"},
+      {"backbeat-weight", "", 0.0, 10.0, &MusicParams::backbeat_weight,
+       "weight of the backbeat (snare and hats on the weak beats) in the bar decoder, per standardised unit of harmonic change"},
       {"meter-change-cost", "", 0.0, 1000.0, &MusicParams::meter_change_cost,
        "the bar decoder's cost of a change of metre, in bars' worth of evidence x 2 (a clear bar scores about 2)"},
       {"novelty-mean-window", "s", 0.05, 2.0, &MusicParams::novelty_mean_window, "half-width of the moving mean the beat novelty is taken above"},
@@ -145,6 +150,7 @@ struct MusicContext {
   std::vector<float> band_novelty;  // D(t) and the per-octave novelty, equal parts
   std::vector<float> nov;           // beat-tracking novelty (unit standard deviation)
   std::vector<float> low_nov;       // the kick-and-bass band's novelty (unit standard deviation)
+  std::vector<float> high_nov;      // the snare-and-hat band's novelty (unit standard deviation)
   double period = 0;                // global beat period, frames
   std::vector<double> local_period; // per frame
   std::vector<int64_t> beat_frames;
@@ -165,7 +171,7 @@ struct SongLevel {
 };
 
 MusicContext initialize_context(const SongLevel& level, const MusicParams& p, compute::Backend& backend, const std::string& name) {
-  MusicContext c{p, backend, name, {}, 0, 0, 0, 0, 0, {}, {}, {}, {}, 0, {}, {}};
+  MusicContext c{p, backend, name, {}, 0, 0, 0, 0, 0, {}, {}, {}, {}, {}, 0, {}, {}};
   MusicFeatures& mf = c.mf;
   mf.duration = double(level.samples) / p.sample_rate;
   validate_params("music analysis", p);
@@ -328,6 +334,7 @@ void tempo_stage(MusicContext& c) {
   const double fr = c.mf.frame_rate;
   c.nov = beat_novelty(c.band_novelty, fr, p);
   c.low_nov = beat_novelty(c.curves.low_band, fr, p);
+  c.high_nov = beat_novelty(c.curves.high_band, fr, p);
   const double lo = 60.0 / p.tempo_max * fr, hi = 60.0 / p.tempo_min * fr;
   const double prior = 60.0 / p.tempo_prior * fr;
   const int max_lag = static_cast<int>(std::min<double>(4 * hi + 8, c.T - 1));
@@ -432,7 +439,7 @@ void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<floa
 // log-compressed power between chroma-min and chroma-max Hz) of the strip the beat opens and of
 // the strip before it. Chords change on beats rather than between them, and at bar lines more
 // than inside bars.
-std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
+std::vector<std::array<double, 12>> beat_chromas(const MusicContext& c, const std::vector<double>& beats) {
   const int64_t T = c.T;
   auto frame_of = [&](double time) { return strip_frame(time, c.p, T); };
   std::vector<std::array<double, 12>> chroma(beats.size());
@@ -448,6 +455,11 @@ std::vector<double> chroma_changes(const MusicContext& c, const std::vector<doub
     for (double& x : v) x /= norm;
     chroma[b] = v;
   }
+  return chroma;
+}
+
+std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
+  const std::vector<std::array<double, 12>> chroma = beat_chromas(c, beats);
   std::vector<double> change(beats.size(), 0.0);
   for (size_t b = 1; b < beats.size(); ++b) {
     double dot = 0;
@@ -594,6 +606,61 @@ std::vector<double> standardised(const std::vector<double>& v) {
   return z;
 }
 
+// Bar-length repetition: rhythm and harmony repeat from bar to bar, so beats one bar apart sound
+// more alike than beats at another lag (the beat-synchronous self-similarity of Gainza 2009,
+// "Automatic musical meter detection"; Foote's similarity matrix). Each beat is described by its
+// chroma and by its onset pattern (the full and the kick-and-bass novelty at the beat's 0, 1/4,
+// 1/3, 1/2, 2/3 and 3/4), each a unit vector; two beats' similarity is the mean of the two
+// cosines. Per beat: the similarity to the beats 4 and 8 away (bars of four, two of them) less
+// that to the beats 3 and 6 away (bars of three), over the neighbours on either side, scaled to
+// unit RMS over the song (its mean kept: that is the song's metre).
+std::vector<double> bar_repetition(const MusicContext& c, const std::vector<double>& beats) {
+  const size_t n = beats.size();
+  std::vector<double> d(n, 0.0);
+  if (n < 10) return d;
+  const std::vector<std::array<double, 12>> chroma = beat_chromas(c, beats);
+  constexpr int kPhases = 6;
+  const double phases[kPhases] = {0, 0.25, 1.0 / 3, 0.5, 2.0 / 3, 0.75};
+  std::vector<std::array<double, 2 * kPhases>> rhythm(n);
+  auto frame_of = [&](double t) { return std::clamp<int64_t>(std::llround((t - c.mf.frame_time0) * c.mf.frame_rate), 0, c.T - 1); };
+  for (size_t i = 0; i < n; ++i) {
+    const int64_t f = frame_of(beats[i]);
+    const double P = double(i + 1 < n ? frame_of(beats[i + 1]) - f : f - frame_of(beats[i - 1]));
+    const int64_t w = std::max<int64_t>(1, std::lround(P / 24));
+    double norm = 0;
+    for (int k = 0; k < kPhases; ++k) {
+      const int64_t at = f + std::lround(phases[k] * P);
+      rhythm[i][k] = peak_near(c.nov, at, w);
+      rhythm[i][kPhases + k] = peak_near(c.low_nov, at, w);
+    }
+    for (double x : rhythm[i]) norm += x * x;
+    norm = std::sqrt(norm) + 1e-12;
+    for (double& x : rhythm[i]) x /= norm;
+  }
+  auto sim = [&](size_t a, size_t b) {
+    double hc = 0, hr = 0;
+    for (int q = 0; q < 12; ++q) hc += chroma[a][q] * chroma[b][q];
+    for (int k = 0; k < 2 * kPhases; ++k) hr += rhythm[a][k] * rhythm[b][k];
+    return 0.5 * (hc + hr);
+  };
+  // Mean similarity at lag L over both sides of beat i (one side at the song's ends).
+  auto at_lag = [&](size_t i, size_t L) {
+    double s = 0;
+    int k = 0;
+    if (i >= L) s += sim(i, i - L), ++k;
+    if (i + L < n) s += sim(i, i + L), ++k;
+    return k ? s / k : 0.0;
+  };
+  double ss = 0;
+  for (size_t i = 0; i < n; ++i) {
+    d[i] = at_lag(i, 4) + at_lag(i, 8) - at_lag(i, 3) - at_lag(i, 6);
+    ss += d[i] * d[i];
+  }
+  const double rms = std::sqrt(ss / n);
+  for (double& x : d) x = rms > 0 ? x / rms : 0.0;
+  return d;
+}
+
 // A metre's accent template over its bar: the metrical grid of Lerdahl & Jackendoff (1983), one
 // dot per level a position starts (3/4: 2 1 1; 4/4: 3 1 2 1), centred and scaled to unit RMS per
 // beat so that metres of different lengths score on one scale.
@@ -606,6 +673,21 @@ std::vector<double> accent_template(int meter) {
   return g;
 }
 
+// The backbeat's template, scored against the snare-and-hat accent negated: popular music in four
+// sounds its snare on beats 2 and 4 (the backbeat), a waltz its chords on 2 and 3 (oom-pah-pah).
+// Unit RMS per beat, as above. (The kick on 1 and 3 was tried as well, as kick less snare: in the
+// MIDI renders the bass sounds on every beat in the kick's band, and both sets scored lower.)
+std::vector<double> backbeat_template(int meter) {
+  return meter == 3 ? std::vector<double>{std::sqrt(2.0), -std::sqrt(0.5), -std::sqrt(0.5)} : std::vector<double>{1, -1, 1, -1};
+}
+
+// Per-beat evidence for the bar decoder: each cue is scored against its template of the metre.
+struct BarCues {
+  std::vector<double> harmonic;        // chord and chroma change (accent_template)
+  std::vector<double> backbeat;        // the snare-and-hat accent, negated (backbeat_template)
+  std::vector<double> four_over_three; // bar-length repetition: for bars of four, against bars of three
+};
+
 struct BarPath {
   std::vector<int> meter, position;  // per beat; position 0 is the downbeat
   double end_score[7] = {};          // the best path's score ending in each state: metre 3 at 0-2, metre 4 at 3-6
@@ -615,19 +697,23 @@ struct BarPath {
 // (metre, position in bar)): each beat's bar-line evidence is scored against the metre's accent
 // template, positions advance one per beat, and a bar may be followed by one of another metre at
 // meter-change-cost, so a change inside a song is followed rather than averaged.
-BarPath decode_bars(const std::vector<double>& evidence, double change_cost) {
+BarPath decode_bars(const BarCues& cues, double change_cost) {
   const int meters[] = {3, 4};
   std::vector<std::pair<int, int>> states;  // (meter, position)
   for (int m : meters)
     for (int k = 0; k < m; ++k) states.push_back({m, k});
   const int S = static_cast<int>(states.size());
-  std::vector<std::vector<double>> templates(5);
-  for (int m : meters) templates[m] = accent_template(m);
+  std::vector<std::vector<double>> templates(5), backbeat(5);
+  for (int m : meters) templates[m] = accent_template(m), backbeat[m] = backbeat_template(m);
   auto index = [&](int m, int k) { return (m == 3 ? 0 : 3) + k; };
-  const size_t n = evidence.size();
+  const size_t n = cues.harmonic.size();
   std::vector<double> score(S), next(S);
   std::vector<int> back(n * S, -1);
-  for (int j = 0; j < S; ++j) score[j] = templates[states[j].first][states[j].second] * evidence[0];
+  // Half the bar-repetition evidence for bars of four, half against bars of three.
+  auto gain = [&](int m, int k, size_t i) {
+    return templates[m][k] * cues.harmonic[i] + backbeat[m][k] * cues.backbeat[i] + (m == 4 ? 0.5 : -0.5) * cues.four_over_three[i];
+  };
+  for (int j = 0; j < S; ++j) score[j] = gain(states[j].first, states[j].second, 0);
   for (size_t i = 1; i < n; ++i) {
     for (int j = 0; j < S; ++j) {
       const auto [m, k] = states[j];
@@ -642,7 +728,7 @@ BarPath decode_bars(const std::vector<double>& evidence, double change_cost) {
           if (v > best) best = v, from = index(mm, mm - 1);
         }
       }
-      next[j] = best + templates[m][k] * evidence[i];
+      next[j] = best + gain(m, k, i);
       back[i * S + j] = from;
     }
     std::swap(score, next);
@@ -672,12 +758,14 @@ bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t
   return first > even && third - even >= 0.75 * (first - even);
 }
 
-// Bar structure (Assumption 3): the bar lines are where the harmony changes. Each beat's evidence
-// is its chord change (Eq. 5-6) plus its chroma change, each standardised over the song. (The
-// kick-and-bass onset strength at the beat was tried as a third term and lowered the downbeat F
-// of both evaluation sets: kicks fall on beats 1 and 3 alike, and on every beat in dance music;
-// the low band serves the beat phase instead.) The
-// decoder above finds the metre (3 or 4) and phase. A bar of four whose third beat carries as much
+// Bar structure (Assumption 3): the bar lines are where the harmony changes. The decoder above
+// finds the metre (3 or 4) and phase from three cues per beat: the harmonic evidence (its chord
+// change, Eq. 5-6, plus its chroma change, each standardised over the song),
+// the backbeat (snare and hats on the weak beats) and bar-length repetition (bars of four against
+// bars of three). (The kick-and-bass onset strength at the beat was tried as an accent of the
+// strong beats and lowered the downbeat F of both evaluation sets: kicks fall on beats 1 and 3
+// alike, and on every beat in dance music; the low band serves the beat phase and the bars of two
+// instead.) A bar of four whose third beat carries as much
 // evidence as its first is two bars of two (2/4, or 6/8 where the beat divides in three): nothing
 // then says the bar spans four beats.
 void bars_stage(MusicContext& c) {
@@ -685,17 +773,26 @@ void bars_stage(MusicContext& c) {
   mf.chord_change = chord_changes(c);
   const size_t n = mf.beats.size();
   const std::vector<double> chord = standardised(mf.chord_change), chroma = standardised(chroma_changes(c, mf.beats));
-  std::vector<double> evidence(n);
+  BarCues cues;
+  std::vector<double>& evidence = cues.harmonic;
+  evidence.resize(n);
   for (size_t i = 0; i < n; ++i) evidence[i] = chord[i] + chroma[i];
   evidence[0] = 0;  // the first beat has no strip before it to change from: no evidence either way
-  BarPath path = decode_bars(evidence, c.p.meter_change_cost);
-  // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the
-  // kick-and-bass accent alike, are bars of two.
-  std::vector<double> accent(n);
+  // The kick-and-bass accent at each beat (for bars of two, below), and the snare-and-hat accent:
+  // the backbeat cue is its negative, as the snare and hats sound on the weak beats.
+  std::vector<double> accent(n), high_accent(n);
   for (size_t i = 0; i < n; ++i) {
     const int64_t f = std::clamp<int64_t>(std::llround((mf.beats[i] - mf.frame_time0) * mf.frame_rate), 0, c.T - 1);
     accent[i] = peak_near(c.low_nov, f, std::lround(0.04 * mf.frame_rate));
+    high_accent[i] = peak_near(c.high_nov, f, std::lround(0.04 * mf.frame_rate));
   }
+  cues.backbeat = standardised(high_accent);
+  for (double& x : cues.backbeat) x *= -c.p.backbeat_weight;
+  cues.four_over_three = bar_repetition(c, mf.beats);
+  for (double& x : cues.four_over_three) x *= c.p.bar_repetition_weight;
+  BarPath path = decode_bars(cues, c.p.meter_change_cost);
+  // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the
+  // kick-and-bass accent alike, are bars of two.
   for (size_t a = 0; a < n;) {
     size_t b = a;
     while (b < n && path.meter[b] == path.meter[a]) ++b;

@@ -35,11 +35,14 @@ struct MusicParams {
   double intensity_smooth = 0.5;  // s
   double intensity_range_db = 80; // dB: ASC_intensity is floored this far below its maximum
   double lowest_band_hz = 60;     // Hz: upper edge of the lowest octave band of the novelty
+  double high_band_hz = 1500;     // Hz: the snare-and-hat band: the octave bands above this (a snare's noise and the hats lie above it, its shell below)
   double low_band_hz = 250;       // Hz: upper edge of the kick-and-bass band that tells a beat from its off-beat
   double swing_share = 0.25;      // an onset a third of a beat after the tracked one, this strong (x the beat's), marks it a swung off-beat
   double subdivision_floor = 0.05;  // both thirds of a compound beat carry at least this share of its onset
   double chroma_min_hz = 100;     // Hz: band of the beat-synchronous chroma (harmonic change at bar lines)
   double chroma_max_hz = 2000;
+  double bar_repetition_weight = 1;  // bar-length repetition against the harmonic change: one standardised unit each
+  double backbeat_weight = 1;        // the backbeat cue against the harmonic change: one standardised unit each
   double meter_change_cost = 8;   // the bar decoder's price of a change of metre: the evidence of four clear bars
   double novelty_mean_window = 0.25;  // s: half-width of the local mean removed from the novelty
   double onset_threshold = 0.3;   // onset density counts peaks of D(t) above this x its 95th percentile

@@ -17,6 +17,7 @@ SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, 
   for (double f = p.lowest_band_hz; f < p.sample_rate / 2.0; f *= 2) band_edges_.push_back(std::min(bins_, int(f / bin_hz) + 1));
   band_edges_.push_back(bins_);
   low_edge_ = static_cast<int>(p.low_band_hz / bin_hz) + 1;
+  high_edge_ = static_cast<int>(std::ceil(p.high_band_hz / bin_hz));
   melody_lo_ = std::max(1, int(std::ceil(p.melody_min_hz / bin_hz)));
   melody_hi_ = std::min(bins_ - 2, int(std::floor(p.melody_max_hz / bin_hz)));
   chroma_lo_ = std::max(1, static_cast<int>(std::ceil(p.chroma_min_hz / bin_hz)));
@@ -36,6 +37,7 @@ SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, 
   c.onset.assign(frames_, 0.0f);
   c.band.assign(frames_, 0.0f);
   c.low_band.assign(frames_, 0.0f);
+  c.high_band.assign(frames_, 0.0f);
   c.melody_db.assign(frames_, 0.0f);
   c.chroma.assign(frames_, {});
   c.chord_peak_start.assign(1, 0);
@@ -109,16 +111,18 @@ void SpectralBlocks::process(int64_t t0, int64_t t1) {
     // Beat-tracking novelty: d(t,f) averaged within octave bands, then summed over bands. D(t)
     // itself sums bins, so broadband noise (snares, hats: hundreds of bins) would outweigh a kick
     // drum or bass note (a few low bins); per-octave weighting hears both.
-    double s = 0, low = 0;
+    double s = 0, low = 0, high = 0;
     for (size_t k = 0; k + 1 < band_edges_.size(); ++k) {
       if (band_edges_[k + 1] <= band_edges_[k]) continue;
       double m = 0;
       for (int f = band_edges_[k]; f < band_edges_[k + 1]; ++f) m += drow[f];
       s += m / (band_edges_[k + 1] - band_edges_[k]);
       if (band_edges_[k + 1] <= low_edge_) low += m / (band_edges_[k + 1] - band_edges_[k]);
+      if (band_edges_[k] >= high_edge_) high += m / (band_edges_[k + 1] - band_edges_[k]);
     }
     c.band[t] = static_cast<float>(s);
     c.low_band[t] = static_cast<float>(low);
+    c.high_band[t] = static_cast<float>(high);
     // Melody intensity (Eq. 7): spectral peaks between melody-min and melody-max Hz, summed.
     double melody = 0;
     for (int k = melody_lo_; k <= melody_hi_; ++k)

@@ -19,6 +19,7 @@ struct FrameCurves {
   std::vector<float> onset;      // D(t), Eq. 4
   std::vector<float> band;       // d(t, f) averaged within each octave band, summed over bands
   std::vector<float> low_band;   // the same over the octave bands below low-band-hz
+  std::vector<float> high_band;  // the same over the octave bands above high-band-hz
   std::vector<float> melody_db;  // Eq. 7: 10 log10 of the summed spectral peaks in the melody band
   std::vector<std::array<float, 12>> chroma;  // log-compressed power folded onto pitch classes
   // The spectral peaks below chord-max-hz (Eq. 5-6's histograms), frame by frame: frame t's are
@@ -47,7 +48,7 @@ class SpectralBlocks {
   int64_t buffer_start_ = 0;
   int64_t next_frame_ = 0;
   std::vector<int> band_edges_;
-  int low_edge_, melody_lo_, melody_hi_, chroma_lo_, chroma_hi_, chord_hi_;
+  int low_edge_, high_edge_, melody_lo_, melody_hi_, chroma_lo_, chroma_hi_, chord_hi_;
   std::vector<int> pitch_class_;
   double chroma_reference_;
   std::vector<float> power_, log_power_, d_, total_block_;

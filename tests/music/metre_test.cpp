@@ -78,6 +78,19 @@ TEST(Metre, LoudOffBeatsDoNotPullTheBeatOffTheKick) {
 }
 
 // Three strokes against two beats, as loud as the pulse: the stated pulse, not the hemiola's.
+// With no harmonic change to place the bar lines, the backbeat does: the bars start on the kick's
+// beats (1 or 3), never on the snare's (2 and 4).
+TEST(Metre, TheBackbeatPutsTheBarsOnTheKickNotTheSnare) {
+  const auto song = test::backbeat_song(112, 16, 22050);
+  const MusicFeatures mf = analyse(song.samples);
+  EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
+  EXPECT_TRUE(mf.meter == 4 || mf.meter == 2) << mf.meter;
+  ASSERT_GE(mf.downbeats.size(), 8u);
+  std::vector<double> strong;  // beats 1 and 3
+  for (size_t i = 0; i < song.beats.size(); i += 2) strong.push_back(song.beats[i]);
+  EXPECT_LE(worst_miss(mf.downbeats, strong), 0.020);
+}
+
 TEST(Metre, AThreeAgainstTwoPolyrhythmKeepsTheStatedPulse) {
   const auto song = test::hemiola_song(100, 12, 22050);
   const MusicFeatures mf = analyse(song.samples);
@@ -117,8 +130,9 @@ double beat_f_any_dance_level(const std::vector<double>& ref, const std::vector<
 // (scripts/eval-beats measures the same set, with mir_eval). Files outside the supported metres
 // (5/4) and the human-timed Groove performance are reported, not counted.
 // Issue 15's targets are beat F 0.90 and downbeat F 0.85. The floors below are what the analysis
-// reaches today (measured 0.877 and 0.510, metre 13 of 14, on these 22.05 kHz renders), held so
-// that they do not slip while the gap is worked on.
+// reaches today (measured 0.877 and 0.566, metre 14 of 14, on these 22.05 kHz renders; 0.510 and
+// 13 before the backbeat and bar-repetition cues), held so that they do not slip while the gap is
+// worked on.
 TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
   DG_REQUIRE_DATA(data);
   if (std::system("command -v fluidsynth > /dev/null") != 0 || !std::filesystem::exists("/usr/share/sounds/sf2/FluidR3_GM.sf2")) {
@@ -163,7 +177,8 @@ TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
   std::printf("MIDI renders: %d counted, beat F %.3f, downbeat F %.3f, metre right %d\n", counted, beat_sum / counted,
               down_sum / counted, metre_right);
   EXPECT_GE(beat_sum / counted, 0.86);
-  EXPECT_GE(down_sum / counted, 0.50);
+  EXPECT_GE(down_sum / counted, 0.55);
+  EXPECT_GE(metre_right, counted - 1);
 }
 
 }  // namespace

@@ -49,6 +49,7 @@ TEST(Streaming, BlockSizeChangesNothingOnTheCpu) {
     EXPECT_EQ(b.onset, whole.onset) << block;
     EXPECT_EQ(b.band, whole.band) << block;
     EXPECT_EQ(b.low_band, whole.low_band) << block;
+    EXPECT_EQ(b.high_band, whole.high_band) << block;
     EXPECT_EQ(b.melody_db, whole.melody_db) << block;
     EXPECT_EQ(b.chord_peak_start, whole.chord_peak_start) << block;
     EXPECT_EQ(b.chord_peak_bin, whole.chord_peak_bin) << block;
@@ -76,6 +77,7 @@ TEST(Streaming, VulkanBlocksAgreeWithTheCpu) {
   EXPECT_LT(relative_gap(c.onset, v.onset), 1e-4);
   EXPECT_LT(relative_gap(c.band, v.band), 1e-4);
   EXPECT_LT(relative_gap(c.low_band, v.low_band), 1e-4);
+  EXPECT_LT(relative_gap(c.high_band, v.high_band), 1e-4);
   EXPECT_LT(relative_gap(c.melody_db, v.melody_db), 1e-4);
   MusicParams small;
   small.block_frames = 700;

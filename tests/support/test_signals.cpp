@@ -86,6 +86,14 @@ struct Mixer {
       return gain * std::exp(-u * decay) * v / 12;
     });
   }
+  void snare(double t, double gain) {
+    // A body at 180 Hz and a rattle of noise from 1.8 kHz up (deterministic, as the hat's).
+    add(t, 0.15, [&](double u) {
+      double v = 0.5 * std::sin(2 * M_PI * 180 * u) * std::exp(-u * 40);
+      for (int k = 0; k < 24; ++k) v += std::sin(2 * M_PI * (1800 + 317.0 * k) * u + 2.3 * k * k) * std::exp(-u * 25) / 12;
+      return gain * v;
+    });
+  }
   void tone(double t, double dur, int note, double gain, int harmonics, double decay) {
     add(t, dur, [&](double u) {
       double v = 0;
@@ -161,6 +169,21 @@ MetreSong offbeat_song(double bpm, int bars, int rate) {
     // The off-beat: a loud open hat and a bright chord stab.
     mix.hat(t + beat / 2, 0.9, 15);
     for (int k = 0; k < 3; ++k) mix.tone(t + beat / 2, 0.12, kChords[c][k] + 12, 0.25, 4, 25);
+  });
+  song.samples = m.out();
+  return song;
+}
+
+MetreSong backbeat_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm;
+  MetreSong song;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int) {
+    const int q = static_cast<int>(std::lround((t - 0.5) / beat)) % 4;
+    if (q % 2 == 0) mix.kick(t, 0.7);
+    else mix.snare(t, 0.6);
+    mix.tone(t, beat, kRoots[0], 0.15, 3, 3);
+    for (int k = 0; k < 3; ++k) mix.tone(t, beat, kChords[0][k], 0.06, 1, 2);
+    for (int d = 0; d < 2; ++d) mix.hat(t + d * beat / 2, 0.15, 60);
   });
   song.samples = m.out();
   return song;

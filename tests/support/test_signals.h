@@ -30,6 +30,9 @@ MetreSong metre_song(double bpm, const std::vector<MetreSection>& sections, int 
 // Four-on-the-floor with the loudest onsets on the off-beat (an open hi-hat and a chord stab half
 // a beat after each beat, as in house or ska), the kick and bass on the beat.
 MetreSong offbeat_song(double bpm, int bars, int rate);
+// A vamp on one chord (no harmonic change at all) with a rock backbeat: the kick on beats 1 and 3,
+// the snare on 2 and 4, the bass and the chord on every beat, hats on every eighth.
+MetreSong backbeat_song(double bpm, int bars, int rate);
 // A 3:2 polyrhythm: the stated pulse at `bpm` (kick and bass, chords changing every four beats)
 // against a brighter, equally loud pulse three times per two beats.
 MetreSong hemiola_song(double bpm, int bars, int rate);
