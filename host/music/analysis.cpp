@@ -156,6 +156,11 @@ struct MusicContext {
   std::vector<int64_t> beat_frames;
 };
 
+// The onset frame nearest time t (s), within the song.
+int64_t onset_frame_at(const MusicContext& c, double t) {
+  return std::clamp<int64_t>(std::llround((t - c.mf.frame_time0) * c.mf.frame_rate), 0, c.T - 1);
+}
+
 // The song's level, from a first pass over it: the analysis normalises the peak so that the log
 // compressions do not depend on it.
 struct SongLevel {
@@ -622,7 +627,7 @@ std::vector<double> bar_repetition(const MusicContext& c, const std::vector<doub
   constexpr int kPhases = 6;
   const double phases[kPhases] = {0, 0.25, 1.0 / 3, 0.5, 2.0 / 3, 0.75};
   std::vector<std::array<double, 2 * kPhases>> rhythm(n);
-  auto frame_of = [&](double t) { return std::clamp<int64_t>(std::llround((t - c.mf.frame_time0) * c.mf.frame_rate), 0, c.T - 1); };
+  auto frame_of = [&](double t) { return onset_frame_at(c, t); };
   for (size_t i = 0; i < n; ++i) {
     const int64_t f = frame_of(beats[i]);
     const double P = double(i + 1 < n ? frame_of(beats[i + 1]) - f : f - frame_of(beats[i - 1]));
@@ -782,7 +787,7 @@ void bars_stage(MusicContext& c) {
   // the backbeat cue is its negative, as the snare and hats sound on the weak beats.
   std::vector<double> accent(n), high_accent(n);
   for (size_t i = 0; i < n; ++i) {
-    const int64_t f = std::clamp<int64_t>(std::llround((mf.beats[i] - mf.frame_time0) * mf.frame_rate), 0, c.T - 1);
+    const int64_t f = onset_frame_at(c, mf.beats[i]);
     accent[i] = peak_near(c.low_nov, f, std::lround(0.04 * mf.frame_rate));
     high_accent[i] = peak_near(c.high_nov, f, std::lround(0.04 * mf.frame_rate));
   }

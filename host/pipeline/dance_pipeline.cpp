@@ -45,13 +45,13 @@ void synthesis_stage(DanceRequest& req, DanceResult& res, compute::Backend& back
 }
 
 // The chosen hand stops onto the beats: the poses, their contacts and the motion features along
-// them, warped alike. The random walk, a baseline without beat matching, is left as it walks.
+// them, warped alike. The random walk, a baseline without beat matching, is left as it walks (a
+// reach of 0: its keyframes are counted, none moved).
 void beat_snap_stage(const DanceRequest& req, DanceResult& res) {
-  res.snap.source.resize(res.frames.size());
-  for (size_t i = 0; i < res.frames.size(); ++i) res.snap.source[i] = static_cast<double>(i);
-  if (req.synth.random_walk || req.synth.beat_snap <= 0) return;
-  res.snap = beat_snap(req.graph, res.choreo, res.frames, res.music.beats, res.music.asc_beat, req.synth.beat_snap, req.synth.beat_snap_rate,
-                       library_root_speed_limit(req.graph.library));
+  const double reach = req.synth.random_walk ? 0.0 : req.synth.beat_snap;
+  const double root_limit = reach > 0 ? library_root_speed_limit(req.graph.library) : 0.0;
+  res.snap = beat_snap(req.graph, res.choreo, res.frames, res.music.beats, res.music.asc_beat, reach, req.synth.beat_snap_rate, root_limit);
+  if (res.snap.identity()) return;
   res.frames = warp_frames(res.frames, res.snap);
   res.contacts = warp_contacts(res.contacts, res.snap);
   Choreography& ch = res.choreo;
