@@ -98,15 +98,15 @@ double onset_error(Backend& a, Backend& b, const std::vector<float>& power, int6
 }  // namespace
 
 double path_score_error(Backend& a, Backend& b, const PathScoreInput& in) {
-  std::vector<float> ba(in.paths), ia(in.paths), ra(in.paths), la(in.paths), bb(in.paths), ib(in.paths), rb(in.paths),
-      lb(in.paths);
-  PathScoreOutput oa{ba, ia, ra, la}, ob{bb, ib, rb, lb};
+  std::vector<float> ba(in.paths), ia(in.paths), ra(in.paths), la(in.paths), ka(in.paths), bb(in.paths), ib(in.paths),
+      rb(in.paths), lb(in.paths), kb(in.paths);
+  PathScoreOutput oa{ba, ia, ra, la, ka}, ob{bb, ib, rb, lb, kb};
   a.path_score(in, oa);
   b.path_score(in, ob);
   double worst = 0;
   for (int p = 0; p < in.paths; ++p) {
     // scale: the sum of |terms| of each score.
-    double sb = 1e-20, si = 1e-20, sr = 1e-20, sm = 1e-20;
+    double sb = 1e-20, si = 1e-20, sr = 1e-20, sm = 1e-20, sk = 1e-20;
     int tau = 0;
     for (int j = 0; j < in.max_segments && tau < in.window; ++j) {
       const int off = in.seg_offset[p * in.max_segments + j], len = in.seg_length[p * in.max_segments + j];
@@ -115,11 +115,13 @@ double path_score_error(Backend& a, Backend& b, const PathScoreInput& in) {
         si += std::abs(in.intensity[off + k] * in.music_intensity[tau]);
         if (!in.energy.empty()) sm += std::abs(in.energy[off + k]) + std::abs(in.music_energy[tau]);
         if (!in.reuse.empty()) sr += std::abs(in.reuse[off + k]);
+        if (!in.skate.empty()) sk += std::abs(in.skate[off + k]);
       }
     }
     worst = std::max({worst, std::abs(double(ba[p]) - bb[p]) / sb, std::abs(double(ia[p]) - ib[p]) / si});
     if (!in.energy.empty()) worst = std::max(worst, std::abs(double(la[p]) - lb[p]) / sm);
     if (!in.reuse.empty()) worst = std::max(worst, std::abs(double(ra[p]) - rb[p]) / sr);
+    if (!in.skate.empty()) worst = std::max(worst, std::abs(double(ka[p]) - kb[p]) / sk);
   }
   return worst;
 }
@@ -319,7 +321,13 @@ ConformanceRow random_path_score(Backend& reference, Backend& candidate, RandomC
     // And every case but the second the mood term.
     std::vector<float> energy, menergy;
     if (c != 1) energy = rc.vec(timeline), menergy = rc.vec(window);
-    PathScoreInput in{stop, inten, off, len, paths, maxseg, window, beat, mint, reuse, energy, menergy};
+    // And the first and last the feet's skate (non-negative, h/s).
+    std::vector<float> skate;
+    if (c != 1) {
+      skate = rc.vec(timeline);
+      for (auto& v : skate) v = std::abs(v);
+    }
+    PathScoreInput in{stop, inten, off, len, paths, maxseg, window, beat, mint, reuse, energy, menergy, skate};
     r.max_error = std::max(r.max_error, path_score_error(reference, candidate, in));
     ++r.cases;
   }

@@ -25,7 +25,7 @@ struct ConformanceOptions {
 
 // A path-scoring batch that owns its arrays.
 struct OwnedPathScoreInput {
-  std::vector<float> stop, intensity, music_beat, music_intensity, reuse, energy, music_energy;
+  std::vector<float> stop, intensity, music_beat, music_intensity, reuse, energy, music_energy, skate;
   std::vector<int32_t> seg_offset, seg_length;
   int paths = 0, max_segments = 0, window = 0;
 };
@@ -44,7 +44,7 @@ struct RealInput {
   PathScoreInput paths_input() const {
     return {paths.stop, paths.intensity, paths.seg_offset, paths.seg_length, paths.paths,
             paths.max_segments, paths.window, paths.music_beat, paths.music_intensity, paths.reuse,
-            paths.energy,  paths.music_energy};
+            paths.energy,  paths.music_energy, paths.skate};
   }
 };
 

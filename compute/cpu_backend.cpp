@@ -137,8 +137,8 @@ class CpuBackend final : public Backend {
     const Stopwatch watch;
 #pragma omp parallel for schedule(static)
     for (int p = 0; p < in.paths; ++p) {
-      float beat = 0.0f, inten = 0.0f, reuse = 0.0f, mood = 0.0f;
-      const bool with_reuse = !in.reuse.empty(), with_mood = !in.energy.empty();
+      float beat = 0.0f, inten = 0.0f, reuse = 0.0f, mood = 0.0f, skate = 0.0f;
+      const bool with_reuse = !in.reuse.empty(), with_mood = !in.energy.empty(), with_skate = !in.skate.empty();
       int tau = 0;
       for (int j = 0; j < in.max_segments && tau < in.window; ++j) {
         const int32_t off = in.seg_offset[static_cast<size_t>(p) * in.max_segments + j];
@@ -148,12 +148,14 @@ class CpuBackend final : public Backend {
           inten += in.intensity[off + k] * in.music_intensity[tau];
           if (with_mood) mood += std::abs(in.energy[off + k] - in.music_energy[tau]);
           if (with_reuse) reuse += in.reuse[off + k];
+          if (with_skate) skate += in.skate[off + k];
         }
       }
       out.beat_score[p] = beat;
       out.intensity_score[p] = inten;
       if (with_reuse) out.reuse_score[p] = reuse;
       if (with_mood) out.mood_score[p] = mood;
+      if (with_skate) out.skate_score[p] = skate;
     }
     record_timing("path_score", watch.seconds());
   }

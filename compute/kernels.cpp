@@ -90,6 +90,8 @@ std::string validate(const PathScoreInput& in, const PathScoreOutput& out) {
   if (!in.energy.empty() && in.music_energy.size() < static_cast<size_t>(in.window))
     return "path_score: music_energy is shorter than window";
   if (!in.energy.empty() && out.mood_score.size() < static_cast<size_t>(in.paths)) return "path_score: mood_score is too small";
+  if (!in.skate.empty() && in.skate.size() != in.stop.size()) return "path_score: skate and stop differ in length";
+  if (!in.skate.empty() && out.skate_score.size() < static_cast<size_t>(in.paths)) return "path_score: skate_score is too small";
   if (out.beat_score.size() < static_cast<size_t>(in.paths) || out.intensity_score.size() < static_cast<size_t>(in.paths))
     return "path_score: outputs are too small";
   for (size_t i = 0; i < n; ++i) {

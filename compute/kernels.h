@@ -104,6 +104,9 @@ std::string validate(const OnsetInput& in, const OnsetOutput& out);
 //   reuse_score[p]     = sum_tau reuse(tau; p)   (when `reuse` is given: a penalty per timeline
 //                        entry for replaying library frames; its own output, so that the caller
 //                        weighs it, and can refuse paths over a bound)
+//   mood_score[p]      = sum_tau |energy(tau; p) - music_energy[tau]|   (when `energy` is given)
+//   skate_score[p]     = sum_tau skate(tau; p)   (when `skate` is given: how fast the feet skate
+//                        on the floor at each entry; its own output, weighed by the caller)
 struct PathScoreInput {
   std::span<const float> stop;
   std::span<const float> intensity;
@@ -119,6 +122,7 @@ struct PathScoreInput {
   // each window entry, on one scale; both empty: no mood term.
   std::span<const float> energy = {};       // as long as stop, or empty
   std::span<const float> music_energy = {}; // window entries when energy is given
+  std::span<const float> skate = {};        // as long as stop, or empty (no skate term)
 };
 struct PathScoreOutput {
   std::span<float> beat_score;
@@ -127,6 +131,7 @@ struct PathScoreOutput {
   // The mood term: sum over the window of |energy - music_energy|. paths entries when energy is
   // given; may be empty otherwise.
   std::span<float> mood_score = {};
+  std::span<float> skate_score = {};  // paths entries when skate is given; may be empty otherwise
 };
 std::string validate(const PathScoreInput& in, const PathScoreOutput& out);
 

@@ -43,7 +43,7 @@ DG_PUSH_BLOCK(OnsetPush, ONSET) {
 
 #if defined(__cplusplus) || defined(DG_PATH_SCORE_SHADER)
 DG_PUSH_BLOCK(PathScorePush, PATH_SCORE) {
-  DG_UINT paths; DG_UINT max_segments; DG_UINT window; DG_UINT with_reuse; DG_UINT with_mood;
+  DG_UINT paths; DG_UINT max_segments; DG_UINT window; DG_UINT with_reuse; DG_UINT with_mood; DG_UINT with_skate;
 } DG_PUSH_END(PATH_SCORE)
 #endif
 
@@ -62,7 +62,7 @@ static_assert(sizeof(dg::shaders::SimilarityPush) == 12 && offsetof(dg::shaders:
 static_assert(sizeof(dg::shaders::StftFramesPush) == 24 && offsetof(dg::shaders::StftFramesPush, sig_offset) == 20);
 static_assert(sizeof(dg::shaders::PowerSpectrumPush) == 8 && offsetof(dg::shaders::PowerSpectrumPush, frames_in_chunk) == 4);
 static_assert(sizeof(dg::shaders::OnsetPush) == 24 && offsetof(dg::shaders::OnsetPush, out_count) == 20);
-static_assert(sizeof(dg::shaders::PathScorePush) == 20 && offsetof(dg::shaders::PathScorePush, with_mood) == 16);
+static_assert(sizeof(dg::shaders::PathScorePush) == 24 && offsetof(dg::shaders::PathScorePush, with_skate) == 20);
 static_assert(sizeof(dg::shaders::TileMaximaPush) == 44 && offsetof(dg::shaders::TileMaximaPush, capacity) == 40);
 #endif
 #undef DG_UINT

@@ -247,12 +247,12 @@ class VulkanBackend final : public Backend {
     vk::FpStateGuard fp;
     check_valid(in, out);
     if (in.paths == 0) return;
-    auto& pipe = pipeline("path_score", spirv(spv_path_score), 8, sizeof(shaders::PathScorePush), {64});
+    auto& pipe = pipeline("path_score", spirv(spv_path_score), 9, sizeof(shaders::PathScorePush), {64});
     const size_t nseg = static_cast<size_t>(in.paths) * in.max_segments;
     if (in.stop.size() * 4 > limit_ || nseg * 4 > limit_)
       throw device_error("Vulkan: the path-scoring inputs exceed the storage-buffer limit; use --backend cpu");
     vk::Buffer stop(*ctx_, in.stop.size() * 4), inten(*ctx_, in.intensity.size() * 4), off(*ctx_, nseg * 4),
-        len(*ctx_, nseg * 4), music(*ctx_, in.window * 12ull), scores(*ctx_, in.paths * 16ull);
+        len(*ctx_, nseg * 4), music(*ctx_, in.window * 12ull), scores(*ctx_, in.paths * 20ull);
     const bool with_reuse = !in.reuse.empty();
     vk::Buffer reuse(*ctx_, with_reuse ? in.reuse.size() * 4 : 4);
     if (with_reuse) std::memcpy(reuse.data(), in.reuse.data(), in.reuse.size() * 4);
@@ -262,6 +262,9 @@ class VulkanBackend final : public Backend {
       std::memcpy(energy.data(), in.energy.data(), in.energy.size() * 4);
       std::memcpy(music.as<float>() + 2 * in.window, in.music_energy.data(), in.window * 4ull);
     }
+    const bool with_skate = !in.skate.empty();
+    vk::Buffer skate(*ctx_, with_skate ? in.skate.size() * 4 : 4);
+    if (with_skate) std::memcpy(skate.data(), in.skate.data(), in.skate.size() * 4);
     std::memcpy(stop.data(), in.stop.data(), in.stop.size() * 4);
     std::memcpy(inten.data(), in.intensity.data(), in.intensity.size() * 4);
     std::memcpy(off.data(), in.seg_offset.data(), nseg * 4);
@@ -269,8 +272,9 @@ class VulkanBackend final : public Backend {
     std::memcpy(music.data(), in.music_beat.data(), in.window * 4ull);
     std::memcpy(music.as<float>() + in.window, in.music_intensity.data(), in.window * 4ull);
     const shaders::PathScorePush push{static_cast<uint32_t>(in.paths), static_cast<uint32_t>(in.max_segments),
-                                      static_cast<uint32_t>(in.window), with_reuse ? 1u : 0u, with_mood ? 1u : 0u};
-    const vk::Buffer* bufs[] = {&stop, &inten, &off, &len, &music, &scores, &reuse, &energy};
+                                      static_cast<uint32_t>(in.window), with_reuse ? 1u : 0u, with_mood ? 1u : 0u,
+                                      with_skate ? 1u : 0u};
+    const vk::Buffer* bufs[] = {&stop, &inten, &off, &len, &music, &scores, &reuse, &energy, &skate};
     vk::Recorder rec(*ctx_);
     pipe.reset_sets();
     rec.begin();
@@ -280,6 +284,7 @@ class VulkanBackend final : public Backend {
     std::memcpy(out.intensity_score.data(), scores.as<float>() + in.paths, in.paths * 4ull);
     if (with_reuse) std::memcpy(out.reuse_score.data(), scores.as<float>() + 2 * in.paths, in.paths * 4ull);
     if (with_mood) std::memcpy(out.mood_score.data(), scores.as<float>() + 3 * in.paths, in.paths * 4ull);
+    if (with_skate) std::memcpy(out.skate_score.data(), scores.as<float>() + 4 * in.paths, in.paths * 4ull);
   }
 
  private:

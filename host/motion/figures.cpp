@@ -86,6 +86,8 @@ std::vector<double> kinematic_beats(const std::vector<double>& speed, double fps
   return beats;
 }
 
+}  // namespace
+
 // Per ankle and frame: its horizontal speed (h/s) where it is on the floor, else -1.
 std::array<std::vector<double>, 2> foot_slide_samples(const std::vector<Pose>& poses, double fps, double h,
                                                       const FigureParams& p) {
@@ -99,6 +101,8 @@ std::array<std::vector<double>, 2> foot_slide_samples(const std::vector<Pose>& p
   }
   return out;
 }
+
+namespace {
 
 double foot_slide(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
   double slide = 0;

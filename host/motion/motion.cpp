@@ -159,6 +159,14 @@ void compute_motion_features(MotionClip& c, const MotionParams& p) {
   c.energy = major_joint_speed(c.poses, c.fps, c.body_height > 0 ? c.body_height : 1.0);
   gaussian_smooth(c.energy, p.energy_smooth * c.fps);
   c.contacts = detect_foot_contacts(c.poses, c.fps, c.body_height, foot_contact_params(p));
+  {
+    const auto slide = foot_slide_samples(c.poses, c.fps, c.body_height > 0 ? c.body_height : 1.0);
+    c.foot_skate.assign(c.size(), 0.0);
+    for (int foot = 0; foot < 2; ++foot) c.ankle_floor[foot] = floor_height(c.poses, ankle_of(foot));
+    for (int foot = 0; foot < 2; ++foot)
+      for (size_t f = 0; f < c.size(); ++f)
+        if (slide[foot][f] > 0 && !c.contacts[foot][f]) c.foot_skate[f] += slide[foot][f];
+  }
   for (int h = 0; h < 2; ++h) {
     const std::vector<double> speed = hand_speed(c, h == 0 ? kLWrist : kRWrist, p.hand_smooth * c.fps);
     c.hand_speed[h] = speed;

@@ -76,6 +76,10 @@ struct MotionClip {
   std::vector<double> mc_stop, mc_intensity;          // Eq. 1 and 2 per frame
   std::vector<double> energy;  // per frame: mean major-joint speed, h/s, smoothed (figures.h; the mood term)
   std::array<std::vector<uint8_t>, 2> contacts;  // per foot (left, right), per frame: planted
+  // Per frame: the horizontal speed of the ankles on the floor but not in contact, summed over
+  // the feet, h/s: the skating the footplant cleanup cannot hold (figures.h's foot slide).
+  std::vector<double> foot_skate;
+  std::array<double, 2> ankle_floor{};  // per foot: the ankle's floor, metres (figures.h)
   std::vector<std::string> warnings;
   size_t size() const { return poses.size(); }
   double duration() const { return poses.empty() ? 0 : (poses.size() - 1) / fps; }

@@ -31,6 +31,7 @@ compute::RealInput descriptors_of(const std::string& name, MotionLibrary lib) {
       p.stop.push_back(static_cast<float>(c.mc_stop[f]));
       p.intensity.push_back(static_cast<float>(c.mc_intensity[f]));
       p.energy.push_back(static_cast<float>(c.energy[f]));
+      p.skate.push_back(static_cast<float>(c.foot_skate[f]));
     }
   // A replay penalty of the kind the synthesis gives: large on recently played frames, decaying
   // counts elsewhere.

@@ -99,17 +99,22 @@ std::vector<ContactRun> held_pieces(const std::vector<OutputFrame>& frames, cons
 
 // Per frame and foot: the locks that apply (weight 1 inside a held piece, a raised cosine over
 // the blend outside), summed, so that the target moves continuously between neighbouring pieces.
+// Across the floor the blend pulls the foot towards where it stands; in height it fades the
+// correction of the piece's nearest end, so a lifting foot rises as it does in the source
+// instead of being held down to the floor while it swings away.
 struct FootLock {
   double weight = 0;
-  glm::dvec3 weighted_at{0.0};  // sum of weight x held position
+  glm::dvec3 weighted_at{0.0};  // sum of weight x held position (x, z)
+  double weighted_lift = 0;     // sum of weight x (held height - the ankle's at the nearest end)
   // Where the ankle goes; a lock that would move it further than `reach` lets go, fading out
   // between reach and twice it (a transition that sweeps the foot far is not a planted foot).
   glm::dvec3 target(const glm::dvec3& ankle, double reach) const {
     if (weight <= 0) return ankle;
-    const glm::dvec3 at = weighted_at / weight;
-    const double dist = glm::length(at - ankle);
+    glm::dvec3 offset = weighted_at / weight - ankle;
+    offset.y = weighted_lift / weight;
+    const double dist = glm::length(offset);
     const double hold = reach > 0 ? std::clamp(2.0 - dist / reach, 0.0, 1.0) : 1.0;
-    return ankle + std::min(1.0, weight) * hold * (at - ankle);
+    return ankle + std::min(1.0, weight) * hold * offset;
   }
 };
 
@@ -131,6 +136,7 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
         const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (blend + 1)));
         locks[f][r.foot].weight += w;
         locks[f][r.foot].weighted_at += w * at;
+        locks[f][r.foot].weighted_lift += w * (at.y - frames[std::clamp(f, r.begin, r.end)].joints[ankle].y);
       }
     }
   return locks;

@@ -1,7 +1,11 @@
 #include "host/synth/pose_sequence.h"
 
+#include <algorithm>
 #include <cmath>
 #include <glm/gtc/quaternion.hpp>
+
+#include "host/motion/figures.h"
+#include "host/motion/foot_contacts.h"
 
 namespace dg {
 
@@ -118,6 +122,43 @@ std::vector<OutputFrame> pose_sequence(const MotionGraph& g, const Choreography&
     place = next;
   }
   return out;
+}
+
+std::vector<float> transition_skate(const MotionGraph& g, int32_t index) {
+  const Transition& t = g.transitions[index];
+  const int T = t.duration;
+  auto [ca, fa] = g.library.locate(t.from);
+  auto [cb, fb] = g.library.locate(t.to);
+  const MotionClip& A = g.library.clips[ca];
+  const MotionClip& B = g.library.clips[cb];
+  std::vector<float> skate(T > 1 ? T - 1 : 0, 0.0f);
+  if (A.frames.size() != A.size() || B.frames.size() != B.size()) return skate;  // features without poses (a toy graph)
+  Choreography ch;
+  ch.items.push_back({t.from, -1, 0});
+  for (int k = 1; k < T; ++k) ch.items.push_back({-1, index, k});
+  ch.items.push_back({t.to, -1, 0});
+  ch.mc_stop.assign(ch.items.size(), 0.0f);
+  ch.mc_intensity.assign(ch.items.size(), 0.0f);
+  const std::vector<OutputFrame> poses = pose_sequence(g, ch);
+  const FigureParams fig;
+  auto planted = [](const MotionClip& c, int64_t f, int foot) {
+    const auto& l = c.contacts[foot];
+    return !l.empty() && l[std::clamp<int64_t>(f, 0, static_cast<int64_t>(l.size()) - 1)] != 0;
+  };
+  for (int k = 1; k < T; ++k) {
+    const double s = double(k) / T;
+    const double h = std::max(1e-6, (1 - s) * A.body_height + s * B.body_height);
+    for (int foot = 0; foot < 2; ++foot) {
+      if (planted(A, fa + k, foot) || planted(B, fb - T + k, foot)) continue;
+      const int ankle = ankle_of(foot);
+      const double floor = (1 - s) * A.ankle_floor[foot] + s * B.ankle_floor[foot];
+      if (poses[k].joints[ankle].y > floor + fig.floor_height * h) continue;
+      glm::dvec3 d = poses[k + 1].joints[ankle] - poses[k - 1].joints[ankle];
+      d.y = 0;
+      skate[k - 1] += static_cast<float>(glm::length(d) * A.fps / 2 / h);
+    }
+  }
+  return skate;
 }
 
 std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames) {

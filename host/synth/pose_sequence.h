@@ -18,6 +18,11 @@ struct OutputFrame {
 // transition continues where the previous motion ended; transitions by Eq. 10 for the links and
 // the root as the paper says (frontal direction interpolated, destination height and tilt).
 std::vector<OutputFrame> pose_sequence(const MotionGraph& graph, const Choreography& choreo);
+// Per step 1..T-1 of transition `index`: the skate of its feet as MotionClip::foot_skate measures a
+// clip's (the ankles' horizontal speed where they are on the floor, summed, h/s), on the poses
+// Eq. 10 gives it, the floor and body height blended from its two clips. A foot labelled in
+// contact at either end (contacts_along) is held by the cleanup and not counted.
+std::vector<float> transition_skate(const MotionGraph& graph, int32_t index);
 // The world joint positions of each frame (what the renderer draws).
 std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames);
 

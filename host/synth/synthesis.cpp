@@ -6,6 +6,7 @@
 #include <numeric>
 #include <random>
 
+#include "host/synth/pose_sequence.h"
 #include "host/util/error.h"
 #include "host/util/signal.h"
 #include "host/util/stopwatch.h"
@@ -45,6 +46,8 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
       {"passage-smooth", "s", 0.0, 10.0, &SynthParams::passage_smooth, "Gaussian smoothing of the momentary loudness"},
       {"mood-weight", "", 0.0, 100.0, &SynthParams::mood_weight,
        "the mood term's cost, before BP is chosen: a path whose energy is off its target by 1 (half the scale) on average loses this x the step's best beat score (0: off)"},
+      {"skate-weight", "", 0.0, 100.0, &SynthParams::skate_weight,
+       "among BP, a frame whose feet skate on the floor 1 h/s (where the cleanup cannot hold a foot: moving, or swept by a transition) costs this much of Eq. 12's match, whose products lie in [-1, 1] per frame (0: off)"},
       {"beat-snap", "s", 0.0, 0.5, &SynthParams::beat_snap,
        "a chosen hand stop this near a beat is moved onto it by a time warp of the dance (1.5 x Eq. 1's sigma1: the stops Eq. 11 counts as on the beat; 0: off, as under --random-walk)"},
       {"beat-snap-rate", "", 0.01, 1.0, &SynthParams::beat_snap_rate,
@@ -81,7 +84,8 @@ struct Partial {
 
 }  // namespace
 
-TransitionFeatures transition_features(const MotionGraph& g, const Transition& t) {
+TransitionFeatures transition_features(const MotionGraph& g, int32_t index) {
+  const Transition& t = g.transitions[index];
   auto [ca, fa] = g.library.locate(t.from);
   auto [cb, fb] = g.library.locate(t.to);
   const MotionClip& A = g.library.clips[ca];
@@ -98,6 +102,7 @@ TransitionFeatures transition_features(const MotionGraph& g, const Transition& t
     tf.intensity.push_back(blend(A.mc_intensity, B.mc_intensity));
     tf.energy.push_back(blend(A.energy, B.energy));
   }
+  tf.skate = transition_skate(g, index);
   return tf;
 }
 
@@ -141,6 +146,7 @@ class FeatureTimeline {
     stop.resize(library_frames_);
     intensity.resize(library_frames_);
     energy.resize(library_frames_);
+    skate.resize(library_frames_);
     reuse.assign(library_frames_, 0.0f);
     const MotionLibrary& lib = g.library;
     for (size_t c = 0; c < lib.clips.size(); ++c)
@@ -149,6 +155,7 @@ class FeatureTimeline {
         stop[lib.offset[c] + f] = static_cast<float>(clip.mc_stop[f]);
         intensity[lib.offset[c] + f] = intensity_scale_.scaled(clip.mc_intensity[f]);
         energy[lib.offset[c] + f] = energy_scale_.scaled(clip.energy.empty() ? 0.0 : clip.energy[f]);
+        skate[lib.offset[c] + f] = clip.foot_skate.empty() ? 0.0f : static_cast<float>(clip.foot_skate[f]);
       }
   }
   // Back to the library frames alone, for the next step's transitions.
@@ -156,6 +163,7 @@ class FeatureTimeline {
     stop.resize(library_frames_);
     intensity.resize(library_frames_);
     energy.resize(library_frames_);
+    skate.resize(library_frames_);
     reuse.resize(library_frames_);
     step_offset_.clear();
   }
@@ -167,6 +175,7 @@ class FeatureTimeline {
     stop.insert(stop.end(), cached.stop.begin(), cached.stop.end());
     for (float v : cached.intensity) intensity.push_back(intensity_scale_.scaled(v));
     for (float v : cached.energy) energy.push_back(energy_scale_.scaled(v));
+    skate.insert(skate.end(), cached.skate.begin(), cached.skate.end());
     reuse.resize(stop.size(), 0.0f);  // transition frames are new motion
     step_offset_[t] = off;
     return off;
@@ -174,12 +183,12 @@ class FeatureTimeline {
   // The raw features at steps 1..T-1 of transition t.
   const TransitionFeatures& transition(int32_t t) {
     auto& cached = cache_[t];
-    if (cached.stop.empty()) cached = transition_features(g_, g_.transitions[t]);
+    if (cached.stop.empty()) cached = transition_features(g_, t);
     return cached;
   }
   float scaled_intensity(double raw) const { return intensity_scale_.scaled(raw); }
 
-  std::vector<float> stop, intensity, energy;
+  std::vector<float> stop, intensity, energy, skate;
   std::vector<float> reuse;  // the replay penalty of each entry (ReplayMemory writes the library's)
 
  private:
@@ -446,7 +455,7 @@ Path greedy_path(const MotionGraph& g, int64_t from, int Weff) {
 }
 
 struct PathScores {
-  std::vector<float> beat, intensity, reuse, mood;
+  std::vector<float> beat, intensity, reuse, mood, skate;
   std::vector<uint8_t> replays;  // replays a frame inside the reuse window, or its own
 };
 
@@ -468,15 +477,15 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
       seg_len[at] = it.len;
     }
   std::vector<float> mbeat(Weff), minten(Weff);
-  PathScores s{std::vector<float>(n), std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)};
+  PathScores s{std::vector<float>(n), std::vector<float>(n), std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)};
   for (int k = 0; k < Weff; ++k) {
     mbeat[k] = c.ch.asc_beat[pos + k];
     minten[k] = c.ch.energy_target[pos + k];
   }
   // Eq. 12's product and the mood term read the same target (the mood term's by frame).
   compute::PathScoreInput in{tl.stop, tl.intensity, seg_off, seg_len, n, max_seg, Weff, mbeat, minten, tl.reuse,
-                             tl.energy, minten};
-  compute::PathScoreOutput out{s.beat, s.intensity, s.reuse, s.mood};
+                             tl.energy, minten, tl.skate};
+  compute::PathScoreOutput out{s.beat, s.intensity, s.reuse, s.mood, s.skate};
   c.backend.path_score(in, out);
   s.replays.resize(n);
   for (int pi = 0; pi < n; ++pi) s.replays[pi] = s.reuse[pi] >= ReplayMemory::kRecent || (c.memory.on() && replays_itself(paths[pi]));
@@ -486,7 +495,7 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
 // BP = the top-k paths by beat score, less the replay penalty, less mood-weight x the mean
 // distance of the path's motion energy from the energy target (the mood term), among the paths that
 // replay no frame inside the reuse window (all paths when every one does); among BP, the best
-// Eq. 12 match. (Random walk: any path; no beats: the match alone; rhythm only: the beat score
+// Eq. 12 match less skate-weight x the skate of its feet. (Random walk: any path; no beats: the match alone; rhythm only: the beat score
 // alone.)
 int choose_path(SynthContext& c, const PathScores& s, int Weff, SynthStep& st) {
   const int n = static_cast<int>(s.beat.size());
@@ -503,17 +512,20 @@ int choose_path(SynthContext& c, const PathScores& s, int Weff, SynthStep& st) {
   auto key = [&](int i) {
     return s.beat[i] - s.reuse[i] - mood_weight * s.mood[i] / static_cast<float>(Weff);
   };
+  // Among BP the intensity match decides, less the feet's skate on the same per-frame scale.
+  const float skate_weight = static_cast<float>(c.p.skate_weight);
+  auto match = [&](int i) { return s.intensity[i] - skate_weight * s.skate[i]; };
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key(a) > key(b); });
   int chosen = order[0];
   if (c.p.random_walk) {
     chosen = std::uniform_int_distribution<int>(0, n - 1)(c.rng);
   } else if (c.music.beats.empty()) {
     for (int i : order)
-      if (s.intensity[i] - s.reuse[i] > s.intensity[chosen] - s.reuse[chosen]) chosen = i;
+      if (match(i) - s.reuse[i] > match(chosen) - s.reuse[chosen]) chosen = i;
   } else if (!c.p.rhythm_only) {
     const int k = std::min<int>(c.p.top_k, static_cast<int>(order.size()));
     for (int i = 1; i < k; ++i)
-      if (s.intensity[order[i]] > s.intensity[chosen]) chosen = order[i];
+      if (match(order[i]) > match(chosen)) chosen = order[i];
   }
   st.every_path_replays = !any_fresh;
   st.best_beat = s.beat[order[0]];

@@ -47,6 +47,10 @@ struct SynthParams {
   double passage_min_db = 1.5;     // dB: the least standard deviation passages are measured in
   double passage_smooth = 0.5;     // s
   double mood_weight = 1.5;        // mood-term cost in units of the step's best beat score
+  // Feet: among BP, a path's Eq. 12 match loses skate_weight per frame and h/s that its feet
+  // skate on the floor where the footplant cleanup cannot hold them (MotionClip::foot_skate; on a
+  // transition, measured on the poses Eq. 10 gives it). After BP, so the beat alignment stays.
+  double skate_weight = 1;
   // Beat snapping (host/synth/beat_snap.h): the chosen keyframes within beat_snap of a beat are
   // moved onto it by a time warp whose playback speed stays within 1/(1+r) .. 1+r.
   double beat_snap = 0.15;         // s (0: off)
@@ -91,10 +95,12 @@ Choreography synthesize(const MotionGraph& graph, const MusicFeatures& music, co
                         compute::Backend& backend);
 
 
-// Features of transition `t` at steps 1..T-1 (blended from both ends).
+// Features of transition `t` at steps 1..T-1 (blended from both ends; the skate measured on the
+// transition's own poses, as the dance plays them).
 struct TransitionFeatures {
   std::vector<float> stop, intensity, energy;  // MC_stop, MC_intensity, motion energy (raw)
+  std::vector<float> skate;                    // h/s, as MotionClip::foot_skate
 };
-TransitionFeatures transition_features(const MotionGraph& g, const Transition& t);
+TransitionFeatures transition_features(const MotionGraph& g, int32_t index);
 
 }  // namespace dg

@@ -89,17 +89,19 @@ TEST(Kernels, OnsetContract) {
 }
 
 TEST(Kernels, PathScoreContract) {
-  std::vector<float> stop(100), inten(100), beat(10), mint(10), bs(4), is(4), reuse(100), rs(4), energy(100), menergy(10), ms(4);
+  std::vector<float> stop(100), inten(100), beat(10), mint(10), bs(4), is(4), reuse(100), rs(4), energy(100), menergy(10), ms(4),
+      skate(100), ks(4);
   std::vector<int32_t> off(4 * 3, 0), len(4 * 3, 5);
   struct Args {
     int paths = 4, maxseg = 3, window = 10;
     size_t off_n = 12, len_n = 12, stop_n = 100, inten_n = 100, beat_n = 10, mint_n = 10, bs_n = 4, is_n = 4;
     size_t reuse_n = 0, rs_n = 0;  // no replay penalty unless set
     size_t energy_n = 0, menergy_n = 0, ms_n = 0;  // no mood term unless set
+    size_t skate_n = 0, ks_n = 0;  // no skate term unless set
     int32_t bad_offset = -2, bad_length = -2;  // >= -1: put into segment 7
   };
   auto call = [&](Args a) {
-    return [=, &stop, &inten, &beat, &mint, &bs, &is, &reuse, &rs, &energy, &menergy, &ms]() mutable {
+    return [=, &stop, &inten, &beat, &mint, &bs, &is, &reuse, &rs, &energy, &menergy, &ms, &skate, &ks]() mutable {
       std::vector<int32_t> o = off, l = len;
       if (a.bad_offset > -2) o[7] = a.bad_offset;
       if (a.bad_length > -2) l[7] = a.bad_length;
@@ -107,9 +109,11 @@ TEST(Kernels, PathScoreContract) {
                         std::span<const int32_t>(o.data(), a.off_n), std::span<const int32_t>(l.data(), a.len_n),
                         a.paths, a.maxseg, a.window, std::span<const float>(beat.data(), a.beat_n),
                         std::span<const float>(mint.data(), a.mint_n), std::span<const float>(reuse.data(), a.reuse_n),
-                        std::span<const float>(energy.data(), a.energy_n), std::span<const float>(menergy.data(), a.menergy_n)};
+                        std::span<const float>(energy.data(), a.energy_n), std::span<const float>(menergy.data(), a.menergy_n),
+                        std::span<const float>(skate.data(), a.skate_n)};
       PathScoreOutput out{std::span<float>(bs.data(), a.bs_n), std::span<float>(is.data(), a.is_n),
-                          std::span<float>(rs.data(), a.rs_n), std::span<float>(ms.data(), a.ms_n)};
+                          std::span<float>(rs.data(), a.rs_n), std::span<float>(ms.data(), a.ms_n),
+                          std::span<float>(ks.data(), a.ks_n)};
       return validate(in, out);
     };
   };
@@ -128,6 +132,9 @@ TEST(Kernels, PathScoreContract) {
       {"energy shorter than the timeline", "energy and stop differ", call(with([](Args& a) { a.energy_n = 99, a.menergy_n = 10, a.ms_n = 4; }))},
       {"energy target shorter than the window", "music_energy is shorter", call(with([](Args& a) { a.energy_n = 100, a.menergy_n = 9, a.ms_n = 4; }))},
       {"mood without room for its scores", "mood_score is too small", call(with([](Args& a) { a.energy_n = 100, a.menergy_n = 10, a.ms_n = 3; }))},
+      {"with the skate term", "", call(with([](Args& a) { a.skate_n = 100, a.ks_n = 4; }))},
+      {"skate shorter than the timeline", "skate and stop differ", call(with([](Args& a) { a.skate_n = 99, a.ks_n = 4; }))},
+      {"skate without room for its scores", "skate_score is too small", call(with([](Args& a) { a.skate_n = 100, a.ks_n = 3; }))},
       {"negative paths", "must be positive", call(with([](Args& a) { a.paths = -1; }))},
       {"max_segments 0", "must be positive", call(with([](Args& a) { a.maxseg = 0; }))},
       {"window 0", "must be positive", call(with([](Args& a) { a.window = 0; }))},

@@ -159,6 +159,31 @@ TEST(Synth, ALoudSongPicksTheMovingLoopAndAQuietOneTheStillLoop) {
   }
 }
 
+// Two loops alike in hand stops and intensity, but the feet of the first skate on the floor 1 h/s
+// (MotionClip::foot_skate): among BP the dance keeps to the second, where the cleanup can hold
+// its feet; without the skate term nothing tells them apart.
+TEST(Synth, AmongEqualPathsTheOneWhoseFeetDoNotSkateIsChosen) {
+  auto cpu = compute::make_cpu_backend();
+  MotionGraph g = still_and_moving_loops();
+  for (int c = 0; c < 2; ++c) {
+    MotionClip& clip = g.library.clips[c];
+    clip.mc_intensity.assign(clip.size(), 2.0);
+    clip.foot_skate.assign(clip.size(), c == 0 ? 1.0 : 0.0);
+  }
+  for (int seed : {1, 2, 3}) {
+    SynthParams p;
+    p.seed = seed;
+    p.reuse_window = p.reuse_weight = 0;  // two loops cannot help replaying
+    const Choreography ch = synthesize(g, steady_song(-9, 8), p, *cpu);
+    EXPECT_GT(fraction_in_clip(g, ch, 1), 0.95) << "seed " << seed;
+    SynthParams off = p;
+    off.skate_weight = 0;
+    const double skating = fraction_in_clip(g, synthesize(g, steady_song(-9, 8), off, *cpu), 0);
+    std::cout << "seed " << seed << ", no skate term: " << skating << " of the frames in the skating loop\n";
+    EXPECT_GT(skating, 0.05) << "seed " << seed << ": the loops must tie without the skate term";
+  }
+}
+
 // The demo song's second part is about 10 dB louder than its first: the dance moves more there.
 TEST(Synth, TheDemoDancesHarderInItsLoudHalf) {
   auto cpu = compute::make_cpu_backend();
