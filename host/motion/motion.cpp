@@ -274,6 +274,22 @@ MotionClip load_rig(const std::string& path, const MotionParams& p) {
   return c;
 }
 
+namespace {
+
+// Mocap takes do not share a floor: the 15 clips of cmu_05_dance_cc put their ankles' floors
+// anywhere between -0.92 and -0.99 m, so a dance that goes from one to another would sink or float
+// by up to 7 cm, and its feet would be measured against the wrong floor. Each clip is moved so
+// that its foot joints' floor (the lowest of the ankles' and toes' 2nd-percentile heights) is y = 0.
+void stand_on_the_ground(std::vector<Pose>& poses) {
+  if (poses.empty()) return;
+  double floor = 1e300;
+  for (int joint : {kLAnkle, kRAnkle, kLToe, kRToe}) floor = std::min(floor, floor_height(poses, joint));
+  for (Pose& pose : poses)
+    for (glm::dvec3& j : pose) j.y -= floor;
+}
+
+}  // namespace
+
 MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash, const MotionParams& p) {
   MotionClip c;
   c.name = name;
@@ -303,6 +319,7 @@ MotionClip make_motion_clip(BvhClip bvh, const std::string& name, uint64_t hash,
     const double w = s - a;
     for (int k = 0; k < kModelJoints; ++k) c.poses[i][k] = src[a][k] * (1 - w) + src[b][k] * w;
   }
+  stand_on_the_ground(c.poses);
   bvh.motion.clear();
   bvh.motion.shrink_to_fit();
   c.skeleton = std::move(bvh);

@@ -10,6 +10,7 @@
 #include "assets/demo_motion.h"
 #include "host/util/error.h"
 #include "host/io/bvh.h"
+#include "host/motion/foot_contacts.h"
 #include "host/motion/motion.h"
 #include "tests/support/test_support.h"
 
@@ -39,6 +40,30 @@ TEST(Motion, EveryRealClipLoadsAndMaps) {
     on_disk += e.is_regular_file() && e.path().extension() == ".bvh";
   EXPECT_GT(on_disk, 0);
   EXPECT_EQ(n, on_disk);
+}
+
+// Takes that do not share a floor are put on one: a clip raised 10 cm in its file loads to the
+// same poses, and every real clip's feet stand on y = 0 (before, the dance clips' ankle floors lay
+// between -0.92 and -0.99 m, and a dance sank or floated by the difference from clip to clip).
+TEST(Motion, EveryClipStandsOnTheGroundWhereverItsTakePutTheFloor) {
+  auto lib = assets::make_demo_motion_library();
+  BvhClip raised = lib[0].bvh;
+  ASSERT_EQ(raised.joints[0].channels[1], BvhChannel::Yposition);
+  const MotionClip before = make_motion_clip(raised, "before", 0, MotionParams{});
+  for (int64_t f = 0; f < raised.frames; ++f) raised.motion[f * raised.channels + 1] += 0.1 / before.mapping.scale;
+  const MotionClip after = make_motion_clip(raised, "after", 0, MotionParams{});
+  ASSERT_EQ(before.size(), after.size());
+  for (size_t f = 0; f < before.size(); ++f)
+    for (int k = 0; k < kModelJoints; ++k) ASSERT_NEAR(glm::length(before.poses[f][k] - after.poses[f][k]), 0.0, 1e-9) << f;
+  auto ground = [](const MotionClip& c) {
+    double lo = 1e300;
+    for (int joint : {kLAnkle, kRAnkle, kLToe, kRToe}) lo = std::min(lo, floor_height(c.poses, joint));
+    return lo;
+  };
+  EXPECT_NEAR(ground(before), 0.0, 1e-9);
+  DG_REQUIRE_DATA(data);
+  for (const char* name : {"005_06", "005_13"})
+    EXPECT_NEAR(ground(load_motion_clip(data + "/bvh/cmu_05_dance_cc/" + name + ".bvh", MotionParams{})), 0.0, 1e-9) << name;
 }
 
 TEST(Motion, ResamplingKeepsDurationAcrossFrameRates) {
