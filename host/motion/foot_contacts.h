@@ -43,6 +43,13 @@ struct ContactRun {
 };
 std::vector<ContactRun> contact_runs(const FootContacts& contacts);
 
+// Whether a clip's foot is in contact at frame f (clamped to the clip: a transition's steps may
+// reach past its ends).
+inline bool in_contact(const MotionClip& clip, int64_t f, int foot) {
+  const std::vector<uint8_t>& c = clip.contacts[foot];
+  return !c.empty() && c[f < 0 ? 0 : (f >= static_cast<int64_t>(c.size()) ? c.size() - 1 : f)] != 0;
+}
+
 // The ankle and toe joints of a foot.
 inline int ankle_of(int foot) { return foot == kLeftFoot ? kLAnkle : kRAnkle; }
 inline int toe_of(int foot) { return foot == kLeftFoot ? kLToe : kRToe; }

@@ -25,10 +25,7 @@ const std::vector<ParamDecl<FootplantParams>>& FootplantParams::params() {
 FootContacts contacts_along(const MotionGraph& g, const Choreography& ch) {
   FootContacts out;
   const size_t n = ch.items.size();
-  auto label = [&](int clip, int64_t f, int foot) {
-    const auto& c = g.library.clips[clip].contacts[foot];
-    return !c.empty() && c[std::clamp<int64_t>(f, 0, static_cast<int64_t>(c.size()) - 1)] != 0;
-  };
+  auto label = [&](int clip, int64_t f, int foot) { return in_contact(g.library.clips[clip], f, foot); };
   for (int foot = 0; foot < 2; ++foot) {
     out[foot].assign(n, 0);
     for (size_t i = 0; i < n; ++i) {

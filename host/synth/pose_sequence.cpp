@@ -141,15 +141,11 @@ std::vector<float> transition_skate(const MotionGraph& g, int32_t index) {
   ch.mc_intensity.assign(ch.items.size(), 0.0f);
   const std::vector<OutputFrame> poses = pose_sequence(g, ch);
   const FigureParams fig;
-  auto planted = [](const MotionClip& c, int64_t f, int foot) {
-    const auto& l = c.contacts[foot];
-    return !l.empty() && l[std::clamp<int64_t>(f, 0, static_cast<int64_t>(l.size()) - 1)] != 0;
-  };
   for (int k = 1; k < T; ++k) {
     const double s = double(k) / T;
     const double h = std::max(1e-6, (1 - s) * A.body_height + s * B.body_height);
     for (int foot = 0; foot < 2; ++foot) {
-      if (planted(A, fa + k, foot) || planted(B, fb - T + k, foot)) continue;
+      if (in_contact(A, fa + k, foot) || in_contact(B, fb - T + k, foot)) continue;
       const int ankle = ankle_of(foot);
       const double floor = (1 - s) * A.ankle_floor[foot] + s * B.ankle_floor[foot];
       if (poses[k].joints[ankle].y > floor + fig.floor_height * h) continue;

@@ -495,8 +495,8 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
 // BP = the top-k paths by beat score, less the replay penalty, less mood-weight x the mean
 // distance of the path's motion energy from the energy target (the mood term), among the paths that
 // replay no frame inside the reuse window (all paths when every one does); among BP, the best
-// Eq. 12 match less skate-weight x the skate of its feet. (Random walk: any path; no beats: the match alone; rhythm only: the beat score
-// alone.)
+// Eq. 12 match less skate-weight x the skate of its feet. (Random walk: any path; no beats: the
+// match alone; rhythm only: the beat score alone.)
 int choose_path(SynthContext& c, const PathScores& s, int Weff, SynthStep& st) {
   const int n = static_cast<int>(s.beat.size());
   bool any_fresh = false;
