@@ -80,6 +80,7 @@ void add_output_options(ArgParser& p, DanceRequest& req) {
   p.option("color-floor", "COLOR", "floor colour");
   p.flag("quiet", "no progress or warnings on stderr");
   p.flag("no-timing", "leave the time per stage out of the report (which is then byte-identical across runs)");
+  p.flag("no-report-frames", "leave the per-frame arrays out of the report (features, the music's grid, momentary loudness: about 160 bytes a frame, 50 MB for a three-hour song); the figures, segments and steps stay");
   p.params(bind_params("render", req.render));
   p.params(bind_params("video", req.video));
 }
@@ -105,6 +106,7 @@ void apply_output_options(const ArgParser& p, DanceRequest& req) {
   if (auto c = p.maybe("color-floor")) req.render.floor_a = parse_color(*c, "color-floor");
   req.quiet = p.has("quiet");
   req.report_timing = !p.has("no-timing");
+  req.report_frames = !p.has("no-report-frames");
   check_outputs(req.out);
 }
 

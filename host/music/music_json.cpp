@@ -4,7 +4,7 @@
 
 namespace dg {
 
-nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps) {
+nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_frame) {
   nlohmann::json j;
   j["duration_s"] = mf.duration;
   j["silent"] = mf.silent;
@@ -20,13 +20,16 @@ nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps) {
   j["asc_beat_at_beats"] = mf.asc_beat;
   const size_t frames = static_cast<size_t>(std::ceil(mf.duration * grid_fps));
   j["grid"] = {{"fps", grid_fps}, {"frames", frames}, {"time_of_frame_i", "i / fps seconds"}};
-  j["asc_beat"] = mf.beat_on_grid(grid_fps, frames);
-  j["asc_intensity"] = mf.intensity_on_grid(grid_fps, frames);
-  std::vector<float> momentary(frames);
-  for (size_t i = 0; i < frames; ++i) momentary[i] = static_cast<float>(mf.loudness.momentary_at(i / grid_fps));
-  j["loudness"] = {{"integrated_lufs", mf.loudness.integrated_lufs},
-                   {"range_lu", mf.loudness.range_lu},
-                   {"momentary_lufs", momentary}};
+  j["loudness"] = {{"integrated_lufs", mf.loudness.integrated_lufs}, {"range_lu", mf.loudness.range_lu}};
+  if (per_frame) {
+    j["asc_beat"] = mf.beat_on_grid(grid_fps, frames);
+    j["asc_intensity"] = mf.intensity_on_grid(grid_fps, frames);
+    std::vector<float> momentary(frames);
+    for (size_t i = 0; i < frames; ++i) momentary[i] = static_cast<float>(mf.loudness.momentary_at(i / grid_fps));
+    j["loudness"]["momentary_lufs"] = momentary;
+  } else {
+    j["grid"]["arrays"] = "left out (--no-report-frames)";
+  }
   j["onset_density_per_s"] = mf.onset_density;
   j["warnings"] = mf.warnings;
   return j;

@@ -4,6 +4,8 @@
 #include "host/music/analysis.h"
 
 namespace dg {
-// Tempo, beats, downbeats, meter and the two music features on a grid of `grid_fps`.
-nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps);
+// Tempo, beats, downbeats, meter and the two music features on a grid of `grid_fps`. Without
+// `per_frame`, the grid's arrays (ASC_beat, ASC_intensity, momentary loudness) are left out: a
+// three-hour song has 324,000 frames at 30 fps.
+nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_frame = true);
 }  // namespace dg

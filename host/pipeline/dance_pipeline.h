@@ -48,6 +48,7 @@ struct DanceRequest {
   VideoOptions video;
   DanceOutputs out;
   bool quiet = false;
+  bool report_frames = true;       // --no-report-frames leaves the per-frame arrays out (about 160 bytes a frame)
   bool report_timing = true;       // --no-timing leaves it out: the report is then byte-reproducible
   double seconds_motion = 0, seconds_graph = 0;  // spent before (loading, building)
   nlohmann::json extra_report;      // merged into the report

@@ -69,15 +69,18 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
   r["frames"] = res.frames.size();
   r["backend"] = backend.name();
   r["device"] = backend.device_name();
-  r["music"] = music_to_json(res.music, ch.fps);
+  r["music"] = music_to_json(res.music, ch.fps, req.report_frames);
   r["segments"] = segments_json(req.graph, ch);
-  r["features"] = {{"mc_stop", ch.mc_stop},
-                   {"asc_beat", ch.asc_beat},
-                   {"mc_intensity", ch.mc_intensity},
-                   {"asc_intensity", ch.asc_intensity},
-                   {"mc_intensity_scaled", ch.mc_intensity_scaled},
-                   {"energy_target", ch.energy_target},
-                   {"energy_h_per_s", q.figures.speed}};
+  if (req.report_frames)
+    r["features"] = {{"mc_stop", ch.mc_stop},
+                     {"asc_beat", ch.asc_beat},
+                     {"mc_intensity", ch.mc_intensity},
+                     {"asc_intensity", ch.asc_intensity},
+                     {"mc_intensity_scaled", ch.mc_intensity_scaled},
+                     {"energy_target", ch.energy_target},
+                     {"energy_h_per_s", q.figures.speed}};
+  else
+    r["features"] = {{"left_out", "--no-report-frames"}};
   r["steps"] = steps_json(ch);
   r["path_bound_cut_paths"] = ch.any_truncated;
   r["mood"] = ch.mood;

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "assets/demo_motion.h"
 #include "host/io/bvh.h"
 #include "tests/support/test_support.h"
@@ -156,6 +158,26 @@ TEST_F(Cli, SameInputsAndSeedGiveIdenticalOutputs) {
       EXPECT_EQ(sa, sb) << backend << ": " << ext << " differs between two runs";
     }
   }
+}
+
+// A long song's report without its per-frame arrays: the figures, segments and steps are those of
+// the full report, the arrays are gone, and it is a fraction of the size.
+TEST_F(Cli, NoReportFramesLeavesOutThePerFrameArraysAndKeepsTheRest) {
+  const std::string base = "dance --music " + d() + "/short.wav --motion " + d() + "/clips --seed 3 --no-timing --quiet --report ";
+  std::string out;
+  ASSERT_EQ(test::run_cli(base + d() + "/full.json", &out), 0) << out;
+  ASSERT_EQ(test::run_cli(base + d() + "/lean.json --no-report-frames", &out), 0) << out;
+  const nlohmann::json full = nlohmann::json::parse(std::ifstream(d() + "/full.json"));
+  const nlohmann::json lean = nlohmann::json::parse(std::ifstream(d() + "/lean.json"));
+  EXPECT_TRUE(full["features"].contains("energy_h_per_s"));
+  EXPECT_FALSE(lean["features"].contains("energy_h_per_s"));
+  EXPECT_FALSE(lean["music"].contains("asc_intensity"));
+  EXPECT_FALSE(lean["music"]["loudness"].contains("momentary_lufs"));
+  EXPECT_EQ(lean["quality"], full["quality"]);
+  EXPECT_EQ(lean["segments"], full["segments"]);
+  EXPECT_EQ(lean["steps"], full["steps"]);
+  EXPECT_EQ(lean["music"]["beats_s"], full["music"]["beats_s"]);
+  EXPECT_LT(lean.dump().size(), full.dump().size() / 2);
 }
 
 TEST_F(Cli, DevicesListsLavapipeAndAutoPicksTheCpu) {
