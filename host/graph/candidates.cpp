@@ -3,8 +3,14 @@
 #include <omp.h>
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
 #define DG_AVX512_PREFILTER 1
+#endif
+#if defined(__AVX2__)
+#define DG_AVX2_PREFILTER 1
+#endif
+#if defined(DG_AVX512_PREFILTER) || defined(DG_AVX2_PREFILTER)
 #include <immintrin.h>
 #endif
+#include <cstring>
 
 #include <algorithm>
 #include <atomic>
@@ -131,11 +137,62 @@ float prefilter_row_avx512(const RowScan&, std::vector<int64_t>&) {
 bool have_avx512_prefilter() { return false; }
 #endif
 
+#if defined(DG_AVX2_PREFILTER)
+// The same pass 8 pairs at a time with AVX2, for the many x86 machines without AVX-512 (where the
+// portable loop took as long as the similarity's own arithmetic). Full spans of 8 whose right
+// neighbours lie in the halo go through the vector unit; the last few columns take the portable
+// test one by one, so no load reaches past the halo.
+float prefilter_row_avx2(const RowScan& s, std::vector<int64_t>& marked) {
+  const float* row = s.row;
+  __m256 vmax = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  const __m256 vrow_need = _mm256_set1_ps(s.row_need);
+  int64_t j = s.j0;
+  for (; j + 8 <= s.c1 && j + 9 <= s.hc1; j += 8) {
+    const __m256 v = _mm256_loadu_ps(row + j);
+    vmax = _mm256_max_ps(vmax, v);
+    const __m256 need = _mm256_min_ps(vrow_need, _mm256_loadu_ps(s.col_need + j));
+    unsigned bits = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(v, need, _CMP_GE_OQ)));
+    if (!bits) continue;  // most spans of most rows
+    const __m256 l = _mm256_loadu_ps(row + j - 1), rr = _mm256_loadu_ps(row + j + 1);
+    const unsigned beats_row = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(v, l, _CMP_GT_OQ), _mm256_cmp_ps(v, rr, _CMP_GE_OQ))));
+    int64_t inner_bytes;
+    std::memcpy(&inner_bytes, s.interior + j, 8);
+    const __m128i zero = _mm_cmpeq_epi8(_mm_cvtsi64_si128(inner_bytes), _mm_setzero_si128());
+    const unsigned boundary = static_cast<unsigned>(_mm_movemask_epi8(zero)) & 0xFFu;  // frames at a clip edge
+    bits &= beats_row | boundary;
+    while (bits) {
+      marked.push_back(j + __builtin_ctz(bits));
+      bits &= bits - 1;
+    }
+  }
+  alignas(32) float lanes[8];
+  _mm256_store_ps(lanes, vmax);
+  float m = *std::max_element(lanes, lanes + 8);
+  for (; j < s.c1; ++j) {
+    const float v = s.row[j];
+    const uint8_t inner = s.interior[j];
+    m = std::max(m, v);
+    const bool beats_row = v > row[j - inner] && v >= row[j + inner];
+    if (v >= std::min(s.row_need, s.col_need[j]) && (beats_row || !inner)) marked.push_back(j);
+  }
+  return m;
+}
+bool have_avx2_prefilter() { return true; }
+#else
+float prefilter_row_avx2(const RowScan&, std::vector<int64_t>&) {
+  throw std::logic_error("prefilter_row_avx2: this build does not target AVX2");
+}
+bool have_avx2_prefilter() { return false; }
+#endif
+
 namespace {
 
 float prefilter_row(const RowScan& s, std::vector<int64_t>& marked) {
 #if defined(DG_AVX512_PREFILTER)
   return prefilter_row_avx512(s, marked);
+#elif defined(DG_AVX2_PREFILTER)
+  return prefilter_row_avx2(s, marked);
 #else
   return prefilter_row_portable(s, marked);
 #endif

@@ -54,6 +54,9 @@ float prefilter_row_portable(const RowScan& s, std::vector<int64_t>& marked);
 // The same, 16 columns at a time with AVX-512 (only where the build targets it).
 float prefilter_row_avx512(const RowScan& s, std::vector<int64_t>& marked);
 bool have_avx512_prefilter();
+// The same, 8 columns at a time with AVX2 (only where the build targets it; used where AVX-512 is not).
+float prefilter_row_avx2(const RowScan& s, std::vector<int64_t>& marked);
+bool have_avx2_prefilter();
 
 // A build spread over processes (MPI ranks: host/dist): the upper-triangle tiles, numbered in
 // row-major order, go to the ranks in turn (tile t to rank t mod R), and the per-row candidates of

@@ -403,10 +403,9 @@ TEST(conformance, GraphCandidatesCpuVsVulkanOnRealClips) {
   EXPECT_GT(sa.size(), 50u);
 }
 
-// The AVX-512 row prefilter and its portable twin mark the same columns and find the same
-// maximum on random rows, with random needs, clip boundaries and spans of every length mod 16.
-TEST(Graph, Avx512PrefilterMatchesPortableTwin) {
-  if (!have_avx512_prefilter()) GTEST_SKIP() << "this build does not target AVX-512 (only the portable prefilter exists)";
+// A vector row prefilter and its portable twin mark the same columns and find the same maximum
+// on random rows, with random needs, clip boundaries and spans of every length mod 16.
+void expect_prefilter_matches_portable(float (*vector_prefilter)(const RowScan&, std::vector<int64_t>&)) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(10.0f, 20.0f);
   int cases = 0, marked_total = 0;
@@ -429,7 +428,7 @@ TEST(Graph, Avx512PrefilterMatchesPortableTwin) {
     s.col_need = col_need.data();
     s.interior = interior.data();
     std::vector<int64_t> a, b;
-    const float ma = prefilter_row_portable(s, a), mb = prefilter_row_avx512(s, b);
+    const float ma = prefilter_row_portable(s, a), mb = vector_prefilter(s, b);
     ASSERT_EQ(ma, mb) << "trial " << trial;
     // The portable prefilter skips a row whose maximum is below the threshold outright.
     if (ma >= s.threshold) ASSERT_EQ(a, b) << "trial " << trial;
@@ -439,6 +438,16 @@ TEST(Graph, Avx512PrefilterMatchesPortableTwin) {
   }
   EXPECT_EQ(cases, 400);
   EXPECT_GT(marked_total, 500);
+}
+
+TEST(Graph, Avx512PrefilterMatchesPortableTwin) {
+  if (!have_avx512_prefilter()) GTEST_SKIP() << "this build does not target AVX-512 (only the portable prefilter exists)";
+  expect_prefilter_matches_portable(prefilter_row_avx512);
+}
+
+TEST(Graph, Avx2PrefilterMatchesPortableTwin) {
+  if (!have_avx2_prefilter()) GTEST_SKIP() << "this build does not target AVX2";
+  expect_prefilter_matches_portable(prefilter_row_avx2);
 }
 
 // The per-row top-k keeps each row's best under the total order (similarity, then smaller
