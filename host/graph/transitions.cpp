@@ -60,16 +60,30 @@ TransitionLimits transition_limits(const MotionLibrary& lib, double percentile) 
 
 namespace {
 
+// A link's ends for Eq. 10: its directions and velocities at frames a and b (the same for every
+// duration tried, so taken once per pair).
+struct LinkEnds {
+  glm::dvec3 va, vb, da, db;
+};
+
+LinkEnds link_ends(const MotionClip& A, int fa, const MotionClip& B, int fb, int l) {
+  return {A.links[fa][l], B.links[fb][l], link_velocity(A, fa, l), link_velocity(B, fb, l)};
+}
+
 // Eq. 10's cubic for one link between frames a and b over T frames: v(f) = c3 f^3 + c2 f^2 + da f + va.
 struct LinkCubic {
   glm::dvec3 va, vb, da, c3, c2;
-  LinkCubic(const MotionClip& A, int fa, const MotionClip& B, int fb, int l, int T) {
-    va = A.links[fa][l], vb = B.links[fb][l];
-    da = link_velocity(A, fa, l);
-    const glm::dvec3 db = link_velocity(B, fb, l);
+  LinkCubic(const LinkEnds& e, int T) : va(e.va), vb(e.vb), da(e.da) {
     const double Td = T;  // f in frames
-    c3 = (Td * (db - da) - 2.0 * (vb - va - da * Td)) / (Td * Td * Td);
-    c2 = (-Td * (db - da) + 3.0 * (vb - va - da * Td)) / (Td * Td);
+    c3 = (Td * (e.db - da) - 2.0 * (vb - va - da * Td)) / (Td * Td * Td);
+    c2 = (-Td * (e.db - da) + 3.0 * (vb - va - da * Td)) / (Td * Td);
+  }
+  // The curve before renormalising (the direction at() gives), or at() where it vanishes: the
+  // step test needs only the directions, and renormalising first cost three divisions a point.
+  glm::dvec3 raw(int f, int T) const {
+    const double x = f;
+    glm::dvec3 v = x * x * x * c3 + x * x * c2 + x * da + va;
+    return glm::length(v) > 1e-9 ? v : (f * 2 < T ? va : vb);
   }
   glm::dvec3 at(int f, int T) const {
     const double x = f;
@@ -79,30 +93,130 @@ struct LinkCubic {
   }
 };
 
+// What one step of a link may turn at a clip's frame rate, and the cosines that decide a step
+// clearly within or beyond it (by far more than acos's own rounding) without taking the acos.
+struct StepLimit {
+  double limit = 0;                          // rad/s, the link's maximum with a hair of slack
+  double cos_sure_ok = 0, cos_sure_fast = 0;
+  bool any_step = false;                     // every angle is within it
+};
+
+std::array<StepLimit, kLinks> step_limits(const std::array<double, kLinks>& omega_max, double fps) {
+  std::array<StepLimit, kLinks> out;
+  for (int l = 0; l < kLinks; ++l) {
+    StepLimit& s = out[l];
+    s.limit = omega_max[l] * 1.0000001;
+    const double step = s.limit / fps;  // rad per frame
+    s.any_step = step >= 3.14159265358979;
+    s.cos_sure_ok = std::cos(step * (1 - 1e-9)), s.cos_sure_fast = std::cos(step * (1 + 1e-9));
+  }
+  return out;
+}
+
 // Whether a transition of T frames keeps every link within its maximum angular speed. Link by
-// link, frame by frame, stopping at the first step that is too fast: the same curve values and
-// comparisons as transition_links followed by a check of all of them, without building them.
-// The acos is taken only near the limit: a step whose cosine is clearly above or below the limit's
-// (by far more than acos's own rounding) is decided by the cosine, with the same answer.
-bool within_angular_speeds(const MotionClip& A, int fa, const MotionClip& B, int fb, int T, double fps,
-                           const std::array<double, kLinks>& omega_max, const std::array<int, kLinks>& order) {
+// link, frame by frame, stopping at the first step that is too fast: the curves of
+// transition_links followed by a check of all of them, without building them. A step's cosine
+// does not depend on the curve's lengths, so the unnormalised curve gives it (to rounding far
+// inside StepLimit's margins: the .dgraph of every shared library is unchanged by this).
+bool within_angular_speeds(const std::array<LinkEnds, kLinks>& ends, int T, double fps,
+                           const std::array<StepLimit, kLinks>& limits, const std::array<int, kLinks>& order) {
   for (int l : order) {
-    const double limit = omega_max[l] * 1.0000001;  // rad/s
-    const double step = limit / fps;                // rad per frame
-    const bool any_step = step >= 3.14159265358979;  // every angle is within it
-    const double cos_sure_ok = std::cos(step * (1 - 1e-9)), cos_sure_fast = std::cos(step * (1 + 1e-9));
-    const LinkCubic cubic(A, fa, B, fb, l, T);
-    glm::dvec3 prev = cubic.at(0, T);
-    for (int f = 0; f < T && !any_step; ++f) {
-      const glm::dvec3 next = cubic.at(f + 1, T);
-      const double c = std::clamp(glm::dot(prev, next) / std::max(1e-12, glm::length(prev) * glm::length(next)), -1.0, 1.0);
-      if (c < cos_sure_fast) return false;
-      if (c <= cos_sure_ok && std::acos(c) * fps > limit) return false;
-      prev = next;
+    const StepLimit& s = limits[l];
+    if (s.any_step) continue;
+    const LinkCubic cubic(ends[l], T);
+    glm::dvec3 prev = cubic.raw(0, T);
+    double prev_len = glm::length(prev);
+    for (int f = 0; f < T; ++f) {
+      const glm::dvec3 next = cubic.raw(f + 1, T);
+      const double next_len = glm::length(next);
+      const double c = std::clamp(glm::dot(prev, next) / std::max(1e-12, prev_len * next_len), -1.0, 1.0);
+      if (c < s.cos_sure_fast) return false;
+      if (c <= s.cos_sure_ok && std::acos(c) * fps > s.limit) return false;
+      prev = next, prev_len = next_len;
     }
   }
   return true;
 }
+
+// The duration search over one library: what does not depend on the pair is taken once (the
+// step limits at each clip's frame rate, each frame's body frame without its heading), since a
+// large build asks for hundreds of thousands of durations.
+class DurationSearch {
+ public:
+  // `many`: durations for many pairs follow, so every frame's heading-free body frame is worth
+  // taking ahead (otherwise each is taken when asked).
+  DurationSearch(const MotionLibrary& lib, const TransitionLimits& limits, bool many) : lib_(lib), limits_(limits) {
+    steps_.reserve(lib.clips.size());
+    level_.reserve(lib.clips.size());
+    for (const MotionClip& c : lib.clips) {
+      steps_.push_back(step_limits(limits.omega, c.fps));
+      std::vector<glm::dmat3> level;
+      if (many && limits.tilt > 0) {
+        level.reserve(c.frames.size());
+        for (const BodyFrame& b : c.frames) level.push_back(heading_free(b.R));
+      }
+      level_.push_back(std::move(level));
+    }
+  }
+
+  // The target frames of a source frame's candidates lie anywhere in the library: their links
+  // (with the neighbours that give the velocities), pose and body frame are fetched while the
+  // previous candidate is examined.
+  void prefetch(int64_t b) const {
+    auto [cb, fb] = lib_.locate(b);
+    const MotionClip& B = lib_.clips[cb];
+    const char* links = reinterpret_cast<const char*>(&B.links[std::max(0, fb - 1)]);
+    const char* end = reinterpret_cast<const char*>(B.links.data() + std::min<size_t>(B.links.size(), fb + 2));
+    for (const char* p = links; p < end; p += 64) __builtin_prefetch(p);
+    if (static_cast<size_t>(fb) < B.poses.size()) __builtin_prefetch(&B.poses[fb]);
+    if (static_cast<size_t>(fb) < B.frames.size()) __builtin_prefetch(&B.frames[fb]);
+    if (!level_[cb].empty()) __builtin_prefetch(&level_[cb][fb]);
+  }
+
+  int duration(int64_t a, int64_t b, int tmin, int tmax) const {
+    const std::array<double, kLinks>& omega_max = limits_.omega;
+    auto [ca, fa] = lib_.locate(a);
+    auto [cb, fb] = lib_.locate(b);
+    const MotionClip &A = lib_.clips[ca], &B = lib_.clips[cb];
+    const double fps = A.fps;
+    // Lower bound: every link must turn through its angular distance at no more than its maximum.
+    double need = tmin;
+    std::array<double, kLinks> link_need;
+    for (int l = 0; l < kLinks; ++l) {
+      link_need[l] = angle(A.links[fa][l], B.links[fb][l]) * fps / omega_max[l];
+      need = std::max(need, link_need[l]);
+    }
+    // The links that must turn furthest for their speed are checked first: a duration that is too
+    // short fails there soonest (the answer is the same in any order).
+    std::array<int, kLinks> order;
+    for (int l = 0; l < kLinks; ++l) order[l] = l;
+    std::sort(order.begin(), order.end(), [&](int x, int y) { return link_need[x] > link_need[y] || (link_need[x] == link_need[y] && x < y); });
+    // The links are in the body frame, which the transition turns too: a 55-degree change of lean
+    // in 5 frames sweeps the feet half a metre per frame however slowly the links turn.
+    if (limits_.tilt > 0 && !A.frames.empty() && !B.frames.empty())
+      need = std::max(need, 1.5 * tilt(ca, fa, cb, fb) * fps / limits_.tilt);
+    // The root's height follows a cubic from the one end to the other: rising from a crouch into a
+    // jump in four frames throws the whole body upwards faster than any clip does.
+    if (limits_.rise > 0 && !A.frames.empty() && !B.frames.empty())
+      need = std::max(need, 1.5 * std::abs(B.frames[fb].t.y - A.frames[fa].t.y) * fps / limits_.rise);
+    std::array<LinkEnds, kLinks> ends;
+    for (int l = 0; l < kLinks; ++l) ends[l] = link_ends(A, fa, B, fb, l);
+    for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T)
+      if (within_angular_speeds(ends, T, fps, steps_[ca], order)) return T;
+    return 0;
+  }
+
+ private:
+  double tilt(int ca, int fa, int cb, int fb) const {
+    if (level_[ca].empty() || level_[cb].empty()) return tilt_angle(lib_.clips[ca].frames[fa].R, lib_.clips[cb].frames[fb].R);
+    return tilt_between_heading_free(level_[ca][fa], level_[cb][fb]);
+  }
+
+  const MotionLibrary& lib_;
+  const TransitionLimits& limits_;
+  std::vector<std::array<StepLimit, kLinks>> steps_;  // per clip
+  std::vector<std::vector<glm::dmat3>> level_;        // per clip and frame: heading_free(R)
+};
 
 }  // namespace
 
@@ -111,7 +225,7 @@ std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary
   auto [cb, fb] = lib.locate(b);
   std::vector<std::array<glm::dvec3, kLinks>> out(T + 1);
   for (int l = 0; l < kLinks; ++l) {
-    const LinkCubic cubic(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), l, T);
+    const LinkCubic cubic(link_ends(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), l), T);
     for (int f = 0; f <= T; ++f) out[f][l] = cubic.at(f, T);
   }
   return out;
@@ -119,34 +233,7 @@ std::vector<std::array<glm::dvec3, kLinks>> transition_links(const MotionLibrary
 
 int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const TransitionLimits& limits, int tmin,
                         int tmax) {
-  const std::array<double, kLinks>& omega_max = limits.omega;
-  const double fps = lib.clips[lib.locate(a).first].fps;
-  auto [ca, fa] = lib.locate(a);
-  auto [cb, fb] = lib.locate(b);
-  // Lower bound: every link must turn through its angular distance at no more than its maximum.
-  double need = tmin;
-  std::array<double, kLinks> link_need;
-  for (int l = 0; l < kLinks; ++l) {
-    link_need[l] = angle(lib.clips[ca].links[fa][l], lib.clips[cb].links[fb][l]) * fps / omega_max[l];
-    need = std::max(need, link_need[l]);
-  }
-  // The links that must turn furthest for their speed are checked first: a duration that is too
-  // short fails there soonest (the answer is the same in any order).
-  std::array<int, kLinks> order;
-  for (int l = 0; l < kLinks; ++l) order[l] = l;
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return link_need[a] > link_need[b] || (link_need[a] == link_need[b] && a < b); });
-  // The links are in the body frame, which the transition turns too: a 55-degree change of lean
-  // in 5 frames sweeps the feet half a metre per frame however slowly the links turn.
-  if (limits.tilt > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
-    need = std::max(need, 1.5 * tilt_angle(lib.clips[ca].frames[fa].R, lib.clips[cb].frames[fb].R) * fps / limits.tilt);
-  // The root's height follows a cubic from the one end to the other: rising from a crouch into a
-  // jump in four frames throws the whole body upwards faster than any clip does.
-  if (limits.rise > 0 && !lib.clips[ca].frames.empty() && !lib.clips[cb].frames.empty())
-    need = std::max(need, 1.5 * std::abs(lib.clips[cb].frames[fb].t.y - lib.clips[ca].frames[fa].t.y) * fps / limits.rise);
-  for (int T = std::max(tmin, static_cast<int>(std::ceil(need))); T <= tmax; ++T)
-    if (within_angular_speeds(lib.clips[ca], static_cast<int>(fa), lib.clips[cb], static_cast<int>(fb), T, fps, omega_max, order))
-      return T;
-  return 0;
+  return DurationSearch(lib, limits, false).duration(a, b, tmin, tmax);
 }
 
 bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double tolerance) {
@@ -179,15 +266,17 @@ std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vect
   enum : uint8_t { kUnexamined, kFeasible, kTooFast, kApart };
   std::vector<uint8_t> state(all.size(), kUnexamined);
   const size_t groups = group.size() - 1;
+  const DurationSearch search(lib, limits, true);
 #pragma omp parallel for schedule(dynamic, 64)
   for (size_t g = 0; g < groups; ++g) {
     int found = 0;
     for (size_t i = group[g]; i < group[g + 1] && found < max_out; ++i) {
+      if (i + 1 < group[g + 1]) search.prefetch(all[i + 1].to);
       if (!stance_holds(lib, all[i].from, all[i].to, stance_tolerance)) {
         state[i] = kApart;
         continue;
       }
-      all[i].duration = static_cast<uint16_t>(transition_duration(lib, all[i].from, all[i].to, limits, tmin, tmax));
+      all[i].duration = static_cast<uint16_t>(search.duration(all[i].from, all[i].to, tmin, tmax));
       state[i] = all[i].duration ? kFeasible : kTooFast;
       found += state[i] == kFeasible;
     }

@@ -228,10 +228,15 @@ glm::dmat3 yaw_matrix(double a) {
   return glm::dmat3(glm::dvec3(c, 0, -s), glm::dvec3(0, 1, 0), glm::dvec3(s, 0, c));
 }
 
-double tilt_angle(const glm::dmat3& Ra, const glm::dmat3& Rb) {
-  const glm::dmat3 a = yaw_matrix(-yaw_of(Ra)) * Ra, b = yaw_matrix(-yaw_of(Rb)) * Rb;
+glm::dmat3 heading_free(const glm::dmat3& R) { return yaw_matrix(-yaw_of(R)) * R; }
+
+double tilt_between_heading_free(const glm::dmat3& a, const glm::dmat3& b) {
   const glm::dmat3 d = glm::transpose(a) * b;
   return std::acos(std::clamp((d[0][0] + d[1][1] + d[2][2] - 1) / 2, -1.0, 1.0));
+}
+
+double tilt_angle(const glm::dmat3& Ra, const glm::dmat3& Rb) {
+  return tilt_between_heading_free(heading_free(Ra), heading_free(Rb));
 }
 
 BodyFrame body_frame(const glm::dvec3* j) {

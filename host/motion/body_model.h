@@ -61,5 +61,9 @@ glm::dmat3 yaw_matrix(double a);
 // The angle (rad) between two body frames once each one's heading is removed: how far the body
 // tilts (bends, leans) from one to the other, whichever way it faces.
 double tilt_angle(const glm::dmat3& Ra, const glm::dmat3& Rb);
+// A body frame with its heading removed, and tilt_angle between two such (for callers that
+// compare one frame with many).
+glm::dmat3 heading_free(const glm::dmat3& R);
+double tilt_between_heading_free(const glm::dmat3& a, const glm::dmat3& b);
 
 }  // namespace dg

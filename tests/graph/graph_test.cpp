@@ -216,6 +216,9 @@ TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
     // The root's height changes no faster than the data's (a cubic peaks at 1.5 x its mean rate).
     const double rise = std::abs(g.library.clips[cb].frames[fb].t.y - g.library.clips[ca].frames[fa].t.y);
     EXPECT_LE(1.5 * rise * 30 / t.duration, g.limits.rise * (1 + 1e-9));
+    // The one-pair search (each frame's heading-free body frame taken when asked) finds the
+    // build's duration (taken ahead for the whole library).
+    EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.limits, 3, 45), t.duration);
     // And the duration is the shortest that does so.
     if (t.duration > 3) {
       EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.limits, 3, t.duration - 1), 0);
