@@ -30,7 +30,8 @@ namespace dg {
 // ---- per-row top-k ---------------------------------------------------------------------------
 
 namespace {
-bool better(const Transition& a, const Transition& b) {
+template <class A, class B>
+bool better(const A& a, const B& b) {
   return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
 }
 }  // namespace
@@ -42,7 +43,7 @@ RowTopK::RowTopK(int64_t frames, int keep)
 }
 
 // A full row's worst slot, and its similarity as the row's bar.
-void RowTopK::track_worst(uint32_t from, const Transition* row) {
+void RowTopK::track_worst(uint32_t from, const Slot* row) {
   int worst = 0;
   for (int i = 1; i < keep_; ++i)
     if (better(row[worst], row[i])) worst = i;
@@ -53,26 +54,38 @@ void RowTopK::track_worst(uint32_t from, const Transition* row) {
 // Once a row is full most candidates lose to its worst at once (near-duplicate libraries send
 // dozens per row); only a replacement rescans the row.
 void RowTopK::insert(const Transition& c) {
-  Transition* row = &slots_[static_cast<size_t>(c.from) * keep_];
+  Slot* row = &slots_[static_cast<size_t>(c.from) * keep_];
   uint16_t& k = filled_[c.from];
   if (k < keep_) {
-    row[k++] = c;
+    row[k++] = {c.to, c.similarity};
     if (k == keep_) track_worst(c.from, row);
     return;
   }
   // Most candidates lose on similarity alone: the bar (dense, in cache) answers without
   // touching the row's slots.
   if (c.similarity < bar(c.from)) return;
-  Transition& worst = row[worst_slot_[c.from]];
+  Slot& worst = row[worst_slot_[c.from]];
   if (!better(c, worst)) return;
-  worst = c;
+  worst = {c.to, c.similarity};
   track_worst(c.from, row);
 }
 
 std::vector<Transition> RowTopK::collect() const {
+  size_t count = 0;
+  for (uint16_t k : filled_) count += k;
   std::vector<Transition> all;
+  all.reserve(count);  // exactly: growing by doubling would hold up to twice the candidates at once
   for (size_t f = 0; f < filled_.size(); ++f)
-    all.insert(all.end(), slots_.begin() + f * keep_, slots_.begin() + f * keep_ + filled_[f]);
+    for (int i = 0; i < filled_[f]; ++i) {
+      const Slot& s = slots_[f * keep_ + i];
+      all.push_back({static_cast<uint32_t>(f), s.to, 0, s.similarity});
+    }
+  return all;
+}
+
+std::vector<Transition> RowTopK::take() {
+  std::vector<Transition> all = collect();
+  std::vector<Slot>().swap(slots_);
   return all;
 }
 
@@ -228,10 +241,8 @@ struct CandidatePass {
   const ProgressFn& progress;
   int64_t n = 0;
   std::vector<float> desc;
-  std::vector<int> clip_of;
-  std::vector<int64_t> clip_end;  // one past the last frame of each frame's clip
+  std::vector<int32_t> clip_end;  // one past the last frame of each frame's clip (equal: one clip); the device's too
   std::vector<uint8_t> interior;  // 1 where both neighbours of a frame lie in its clip
-  std::vector<int32_t> clip_end32;  // clip_end for the device
   int64_t gap = 0, B = 0, nb = 0;
   std::vector<std::pair<int64_t, int64_t>> tiles;
   RowTopK top;
@@ -248,12 +259,13 @@ struct CandidatePass {
 CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params, double fps,
                              compute::Backend& be, const ProgressFn& pr, int rank, int ranks)
     : p(params), backend(be), progress(pr), n(lib.frames()), desc(pose_descriptors(lib, params.alpha)),
-      clip_of(lib.clip_of_frames()), clip_end(n), interior(n, 0),
-      top(n, params.candidate_factor * params.max_out) {
+      clip_end(n), interior(n, 0), top(n, params.candidate_factor * params.max_out) {
+  // Frame indices are 32-bit in candidates, transitions and the device's buffers.
+  if (n > std::numeric_limits<int32_t>::max())
+    throw input_error("a motion library of " + std::to_string(n) + " frames is more than a graph indexes (2^31 - 1)");
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();
   for (int64_t f = 1; f + 1 < n; ++f) interior[f] = clip_end[f - 1] == clip_end[f] && f + 1 < clip_end[f];
-  clip_end32.assign(clip_end.begin(), clip_end.end());
   gap = static_cast<int64_t>(std::llround(p.min_gap * fps));
   B = p.tile_side(backend.traits());
   nb = (n + B - 1) / B;
@@ -324,12 +336,12 @@ void CandidatePass::scan_tile(int64_t r, int64_t c, const std::vector<float>& s,
     // Eligible partners j > i form one contiguous range: past the diagonal and past the min-gap
     // band of i's own clip.
     int64_t j0 = std::max(c0, i + 1);
-    if (clip_end[i] > i + 1) j0 = std::max(j0, std::min(i + std::max<int64_t>(gap, 1), clip_end[i]));
+    if (clip_end[i] > i + 1) j0 = std::max(j0, std::min(i + std::max<int64_t>(gap, 1), int64_t{clip_end[i]}));
     if (j0 >= c1) continue;
     const float* row = s.data() + (i - hr0) * cols - hc0;
     const float* up = row - cols;
     const float* dn = row + cols;
-    const bool up_ok = i > 0 && clip_of[i - 1] == clip_of[i], dn_ok = i + 1 < n && clip_of[i + 1] == clip_of[i];
+    const bool up_ok = i > 0 && clip_end[i - 1] == clip_end[i], dn_ok = i + 1 < n && clip_end[i + 1] == clip_end[i];
     scan.row = row;
     scan.j0 = j0;
     scan.row_need = need_snapshot[i - i_begin];
@@ -428,8 +440,8 @@ void CandidatePass::run_fused_tiles() {
     in.y = std::span<const float>(desc.data() + t.hc0 * kDescriptorDim, (t.hc1 - t.hc0) * kDescriptorDim);
     in.dim = kDescriptorDim;
     in.frames = n, in.r0 = t.r0, in.r1 = t.r1, in.c0 = t.c0, in.c1 = t.c1;
-    in.clip_end_x = std::span<const int32_t>(clip_end32.data() + t.hr0, t.hr1 - t.hr0);
-    in.clip_end_y = std::span<const int32_t>(clip_end32.data() + t.hc0, t.hc1 - t.hc0);
+    in.clip_end_x = std::span<const int32_t>(clip_end.data() + t.hr0, t.hr1 - t.hr0);
+    in.clip_end_y = std::span<const int32_t>(clip_end.data() + t.hc0, t.hc1 - t.hc0);
     in.row_need = res.row_need;
     in.col_need = res.col_need;
     in.threshold = th;
@@ -505,7 +517,11 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
   else pass.run_serial_tiles();
   throw_if_interrupted();
   if (progress) progress("similarity", 1.0);
-  std::vector<Transition> local = pass.top.collect();
+  // The descriptors go before the candidates are copied out and the slots as soon as they are,
+  // so that the descriptors and the result are never held at once (a million frames: 408 MB of
+  // descriptors, 192 MB of slots, 384 MB of candidates).
+  std::vector<float>().swap(pass.desc);
+  std::vector<Transition> local = pass.top.take();
   double flops = pass.flops.load(), best = pass.best_sim;
   if (ranks > 1) {
     flops = share->sum_all(flops);
@@ -517,7 +533,7 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
     if (rank == 0) {
       RowTopK merged(pass.n, p.candidate_factor * p.max_out);
       for (const Transition& t : all) merged.insert(t);
-      local = merged.collect();
+      local = merged.take();
     }
   }
   if (stats) {

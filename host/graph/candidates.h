@@ -26,11 +26,18 @@ class RowTopK {
   float bar(int64_t f) const { return bar_[f].load(std::memory_order_relaxed); }
   void insert(const Transition& c);
   std::vector<Transition> collect() const;  // by source frame
+  std::vector<Transition> take();           // the same, and the slots freed
 
  private:
-  void track_worst(uint32_t from, const Transition* row);
+  // A kept candidate: its row is its source frame, and a candidate has no duration yet (8 bytes,
+  // not a Transition's 16: a million frames keep 24 each).
+  struct Slot {
+    uint32_t to;
+    float similarity;
+  };
+  void track_worst(uint32_t from, const Slot* row);
   int keep_;
-  std::vector<Transition> slots_;
+  std::vector<Slot> slots_;
   std::vector<uint16_t> filled_, worst_slot_;
   std::unique_ptr<std::atomic<float>[]> bar_;
 };

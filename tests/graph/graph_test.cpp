@@ -480,6 +480,15 @@ TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
       EXPECT_EQ(got_to, want_to) << "row " << from;
       EXPECT_EQ(top.bar(from), want[4].similarity);
     }
+    // take() gives what collect() does (each with its source frame and similarity).
+    const auto taken = top.take();
+    ASSERT_EQ(taken.size(), kept.size());
+    for (size_t i = 0; i < kept.size(); ++i) {
+      EXPECT_EQ(taken[i].from, kept[i].from);
+      EXPECT_EQ(taken[i].to, kept[i].to);
+      EXPECT_EQ(taken[i].similarity, kept[i].similarity);
+      EXPECT_EQ(taken[i].duration, 0);
+    }
   }
 }
 
