@@ -14,18 +14,23 @@ double angle(const glm::dvec3& a, const glm::dvec3& b) {
 }  // namespace
 
 void keep_top_k(std::vector<Transition>& c, int k) {
-  std::sort(c.begin(), c.end(), [](const Transition& a, const Transition& b) {
-    if (a.from != b.from) return a.from < b.from;
-    if (a.similarity != b.similarity) return a.similarity > b.similarity;
-    return a.to < b.to;
-  });
+  const auto by_source = [](const Transition& a, const Transition& b) { return a.from < b.from; };
+  const auto most_similar = [](const Transition& a, const Transition& b) {
+    return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
+  };
+  // The similarity pass hands its candidates over grouped by source frame; then each group's
+  // order is its own (in parallel), the same order a sort of the whole would give.
+  if (!std::is_sorted(c.begin(), c.end(), by_source)) std::stable_sort(c.begin(), c.end(), by_source);
+  std::vector<size_t> group;
+  for (size_t i = 0; i < c.size(); ++i)
+    if (i == 0 || c[i].from != c[i - 1].from) group.push_back(i);
+  group.push_back(c.size());
+  const int64_t groups = static_cast<int64_t>(group.size()) - 1;
+#pragma omp parallel for schedule(dynamic, 256)
+  for (int64_t g = 0; g < groups; ++g) std::sort(c.begin() + group[g], c.begin() + group[g + 1], most_similar);
   size_t w = 0;
-  for (size_t i = 0; i < c.size();) {
-    size_t j = i;
-    while (j < c.size() && c[j].from == c[i].from) ++j;
-    for (size_t u = i; u < std::min(j, i + static_cast<size_t>(k)); ++u) c[w++] = c[u];
-    i = j;
-  }
+  for (int64_t g = 0; g < groups; ++g)
+    for (size_t u = group[g]; u < std::min(group[g + 1], group[g] + static_cast<size_t>(k)); ++u) c[w++] = c[u];
   c.resize(w);
 }
 

@@ -103,7 +103,9 @@ std::string* Interrupt::dir_ = nullptr;
 
 TEST_F(Interrupt, GraphStopsWithinASecond) {
   const std::string out = test::temp_dir("interrupt_graph");
-  expect_stopped(interrupt_after({"graph", d() + "/long", "-o", out + "/g.dgraph", "--backend", "cpu"}, 1.0), "graph");
+  // At 120 fps the clip keeps 80,000 frames: a similarity pass of several seconds, which the
+  // interrupt finds running (at 30 fps it took 0.4 s and the build could end first).
+  expect_stopped(interrupt_after({"graph", d() + "/long", "-o", out + "/g.dgraph", "--backend", "cpu", "--fps", "120"}, 1.0), "graph");
   expect_no_output(out);
 }
 

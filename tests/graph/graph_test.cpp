@@ -492,6 +492,45 @@ TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
   }
 }
 
+// keep_top_k keeps each source frame's k best under the total order (similarity, then smaller
+// target), sorted by source frame, whether its input comes grouped by source frame (as the
+// similarity pass hands it over) or in any order.
+TEST(Graph, KeepTopKIsTheSameWhateverTheInputOrder) {
+  std::mt19937 rng(11);
+  std::vector<Transition> all;
+  for (uint32_t from = 0; from < 40; ++from)
+    for (uint32_t to = 0; to < 1 + from % 13; ++to) all.push_back({from, to, 0, static_cast<float>(rng() % 5)});
+  std::vector<Transition> want;
+  for (uint32_t from = 0; from < 40; ++from) {
+    std::vector<Transition> row;
+    for (const Transition& t : all)
+      if (t.from == from) row.push_back(t);
+    std::sort(row.begin(), row.end(), [](const Transition& a, const Transition& b) {
+      return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
+    });
+    want.insert(want.end(), row.begin(), row.begin() + std::min<size_t>(row.size(), 4));
+  }
+  auto same = [](const std::vector<Transition>& a, const std::vector<Transition>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+      if (a[i].from != b[i].from || a[i].to != b[i].to || a[i].similarity != b[i].similarity) return false;
+    return true;
+  };
+  std::vector<Transition> grouped = all;  // grouped by source frame, each group shuffled
+  for (size_t i = 0; i < grouped.size();) {
+    size_t j = i;
+    while (j < grouped.size() && grouped[j].from == grouped[i].from) ++j;
+    std::shuffle(grouped.begin() + i, grouped.begin() + j, rng);
+    i = j;
+  }
+  keep_top_k(grouped, 4);
+  EXPECT_TRUE(same(grouped, want));
+  std::vector<Transition> shuffled = all;
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  keep_top_k(shuffled, 4);
+  EXPECT_TRUE(same(shuffled, want));
+}
+
 // A library whose clips only stand (a T-pose with mocap noise) has no keyframes: the graph
 // build says so, naming the cause, instead of dancing a still figure.
 TEST(Graph, AStandingOnlyLibraryIsRefusedWithItsCause) {
