@@ -96,7 +96,10 @@ void SpectralBlocks::process(int64_t t0, int64_t t1) {
   }
   // Onsets on log-compressed power: Eq. 3's comparisons are unchanged (log is monotonic), and
   // the increases no longer depend on the loudness of the instrument that makes them.
-  for (size_t i = 0; i < cells; ++i) log_power_[i] = std::log1p(power_[i]);
+  // Row by row over the cores: on one, this pass over every cell took 15% of a song's analysis.
+#pragma omp parallel for schedule(static)
+  for (int64_t r = 0; r < n; ++r)
+    for (size_t i = static_cast<size_t>(r) * bins_; i < static_cast<size_t>(r + 1) * bins_; ++i) log_power_[i] = std::log1p(power_[i]);
   {
     compute::OnsetInput in{log_power_, n, bins_};
     compute::OnsetOutput out{d_, total_block_};
