@@ -244,7 +244,7 @@ struct CandidatePass {
   std::vector<int32_t> clip_end;  // one past the last frame of each frame's clip (equal: one clip); the device's too
   std::vector<uint8_t> interior;  // 1 where both neighbours of a frame lie in its clip
   int64_t gap = 0, B = 0, nb = 0;
-  std::vector<std::pair<int64_t, int64_t>> tiles;
+  std::vector<std::pair<int32_t, int32_t>> tiles;  // (tile row, tile column): 850k of them at 1M frames
   RowTopK top;
   std::vector<std::mutex> block_lock;  // per tile row block: RowTopK's rows of that block
   std::atomic<int64_t> done{0};
@@ -272,7 +272,7 @@ CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params
   int64_t t = 0;
   for (int64_t r = 0; r < nb; ++r)
     for (int64_t c = r; c < nb; ++c, ++t)
-      if (t % ranks == rank) tiles.push_back({r, c});
+      if (t % ranks == rank) tiles.push_back({static_cast<int32_t>(r), static_cast<int32_t>(c)});
   block_lock = std::vector<std::mutex>(static_cast<size_t>(nb));
 }
 
