@@ -10,15 +10,16 @@
 #if defined(DG_AVX512_PREFILTER) || defined(DG_AVX2_PREFILTER)
 #include <immintrin.h>
 #endif
-#include <cstring>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <future>
 #include <mutex>
+#include <string>
 #include <Eigen/Core>
 
 #include "host/util/error.h"
@@ -260,9 +261,6 @@ CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params
                              compute::Backend& be, const ProgressFn& pr, int rank, int ranks)
     : p(params), backend(be), progress(pr), n(lib.frames()), desc(pose_descriptors(lib, params.alpha)),
       clip_end(n), interior(n, 0), top(n, params.candidate_factor * params.max_out) {
-  // Frame indices are 32-bit in candidates, transitions and the device's buffers.
-  if (n > std::numeric_limits<int32_t>::max())
-    throw input_error("a motion library of " + std::to_string(n) + " frames is more than a graph indexes (2^31 - 1)");
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();
   for (int64_t f = 1; f + 1 < n; ++f) interior[f] = clip_end[f - 1] == clip_end[f] && f + 1 < clip_end[f];
@@ -510,6 +508,10 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
                                               compute::Backend& backend, const ProgressFn& progress,
                                               CandidateStats* stats, TileShare* share) {
   const int rank = share ? share->rank() : 0, ranks = share ? std::max(1, share->size()) : 1;
+  // Frame indices are 32-bit in candidates, transitions and the device's buffers.
+  if (lib.frames() > std::numeric_limits<int32_t>::max())
+    throw input_error("the motion library has " + std::to_string(lib.frames()) +
+                      " frames; a motion graph indexes at most 2^31 - 1");
   CandidatePass pass(lib, p, fps, backend, progress, rank, ranks);
   const compute::BackendTraits traits = backend.traits();
   if (traits.fused_candidates) pass.run_fused_tiles();
