@@ -92,20 +92,25 @@ std::vector<Transition> RowTopK::take() {
 
 // ---- row prefilter ---------------------------------------------------------------------------
 
+namespace {
+// The prefilter's rule for column j, one column at a time: it reaches what it needs and beats its
+// row neighbours (at a clip boundary, by what it needs alone). Branch-free, so that the portable
+// loop vectorises.
+inline uint8_t worth_testing(const RowScan& s, int64_t j) {
+  const float v = s.row[j];
+  const uint8_t inner = s.interior[j];
+  const uint8_t beats_row = (v > s.row[j - inner]) & (v >= s.row[j + inner]);
+  return (v >= std::min(s.row_need, s.col_need[j])) & (beats_row | (inner ^ 1));
+}
+}  // namespace
+
 float prefilter_row_portable(const RowScan& s, std::vector<int64_t>& marked) {
-  const float* row = s.row;
-  const uint8_t* inner = s.interior;
-  const float m = Eigen::Map<const Eigen::ArrayXf>(row + s.j0, s.c1 - s.j0).maxCoeff();
+  const float m = Eigen::Map<const Eigen::ArrayXf>(s.row + s.j0, s.c1 - s.j0).maxCoeff();
   if (m < s.threshold) return m;
-  // A vectorised pre-pass marks the pairs that reach what they need and beat their row
-  // neighbours (at clip boundaries by what they need alone).
+  // A vectorised pre-pass marks the pairs worth the full test.
   thread_local std::vector<uint8_t> mask;
   mask.assign(s.c1 - s.j0, 0);
-  for (int64_t j = s.j0; j < s.c1; ++j) {
-    const float v = row[j];
-    const uint8_t beats_row = (v > row[j - inner[j]]) & (v >= row[j + inner[j]]);
-    mask[j - s.j0] = (v >= std::min(s.row_need, s.col_need[j])) & (beats_row | (inner[j] ^ 1));
-  }
+  for (int64_t j = s.j0; j < s.c1; ++j) mask[j - s.j0] = worth_testing(s, j);
   for (int64_t j = s.j0; j < s.c1; ++j)
     if (mask[j - s.j0]) marked.push_back(j);
   return m;
@@ -184,11 +189,8 @@ float prefilter_row_avx2(const RowScan& s, std::vector<int64_t>& marked) {
   _mm256_store_ps(lanes, vmax);
   float m = *std::max_element(lanes, lanes + 8);
   for (; j < s.c1; ++j) {
-    const float v = s.row[j];
-    const uint8_t inner = s.interior[j];
-    m = std::max(m, v);
-    const bool beats_row = v > row[j - inner] && v >= row[j + inner];
-    if (v >= std::min(s.row_need, s.col_need[j]) && (beats_row || !inner)) marked.push_back(j);
+    m = std::max(m, row[j]);
+    if (worth_testing(s, j)) marked.push_back(j);
   }
   return m;
 }

@@ -13,6 +13,17 @@ double angle(const glm::dvec3& a, const glm::dvec3& b) {
 }
 }  // namespace
 
+namespace {
+// Where each source frame's run of candidates begins in `c` (grouped by source frame), and its end.
+std::vector<size_t> source_frame_groups(const std::vector<Transition>& c) {
+  std::vector<size_t> group;
+  for (size_t i = 0; i < c.size(); ++i)
+    if (i == 0 || c[i].from != c[i - 1].from) group.push_back(i);
+  group.push_back(c.size());
+  return group;
+}
+}  // namespace
+
 void keep_top_k(std::vector<Transition>& c, int k) {
   const auto by_source = [](const Transition& a, const Transition& b) { return a.from < b.from; };
   const auto most_similar = [](const Transition& a, const Transition& b) {
@@ -21,10 +32,7 @@ void keep_top_k(std::vector<Transition>& c, int k) {
   // The similarity pass hands its candidates over grouped by source frame; then each group's
   // order is its own (in parallel), the same order a sort of the whole would give.
   if (!std::is_sorted(c.begin(), c.end(), by_source)) std::stable_sort(c.begin(), c.end(), by_source);
-  std::vector<size_t> group;
-  for (size_t i = 0; i < c.size(); ++i)
-    if (i == 0 || c[i].from != c[i - 1].from) group.push_back(i);
-  group.push_back(c.size());
+  const std::vector<size_t> group = source_frame_groups(c);
   const int64_t groups = static_cast<int64_t>(group.size()) - 1;
 #pragma omp parallel for schedule(dynamic, 256)
   for (int64_t g = 0; g < groups; ++g) std::sort(c.begin() + group[g], c.begin() + group[g + 1], most_similar);
@@ -164,20 +172,6 @@ class DurationSearch {
     }
   }
 
-  // The target frames of a source frame's candidates lie anywhere in the library: their links
-  // (with the neighbours that give the velocities), pose and body frame are fetched while the
-  // previous candidate is examined.
-  void prefetch(int64_t b) const {
-    auto [cb, fb] = lib_.locate(b);
-    const MotionClip& B = lib_.clips[cb];
-    const char* links = reinterpret_cast<const char*>(&B.links[std::max(0, fb - 1)]);
-    const char* end = reinterpret_cast<const char*>(B.links.data() + std::min<size_t>(B.links.size(), fb + 2));
-    for (const char* p = links; p < end; p += 64) __builtin_prefetch(p);
-    if (static_cast<size_t>(fb) < B.poses.size()) __builtin_prefetch(&B.poses[fb]);
-    if (static_cast<size_t>(fb) < B.frames.size()) __builtin_prefetch(&B.frames[fb]);
-    if (!level_[cb].empty()) __builtin_prefetch(&level_[cb][fb]);
-  }
-
   int duration(int64_t a, int64_t b, int tmin, int tmax) const {
     const std::array<double, kLinks>& omega_max = limits_.omega;
     auto [ca, fa] = lib_.locate(a);
@@ -262,10 +256,7 @@ std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vect
                                              const TransitionLimits& limits, double stance_tolerance,
                                              int max_out, int tmin, int tmax, int64_t* too_fast, int64_t* stance_mismatch) {
   keep_top_k(all, max_out * 2);  // sorted by source frame, then most similar first
-  std::vector<size_t> group;     // where each source frame's candidates begin
-  for (size_t i = 0; i < all.size(); ++i)
-    if (i == 0 || all[i].from != all[i - 1].from) group.push_back(i);
-  group.push_back(all.size());
+  const std::vector<size_t> group = source_frame_groups(all);
   // Per source frame, the candidates in order until max_out are feasible: the kept set is the one
   // that computing every duration and keeping the max_out most similar feasible ones would give.
   enum : uint8_t { kUnexamined, kFeasible, kTooFast, kApart };
@@ -276,7 +267,6 @@ std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vect
   for (size_t g = 0; g < groups; ++g) {
     int found = 0;
     for (size_t i = group[g]; i < group[g + 1] && found < max_out; ++i) {
-      if (i + 1 < group[g + 1]) search.prefetch(all[i + 1].to);
       if (!stance_holds(lib, all[i].from, all[i].to, stance_tolerance)) {
         state[i] = kApart;
         continue;
