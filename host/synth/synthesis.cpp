@@ -281,18 +281,22 @@ void energy_target(const MusicFeatures& music, const SynthParams& p, double fps,
   const double dense = unit(music.onset_density, p.mood_sparse_onsets, p.mood_dense_onsets);
   ch.mood = (1 - p.mood_density_share) * loud + p.mood_density_share * dense;
   const double level = p.energy_calm + (p.energy_lively - p.energy_calm) * ch.mood;
-  // Passages: the momentary loudness in standard deviations from its mean over the song's
-  // audible part (at least passage-min-db, so that a flat song's ripples stay small).
+  // Passages: the smoothed momentary loudness in standard deviations from its mean over the
+  // song's audible part (at least passage-min-db, so that a flat song's ripples stay small). The
+  // deviation is the smoothed curve's own: the raw curve's, most of it the beat's ripple, made
+  // every passage a fraction of the gain asked.
   std::vector<double> m(total, 0.0);
   if (!music.loudness.momentary_lufs.empty())
     for (int64_t i = 0; i < total; ++i) m[i] = music.loudness.momentary_at(double(i) / fps);
+  std::vector<char> heard(total);
+  for (int64_t i = 0; i < total; ++i) heard[i] = m[i] > Loudness::kFloorLufs;
+  gaussian_smooth(m, p.passage_smooth * fps);
   double mean = 0, sq = 0;
   int64_t audible = 0;
-  for (double v : m)
-    if (v > Loudness::kFloorLufs) mean += v, sq += v * v, ++audible;
+  for (int64_t i = 0; i < total; ++i)
+    if (heard[i]) mean += m[i], sq += m[i] * m[i], ++audible;
   mean = audible ? mean / audible : 0;
   const double sd = std::max(p.passage_min_db, audible ? std::sqrt(std::max(0.0, sq / audible - mean * mean)) : 0.0);
-  gaussian_smooth(m, p.passage_smooth * fps);
   ch.energy_target.resize(total);
   for (int64_t i = 0; i < total; ++i) {
     const double passage = audible ? std::clamp((m[i] - mean) / sd, -2.0, 2.0) : 0.0;

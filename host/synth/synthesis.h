@@ -43,7 +43,7 @@ struct SynthParams {
   double mood_density_share = 0.25;  // the rest is loudness
   double energy_calm = 0.3;        // target percentile of the calmest mood
   double energy_lively = 0.9;      // and of the liveliest
-  double passage_gain = 0.3;       // target percentile per standard deviation of momentary loudness
+  double passage_gain = 0.27;      // target percentile per standard deviation of momentary loudness
   double passage_min_db = 1.5;     // dB: the least standard deviation passages are measured in
   double passage_smooth = 0.5;     // s
   double mood_weight = 1.5;        // mood-term cost in units of the step's best beat score

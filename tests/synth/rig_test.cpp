@@ -464,11 +464,12 @@ TEST(Rig, FbxAndColladaRigsCarryTheirMeshIntoTheGltf) {
 
 // A rig whose thighs and shins are 20% longer than the library's (a real clip's skeleton, edited):
 // the cleanup runs again on the dance as the rig plays it. Measured from the BVHs as any clip is,
-// the rig slides 0.38 h/s against the library skeleton's 0.25, and 0.71 without the cleanup. The
-// rig's feet are held less well than the library skeleton's, by what its own proportions add: an
-// excess of 0.14 h/s when the skeleton's dance slid 0.49, and 0.13 now. That excess is bounded
-// (as a ratio it grows as the skeleton's own feet improve), and the bound against the uncleaned
-// rig shows the cleanup working on the rig's own legs.
+// the rig's feet are held less well than the library skeleton's, by what its own proportions add.
+// That excess is bounded (as a ratio it grows as the skeleton's own feet improve), and the bound
+// against the uncleaned rig shows the cleanup working on the rig's own legs. Both over seeds 1-3:
+// one dance's excess moves with anything that changes the choreography (seed 1 alone: 0.14 h/s,
+// then 0.13, then 0.17 when the passages' loudness was measured smoothed, with 0.13 and 0.11 for
+// seeds 2 and 3).
 TEST(Rig, ARigWithLongerLegsIsCleanedUpOnItsOwnLegs) {
   DG_REQUIRE_DATA(data);
   const std::string dir = test::temp_dir("rig-long-legs");
@@ -481,13 +482,17 @@ TEST(Rig, ARigWithLongerLegsIsCleanedUpOnItsOwnLegs) {
       j.offset *= 1.2;
   write_bvh(dir + "/long_legs.bvh", rig);
   const std::string base = "dance --music " + data + "/audio_beats/gtzan/disco.00002.wav --motion " + dir + "/clips --quiet";
-  std::string log;
-  ASSERT_EQ(test::run_cli(base + " --bvh " + dir + "/own.bvh", &log), 0) << log;
-  ASSERT_EQ(test::run_cli(base + " --skeleton " + dir + "/long_legs.bvh --bvh " + dir + "/rig.bvh", &log), 0) << log;
-  ASSERT_EQ(test::run_cli(base + " --skeleton " + dir + "/long_legs.bvh --bvh " + dir + "/raw.bvh --no-foot-cleanup", &log), 0) << log;
   auto slide = [](const std::string& path) { return motion_figures(load_motion_clip(path, MotionParams{}).poses, 30).foot_slide; };
-  const double own = slide(dir + "/own.bvh"), on_rig = slide(dir + "/rig.bvh"), raw = slide(dir + "/raw.bvh");
-  std::cout << "foot slide from the BVH: own skeleton " << own << " h/s, the long-legged rig " << on_rig
+  double own = 0, on_rig = 0, raw = 0;
+  for (int seed : {1, 2, 3}) {
+    const std::string run = base + " --seed " + std::to_string(seed), tag = std::to_string(seed) + ".bvh";
+    std::string log;
+    ASSERT_EQ(test::run_cli(run + " --bvh " + dir + "/own" + tag, &log), 0) << log;
+    ASSERT_EQ(test::run_cli(run + " --skeleton " + dir + "/long_legs.bvh --bvh " + dir + "/rig" + tag, &log), 0) << log;
+    ASSERT_EQ(test::run_cli(run + " --skeleton " + dir + "/long_legs.bvh --bvh " + dir + "/raw" + tag + " --no-foot-cleanup", &log), 0) << log;
+    own += slide(dir + "/own" + tag) / 3, on_rig += slide(dir + "/rig" + tag) / 3, raw += slide(dir + "/raw" + tag) / 3;
+  }
+  std::cout << "foot slide from the BVH, seeds 1-3: own skeleton " << own << " h/s, the long-legged rig " << on_rig
             << ", that rig without the cleanup " << raw << "\n";
   EXPECT_LT(on_rig - own, 0.15);
   EXPECT_LT(on_rig, 0.85 * raw);

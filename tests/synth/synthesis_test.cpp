@@ -159,6 +159,32 @@ TEST(Synth, ALoudSongPicksTheMovingLoopAndAQuietOneTheStillLoop) {
   }
 }
 
+// A passage one standard deviation louder than the song's mean asks for passage-gain more of
+// the library's energy percentile. The deviation is the smoothed loudness's: here a 6 dB step
+// between the halves under a 4 Hz ripple of +-6 dB (a beat's), which the smoothing removes and
+// which, counted in the deviation, made the halves' targets differ by about half what was asked.
+TEST(Synth, ALouderPassageAsksForPassageGainMorePerStandardDeviation) {
+  auto cpu = compute::make_cpu_backend();
+  const MotionGraph g = still_and_moving_loops();
+  MusicFeatures m = steady_song(-20, 5);  // mood 0.5: the targets stay inside the clamp
+  for (int i = 0; i < 200; ++i) {
+    const double t = (i + 1) / m.loudness.momentary_rate;
+    m.loudness.momentary_lufs.push_back(static_cast<float>((t < 10 ? -23 : -17) + 6 * std::sin(2 * M_PI * 4 * t)));
+  }
+  SynthParams p;
+  const Choreography ch = synthesize(g, m, p, *cpu);
+  auto mean_target = [&](double from, double to) {
+    double sum = 0;
+    int n = 0;
+    for (int i = static_cast<int>(from * ch.fps); i < static_cast<int>(to * ch.fps); ++i) sum += ch.energy_target[i], ++n;
+    return sum / n;
+  };
+  // Each half a standard deviation from the mean: 2 x passage-gain apart in percentile, twice
+  // that on Eq. 12's scale [-1, 1].
+  const double apart = mean_target(12, 18) - mean_target(2, 8);
+  EXPECT_NEAR(apart, 4 * p.passage_gain, 0.1 * 4 * p.passage_gain);
+}
+
 // Two loops alike in hand stops and intensity, but the feet of the first skate on the floor 1 h/s
 // (MotionClip::foot_skate): among BP the dance keeps to the second, where the cleanup can hold
 // its feet; without the skate term nothing tells them apart.
