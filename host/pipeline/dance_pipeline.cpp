@@ -105,7 +105,7 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   // The BVH alone streams its frames; the glTF's accessors need the whole motion.
   if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, res.choreo.fps);
   const BvhClip dance = retarget_to_bvh(skeleton, frames, res.choreo.fps);
-  if (!req.out.bvh.empty()) write_bvh(req.out.bvh, dance);
+  if (!req.out.bvh.empty()) write_dance_bvh(req.out.bvh, dance);
   // A rig gets the dance on its own model (mesh, skin and rest pose kept); an FBX or COLLADA one
   // through Assimp's glTF conversion of it, written beside the output as a partial file.
   if (req.rig && is_gltf_path(req.rig->path)) {

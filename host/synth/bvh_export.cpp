@@ -181,7 +181,25 @@ BvhClip dance_header(const MotionClip& src, size_t frames, double fps) {
   return out;
 }
 
+// The header a dance's BVH file carries. A root's position channels place it, and readers
+// differ on whether they add its OFFSET to them (three.js's BVHLoader does: a CC take's root,
+// OFFSET 105 cm, floated a metre above the floor there) or put them in its place (as read_bvh
+// does); with a zero OFFSET both read the same pose. (The glTF keeps the offset as its rest pose.)
+BvhClip file_header(const BvhClip& dance) {
+  BvhClip out = dance;
+  out.motion.clear();
+  for (BvhJoint& j : out.joints)
+    if (j.parent < 0 && has_position(j)) j.offset = glm::dvec3(0.0);
+  return out;
+}
+
 }  // namespace
+
+void write_dance_bvh(const std::string& path, const BvhClip& dance) {
+  write_bvh(path, file_header(dance), [&](int64_t f, double* values) {
+    std::copy_n(dance.motion.data() + f * dance.channels, dance.channels, values);
+  });
+}
 
 BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
   const Rig rig = make_rig(src);
@@ -207,7 +225,7 @@ void play_on_skeleton(const MotionClip& src, std::vector<OutputFrame>& frames) {
 
 void write_retargeted_bvh(const std::string& path, const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
   const Rig rig = make_rig(src);
-  const BvhClip header = dance_header(src, frames.size(), fps);
+  const BvhClip header = file_header(dance_header(src, frames.size(), fps));
   std::vector<glm::dmat3> wr(header.joints.size());
   std::vector<glm::dvec3> wp(header.joints.size());
   write_bvh(path, header, [&](int64_t f, double* values) {

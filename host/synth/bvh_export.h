@@ -16,7 +16,11 @@ BvhClip retarget_to_bvh(const MotionClip& skeleton_source, const std::vector<Out
 // the dance as a viewer of the BVH sees it, with the skeleton's own bone lengths. On a rig of
 // other proportions its feet are where the cleanup must hold them.
 void play_on_skeleton(const MotionClip& skeleton_source, std::vector<OutputFrame>& frames);
-// The same written straight to a BVH file frame by frame, its motion never held (a long dance).
+// A retargeted dance written as a BVH file, its roots' OFFSET zero: their position channels
+// place them, which readers that add the OFFSET to them and readers that do not read alike.
+void write_dance_bvh(const std::string& path, const BvhClip& dance);
+// The same retargeted and written straight to a BVH file frame by frame, its motion never held
+// (a long dance).
 void write_retargeted_bvh(const std::string& path, const MotionClip& skeleton_source, const std::vector<OutputFrame>& frames,
                           double fps);
 

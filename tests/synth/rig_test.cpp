@@ -147,6 +147,39 @@ TEST(Rig, TheDanceOnARigOfItsOwnFollowsTheScaledPoseAndKeepsItsFeet) {
 
 // The command line: --skeleton with its mapping puts both outputs on the rig, with the rig's joint
 // names and offsets; without --bvh or --gltf, or without the mapping its names need, it says why.
+// A rig whose root has an OFFSET (as a CC take's, 105 cm): three.js's BVHLoader, which adds the
+// OFFSET to the root's position channels, puts the dance's root where read_bvh does, in the BVH
+// written alone (streamed) and beside a glTF; before, it floated the figure by that OFFSET.
+TEST(Rig, ThreeJsReadsTheDanceBvhWithItsRootWhereWeDo) {
+  REQUIRE_WEB_CLIENTS();
+  const std::string dir = test::temp_dir("rig-three-bvh");
+  const MotionClip first = write_demo_inputs(dir);
+  BvhClip rig = first.skeleton;
+  ASSERT_EQ(rig.joints[0].parent, -1);
+  rig.joints[0].offset = glm::dvec3(0.1, 1.05, -0.2) / first.mapping.scale;
+  rig.frames = 1;
+  rig.motion.assign(rig.channels, 0.0);
+  write_bvh(dir + "/rig.bvh", rig);
+  const std::string base = "dance --music " + dir + "/song.wav --motion " + dir + "/clips --quiet --skeleton " + dir + "/rig.bvh";
+  std::string out;
+  ASSERT_EQ(test::run_cli(base + " --bvh " + dir + "/alone.bvh", &out), 0) << out;
+  ASSERT_EQ(test::run_cli(base + " --bvh " + dir + "/beside.bvh --gltf " + dir + "/beside.glb", &out), 0) << out;
+  for (const char* name : {"/alone.bvh", "/beside.bvh"}) {
+    const BvhClip d = read_bvh(dir + name);
+    EXPECT_EQ(d.joints[0].offset, glm::dvec3(0.0)) << name;
+    const nlohmann::json three = test::run_node("read_bvh.mjs " + dir + name);
+    ASSERT_EQ(three.value("frames", 0), d.frames) << name << ": " << three.dump().substr(0, 300);
+    const std::vector<double> p = three["positions"].get<std::vector<double>>();
+    std::vector<glm::dmat4> world;
+    double worst = 0;
+    for (int64_t f = 0; f < d.frames; ++f) {
+      forward_kinematics(d, f, world);
+      worst = std::max(worst, glm::length(glm::dvec3(world[0][3]) - glm::dvec3(p[3 * f], p[3 * f + 1], p[3 * f + 2])));
+    }
+    EXPECT_LT(worst * first.mapping.scale, 1e-5) << name << ": three.js's root is " << worst << " file units from ours";
+  }
+}
+
 TEST(Rig, DanceWritesTheBvhAndGltfOnTheRig) {
   const std::string dir = test::temp_dir("rig-cli");
   const MotionClip first = write_demo_inputs(dir);
@@ -159,7 +192,9 @@ TEST(Rig, DanceWritesTheBvhAndGltfOnTheRig) {
   ASSERT_EQ(d.joints.size(), r.joints.size());
   for (size_t i = 0; i < d.joints.size(); ++i) {
     EXPECT_EQ(d.joints[i].name, r.joints[i].name);
-    EXPECT_LT(glm::length(d.joints[i].offset - r.joints[i].offset), 1e-4) << d.joints[i].name;
+    // The root's OFFSET is zero: its position channels place it (ThreeJsReadsTheDanceBvh...).
+    const glm::dvec3 offset = r.joints[i].parent < 0 ? glm::dvec3(0.0) : r.joints[i].offset;
+    EXPECT_LT(glm::length(d.joints[i].offset - offset), 1e-4) << d.joints[i].name;
   }
   EXPECT_GT(std::filesystem::file_size(dir + "/d.glb"), 1000u);
   EXPECT_EQ(test::run_cli(base, &out), 2) << out;

@@ -276,9 +276,10 @@ TEST(Synth, BvhOutputReproducesTheBodyModelPose) {
       worst = std::max(worst, glm::length(to_world(m, glm::dvec3(w[m.joint[k]][3])) - frames[f].joints[k]));
   }
   EXPECT_LT(worst, 0.03);  // metres
-  // Streamed frame by frame (as dance writes a BVH alone), the file is the same, byte for byte.
+  // Streamed frame by frame (as dance writes a BVH alone), the file is the same, byte for byte,
+  // as the held dance written beside a glTF.
   const std::string dir = test::temp_dir("bvh-stream");
-  write_bvh(dir + "/held.bvh", out);
+  write_dance_bvh(dir + "/held.bvh", out);
   write_retargeted_bvh(dir + "/streamed.bvh", g.library.clips[0], frames, 30);
   std::ifstream a(dir + "/held.bvh"), b(dir + "/streamed.bvh");
   const std::string ta((std::istreambuf_iterator<char>(a)), {}), tb((std::istreambuf_iterator<char>(b)), {});
