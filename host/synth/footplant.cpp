@@ -127,7 +127,10 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
       glm::dvec3 at(0.0);
       for (int64_t f = r.begin; f <= r.end; ++f) at += frames[f].joints[ankle];
       at /= double(r.end - r.begin + 1);
-      at.y = frames[r.begin].joints[ankle].y;  // a planted foot keeps the height it landed at
+      // A planted foot rests at the lowest it reaches: at the contact's first frame it is often
+      // still settling, and held there it hovered above where the take put it down.
+      at.y = frames[r.begin].joints[ankle].y;
+      for (int64_t f = r.begin; f <= r.end; ++f) at.y = std::min(at.y, frames[f].joints[ankle].y);
       for (int64_t f = std::max<int64_t>(0, r.begin - blend); f <= std::min(n - 1, r.end + blend); ++f) {
         const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
         const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (blend + 1)));

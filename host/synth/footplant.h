@@ -1,6 +1,6 @@
 // Footplant cleanup after Kovar, Schreiner and Gleicher 2002 ("Footskate cleanup for motion
 // capture editing"): each contact's foot is held at one world position (the mean of its
-// horizontal positions, at its height where the contact starts), each leg is solved with
+// horizontal positions, at the lowest height it reaches in the contact), each leg is solved with
 // analytic two-bone IK (hip, knee, ankle) in the knee's own swivel plane, the pelvis is lowered
 // by the least amount that lets a leg reach, and the corrections blend in and out over
 // foot-blend at each contact's ends. Thigh and shin lengths are those the pose had before.

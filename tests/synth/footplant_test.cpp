@@ -109,7 +109,7 @@ TEST(Footplant, ADriftingPlantedFootIsHeldAndTheLegsKeepTheirLengths) {
     }
   }
   EXPECT_NEAR(held.x, 0.1 + 0.025, 2e-3);  // the mean of the drift
-  EXPECT_NEAR(held.y, 0.08, 1e-9);          // the height it landed at
+  EXPECT_NEAR(held.y, 0.08, 1e-9);          // the height it rests at
   double worst_knee_step = 0;
   for (size_t f = 0; f < frames.size(); ++f) {
     for (int foot = 0; foot < 2; ++foot)
@@ -122,6 +122,28 @@ TEST(Footplant, ADriftingPlantedFootIsHeldAndTheLegsKeepTheirLengths) {
   EXPECT_LT(worst_knee_step, 0.01);
   // Outside the contact and its blends, nothing moves.
   for (int f : {0, 20 - blend - 1, 60 + blend + 1, 79}) EXPECT_EQ(frames[f].joints[kLAnkle], poses[f][kLAnkle]) << f;
+}
+
+// The left foot is labelled planted from frame 20, where it is still 3 cm above the height it
+// comes to rest at six frames later (a foot settling as it lands): it is held where it rests,
+// not hovering at its landing height over the whole contact.
+TEST(Footplant, ASettlingFootIsHeldWhereItComesToRest) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 80; ++f) {
+    Pose p = standing();
+    const double above = f < 20 ? 0.03 + 0.01 * (20 - f) : std::max(0.0, 0.03 * (26 - f) / 6.0);
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].y += above;
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 0);
+  c[kRightFoot].assign(poses.size(), 0);
+  for (int f = 20; f < 60; ++f) c[kLeftFoot][f] = 1;
+  FootplantParams p;
+  p.foot_carry_root = 0;
+  clean_footplants(frames, c, 30, p);
+  for (int f = 20; f < 60; ++f) EXPECT_NEAR(frames[f].joints[kLAnkle].y, 0.08, 1e-6) << f;
 }
 
 TEST(Footplant, AHoldOutOfReachLowersThePelvisInsteadOfStretchingTheLeg) {
