@@ -83,28 +83,12 @@ double render_stage(DanceRequest& req, DanceResult& res) {
   return render_dance(PoseView(res.frames, &OutputFrame::joints), job).render_seconds;
 }
 
-// The BVH and glTF: the dance on the library's first skeleton, or on the user's rig, scaled by the
-// ratio of the two skeletons' rest heights (about the floor's origin, so strides scale with the legs).
-void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
-  const MotionClip& skeleton = req.rig ? *req.rig : req.graph.library.clips[0];
-  std::vector<OutputFrame> frames = res.frames;
-  if (req.rig) {
-    const MotionClip& own = req.graph.library.clips[0];
-    const double s = req.rig->body_height / rest_body_height(own.skeleton, own.mapping);
-    for (auto& f : frames)
-      for (auto& p : f.joints) p *= s;
-  }
-  // The skeleton's bones are not the pose sequence's (each clip's median lengths, blended in the
-  // transitions; a rig's proportions are its own), so its feet land elsewhere: the cleanup runs
-  // again on the dance as the skeleton plays it. (This copy of the poses, about 1 KB a frame, is
-  // what a BVH or glTF output costs on top of the dance.)
-  if (!req.foot.no_foot_cleanup) {
-    play_on_skeleton(skeleton, frames);
-    clean_footplants(frames, res.contacts, res.choreo.fps, req.foot);
-  }
-  // The BVH alone streams its frames; the glTF's accessors need the whole motion.
-  if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, res.choreo.fps);
-  const BvhClip dance = retarget_to_bvh(skeleton, frames, res.choreo.fps);
+// The BVH and glTF files of frames already on `skeleton`. The BVH alone streams its frames; the
+// glTF's accessors need the whole motion.
+void write_skeleton_outputs(const DanceRequest& req, const MotionClip& skeleton, const std::vector<OutputFrame>& frames,
+                            double fps) {
+  if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, fps);
+  const BvhClip dance = retarget_to_bvh(skeleton, frames, fps);
   if (!req.out.bvh.empty()) write_dance_bvh(req.out.bvh, dance);
   // A rig gets the dance on its own model (mesh, skin and rest pose kept); an FBX or COLLADA one
   // through Assimp's glTF conversion of it, written beside the output as a partial file.
@@ -123,6 +107,29 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   } else {
     write_gltf(req.out.gltf, dance, skeleton.mapping.scale);
   }
+}
+
+// The BVH and glTF: the dance on the library's first skeleton, or on the user's rig, scaled by the
+// ratio of the two skeletons' rest heights (about the floor's origin, so strides scale with the legs).
+void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
+  const MotionClip& skeleton = req.rig ? *req.rig : req.graph.library.clips[0];
+  // On the library's skeleton the dance already stands as the cleanup left it (run_dance).
+  if (!req.rig) return write_skeleton_outputs(req, skeleton, res.frames, res.choreo.fps);
+  std::vector<OutputFrame> frames = res.frames;
+  if (req.rig) {
+    const MotionClip& own = req.graph.library.clips[0];
+    const double s = req.rig->body_height / rest_body_height(own.skeleton, own.mapping);
+    for (auto& f : frames)
+      for (auto& p : f.joints) p *= s;
+  }
+  // A rig's proportions are its own, so its feet land elsewhere: the cleanup runs again on the
+  // dance as the rig plays it. (This copy of the poses, about 1 KB a frame, is what a rig's BVH
+  // or glTF costs on top of the dance.)
+  if (!req.foot.no_foot_cleanup) {
+    play_on_skeleton(skeleton, frames);
+    clean_footplants(frames, res.contacts, res.choreo.fps, req.foot);
+  }
+  write_skeleton_outputs(req, skeleton, frames, res.choreo.fps);
 }
 
 // The feature plot, titled with the song and the library, with the report's quality figures.
@@ -173,6 +180,16 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   res.contacts = contacts_along(req.graph, res.choreo);
   beat_snap_stage(req, res);
   res.footplant = clean_footplants(res.frames, res.contacts, res.choreo.fps, req.foot);
+  // Then as the library's first skeleton plays it (its own bone lengths, not each clip's median
+  // ones, move the feet), cleaned again: the video, the figures and the BVH all show these poses.
+  // The second pass also holds what the first pass's partial corrections (its blends, the
+  // let-go between one and two foot-max-correction) brought within reach.
+  if (!req.foot.no_foot_cleanup) {
+    play_on_skeleton(req.graph.library.clips[0], res.frames);
+    const FootplantReport second = clean_footplants(res.frames, res.contacts, res.choreo.fps, req.foot);
+    res.footplant.max_correction_m = std::max(res.footplant.max_correction_m, second.max_correction_m);
+    res.footplant.max_root_drop_m = std::max(res.footplant.max_root_drop_m, second.max_root_drop_m);
+  }
   timing["poses_s"] = watch.lap();
   throw_if_interrupted();
 
