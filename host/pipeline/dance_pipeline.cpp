@@ -116,12 +116,10 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   // On the library's skeleton the dance already stands as the cleanup left it (run_dance).
   if (!req.rig) return write_skeleton_outputs(req, skeleton, res.frames, res.choreo.fps);
   std::vector<OutputFrame> frames = res.frames;
-  if (req.rig) {
-    const MotionClip& own = req.graph.library.clips[0];
-    const double s = req.rig->body_height / rest_body_height(own.skeleton, own.mapping);
-    for (auto& f : frames)
-      for (auto& p : f.joints) p *= s;
-  }
+  const MotionClip& own = req.graph.library.clips[0];
+  const double s = req.rig->body_height / rest_body_height(own.skeleton, own.mapping);
+  for (auto& f : frames)
+    for (auto& p : f.joints) p *= s;
   // A rig's proportions are its own, so its feet land elsewhere: the cleanup runs again on the
   // dance as the rig plays it. (This copy of the poses, about 1 KB a frame, is what a rig's BVH
   // or glTF costs on top of the dance.)

@@ -6,7 +6,9 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "host/graph/motion_graph.h"
 #include "host/motion/figures.h"
@@ -38,11 +40,12 @@ std::vector<OutputFrame> frames_of(const std::vector<Pose>& poses) {
   return out;
 }
 
-// The left foot labelled planted on every frame, the right one never.
-FootContacts left_foot_planted(size_t frames) {
+// The left foot labelled planted on every frame (or over frames from..to-1), the right one never.
+FootContacts left_foot_planted(size_t frames, size_t from = 0, size_t to = SIZE_MAX) {
   FootContacts c;
-  c[kLeftFoot].assign(frames, 1);
+  c[kLeftFoot].assign(frames, 0);
   c[kRightFoot].assign(frames, 0);
+  for (size_t f = from; f < std::min(frames, to); ++f) c[kLeftFoot][f] = 1;
   return c;
 }
 
@@ -91,10 +94,7 @@ TEST(FootContacts, AFootThatNeverTouchesItsFloorHasNoContacts) {
 TEST(Footplant, ADriftingPlantedFootIsHeldAndTheLegsKeepTheirLengths) {
   std::vector<Pose> poses = drifting_stance();
   std::vector<OutputFrame> frames = frames_of(poses);
-  FootContacts c;
-  c[kLeftFoot].assign(poses.size(), 0);
-  c[kRightFoot].assign(poses.size(), 0);
-  for (int f = 20; f < 60; ++f) c[kLeftFoot][f] = 1;
+  const FootContacts c = left_foot_planted(poses.size(), 20, 60);
   FootplantParams p;
   p.foot_carry_root = 0;  // the hold and the IK alone (the carried root has its own test)
   const FootplantReport r = clean_footplants(frames, c, 30, p);
@@ -136,10 +136,7 @@ TEST(Footplant, ASettlingFootIsHeldWhereItComesToRest) {
     poses.push_back(p);
   }
   std::vector<OutputFrame> frames = frames_of(poses);
-  FootContacts c;
-  c[kLeftFoot].assign(poses.size(), 0);
-  c[kRightFoot].assign(poses.size(), 0);
-  for (int f = 20; f < 60; ++f) c[kLeftFoot][f] = 1;
+  const FootContacts c = left_foot_planted(poses.size(), 20, 60);
   FootplantParams p;
   p.foot_carry_root = 0;
   clean_footplants(frames, c, 30, p);
