@@ -11,9 +11,7 @@ namespace {
 double angle(const glm::dvec3& a, const glm::dvec3& b) {
   return std::acos(std::clamp(glm::dot(a, b) / std::max(1e-12, glm::length(a) * glm::length(b)), -1.0, 1.0));
 }
-}  // namespace
 
-namespace {
 // Where each source frame's run of candidates begins in `c` (grouped by source frame), and its end.
 std::vector<size_t> source_frame_groups(const std::vector<Transition>& c) {
   std::vector<size_t> group;

@@ -185,9 +185,14 @@ BvhClip dance_header(const MotionClip& src, size_t frames, double fps) {
 // differ on whether they add its OFFSET to them (three.js's BVHLoader does: a CC take's root,
 // OFFSET 105 cm, floated a metre above the floor there) or put them in its place (as read_bvh
 // does); with a zero OFFSET both read the same pose. (The glTF keeps the offset as its rest pose.)
+// It holds everything but the motion, which the writer takes frame by frame.
 BvhClip file_header(const BvhClip& dance) {
-  BvhClip out = dance;
-  out.motion.clear();
+  BvhClip out;
+  out.path = dance.path;
+  out.joints = dance.joints;
+  out.frame_time = dance.frame_time;
+  out.frames = dance.frames;
+  out.channels = dance.channels;
   for (BvhJoint& j : out.joints)
     if (j.parent < 0 && has_position(j)) j.offset = glm::dvec3(0.0);
   return out;
