@@ -26,6 +26,11 @@ std::vector<int> MotionLibrary::clip_of_frames() const {
   return clip_of;
 }
 
+double MotionLibrary::floor_shift(int clip) const {
+  auto floor = [&](int c) { return 0.5 * (clips[c].ankle_floor[0] + clips[c].ankle_floor[1]); };
+  return clips.empty() ? 0.0 : floor(0) - floor(clip);
+}
+
 glm::dvec3 link_velocity(const MotionClip& c, int f, int l) {
   const int n = static_cast<int>(c.size());
   const int a = std::max(0, f - 1), b = std::min(n - 1, f + 1);

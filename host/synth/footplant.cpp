@@ -116,7 +116,7 @@ struct FootLock {
 };
 
 std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& frames, const FootContacts& contacts,
-                                                int blend, double max_shift, int& held) {
+                                                int blend, double max_shift, const std::array<double, 2>& ground, int& held) {
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<std::array<FootLock, 2>> locks(n);
   held = 0;
@@ -131,6 +131,7 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
       // still settling, and held there it hovered above where the take put it down.
       at.y = frames[r.begin].joints[ankle].y;
       for (int64_t f = r.begin; f <= r.end; ++f) at.y = std::min(at.y, frames[f].joints[ankle].y);
+      at.y = std::max(at.y, ground[r.foot]);  // a transition's dip is not where the foot rests
       for (int64_t f = std::max<int64_t>(0, r.begin - blend); f <= std::min(n - 1, r.end + blend); ++f) {
         const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
         const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (blend + 1)));
@@ -140,6 +141,29 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
       }
     }
   return locks;
+}
+
+// Per foot: the ground its ankle stands on in the dance, the 10th-percentile height over the frames
+// labelled planted, less 0.003 h (5 mm: a planted ankle's own jitter in the capture). Eq. 10
+// blends link directions, and between two bent-kneed poses the legs straighten and both feet dip
+// through the floor (by up to 10 cm on the CMU 005 clips); a planted foot held at such a dip
+// stood in the floor for the whole contact. No ankle goes below it.
+std::array<double, 2> foot_ground(const std::vector<Pose>& poses, const FootContacts& contacts, double h) {
+  std::array<double, 2> ground{};
+  for (int foot = 0; foot < 2; ++foot) {
+    const int ankle = ankle_of(foot);
+    std::vector<double> y;
+    for (size_t f = 0; f < poses.size() && f < contacts[foot].size(); ++f)
+      if (contacts[foot][f]) y.push_back(poses[f][ankle].y);
+    if (y.empty()) {
+      ground[foot] = -1e30;  // never planted: nothing to stand on
+      continue;
+    }
+    auto k = y.begin() + static_cast<std::ptrdiff_t>(0.1 * double(y.size() - 1));
+    std::nth_element(y.begin(), k, y.end());
+    ground[foot] = *k - 0.003 * h;
+  }
+  return ground;
 }
 
 // The least drop of the pelvis that lets each leg reach its target, eased in and out over twice
@@ -228,18 +252,22 @@ FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootCon
     for (size_t f = 0; f < poses.size() && f < held[foot].size(); ++f)
       if (poses[f][ankle].y > floor + p.foot_floor_height * h) held[foot][f] = 0;
   }
+  const std::array<double, 2> ground = foot_ground(poses, contacts, h);
   if (p.foot_carry_root > 0) carry_root_with_stance(frames, held, p.foot_carry_root * h / fps);
-  const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, rep.contacts);
+  const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, ground, rep.contacts);
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<std::array<glm::dvec3, 2>> targets(n);
+  std::vector<uint8_t> below(n, 0);
   for (int64_t f = 0; f < n; ++f)
     for (int foot = 0; foot < 2; ++foot) {
-      targets[f][foot] = locks[f][foot].target(frames[f].joints[ankle_of(foot)], p.foot_max_correction * h);
+      glm::dvec3& t = targets[f][foot];
+      t = locks[f][foot].target(frames[f].joints[ankle_of(foot)], p.foot_max_correction * h);
+      if (t.y < ground[foot]) t.y = ground[foot], below[f] = 1;
     }
   const std::vector<double> drop = root_drops(frames, targets, blend);
   for (int64_t f = 0; f < n; ++f) {
     const bool locked = locks[f][0].weight > 0 || locks[f][1].weight > 0;
-    if (!locked && drop[f] <= 0) continue;
+    if (!locked && !below[f] && drop[f] <= 0) continue;
     const Pose ref = frames[f].joints;
     Pose& pose = frames[f].joints;
     for (auto& j : pose) j.y -= drop[f];

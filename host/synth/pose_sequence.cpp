@@ -58,7 +58,7 @@ std::vector<OutputFrame> pose_sequence(const MotionGraph& g, const Choreography&
     const BodyFrame& b = lib.clips[c].frames[f];
     place.yaw = -yaw_of(b.R);
     const glm::dvec3 t = yaw_matrix(place.yaw) * b.t;
-    place.shift = glm::dvec3(-t.x, 0, -t.z);
+    place.shift = glm::dvec3(-t.x, lib.floor_shift(c), -t.z);
   }
   size_t i = 0;
   while (i < ch.items.size()) {
@@ -96,7 +96,7 @@ std::vector<OutputFrame> pose_sequence(const MotionGraph& g, const Choreography&
     const double wb = yaw_rate(B, fb);
     const glm::dvec3 pb_floor = pa + 0.5 * (va + vb) * double(T);
     const glm::dvec3 rb = yaw_matrix(next.yaw) * B.frames[fb].t;
-    next.shift = glm::dvec3(pb_floor.x - rb.x, 0, pb_floor.z - rb.z);
+    next.shift = glm::dvec3(pb_floor.x - rb.x, lib.floor_shift(cb), pb_floor.z - rb.z);
     const glm::dmat3 Rb = next.rotate(B.frames[fb].R);
     const glm::dvec3 pb = next.apply(B.frames[fb].t);
     const double yb = ya;  // by construction
@@ -147,7 +147,8 @@ std::vector<float> transition_skate(const MotionGraph& g, int32_t index) {
     for (int foot = 0; foot < 2; ++foot) {
       if (in_contact(A, fa + k, foot) || in_contact(B, fb - T + k, foot)) continue;
       const int ankle = ankle_of(foot);
-      const double floor = (1 - s) * A.ankle_floor[foot] + s * B.ankle_floor[foot];
+      const double floor = (1 - s) * (A.ankle_floor[foot] + g.library.floor_shift(ca)) +
+                           s * (B.ankle_floor[foot] + g.library.floor_shift(cb));
       if (poses[k].joints[ankle].y > floor + fig.floor_height * h) continue;
       glm::dvec3 d = poses[k + 1].joints[ankle] - poses[k - 1].joints[ankle];
       d.y = 0;

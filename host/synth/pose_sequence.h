@@ -15,7 +15,8 @@ struct OutputFrame {
 };
 
 // World poses of the dance: clip frames placed rigidly (yaw + floor translation) so that each
-// transition continues where the previous motion ended; transitions by Eq. 10 for the links and
+// transition continues where the previous motion ended, each clip standing on the first clip's
+// floor (MotionLibrary::floor_shift); transitions by Eq. 10 for the links and
 // the root as the paper says (frontal direction interpolated, destination height and tilt).
 std::vector<OutputFrame> pose_sequence(const MotionGraph& graph, const Choreography& choreo);
 // Per step 1..T-1 of transition `index`: the skate of its feet as MotionClip::foot_skate measures a

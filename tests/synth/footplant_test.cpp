@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <iostream>
 
 #include "host/graph/motion_graph.h"
 #include "host/motion/figures.h"
@@ -141,6 +142,27 @@ TEST(Footplant, ASettlingFootIsHeldWhereItComesToRest) {
   p.foot_carry_root = 0;
   clean_footplants(frames, c, 30, p);
   for (int f = 20; f < 60; ++f) EXPECT_NEAR(frames[f].joints[kLAnkle].y, 0.08, 1e-6) << f;
+}
+
+// Eq. 10 between two bent-kneed poses straightens the legs, and the feet dip through the floor:
+// here the planted left foot dips 6 cm over frames 38..42 of its contact. It is held where it
+// rests (within the 5 mm the ground allows for a planted ankle's jitter), not at the dip, and no
+// frame puts it further under.
+TEST(Footplant, ATransitionsDipThroughTheFloorIsNotWhereTheFootStands) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 80; ++f) {
+    Pose p = standing();
+    const double dip = f >= 38 && f <= 42 ? 0.06 : 0.0;
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].y -= dip;
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootplantParams p;
+  p.foot_carry_root = 0;
+  clean_footplants(frames, left_foot_planted(poses.size(), 10, 70), 30, p);
+  const double h = body_height(poses), ground = 0.08 - 0.003 * h;
+  for (int f = 0; f < 80; ++f) EXPECT_GE(frames[f].joints[kLAnkle].y, ground - 1e-6) << f;
+  for (int f = 10; f < 70; ++f) EXPECT_NEAR(frames[f].joints[kLAnkle].y, ground, 1e-6) << f;
 }
 
 TEST(Footplant, AHoldOutOfReachLowersThePelvisInsteadOfStretchingTheLeg) {
@@ -322,6 +344,25 @@ TEST(Footplant, ARealDanceSlidesLessAndKeepsItsLegs) {
             << " contacts held, largest correction " << 100 * r.max_correction_m << " cm\n";
   EXPECT_LT(slide_after, 0.7 * slide_before);
   EXPECT_GT(r.contacts, 10);
+  // The feet stand on one ground: measured from the output, no ankle goes more than 1 cm below
+  // the height where that foot rests (the 25th percentile of its heights on the frames where it
+  // is nearly still, under 0.1 h/s). Each clip on its own floor and each transition's dip held
+  // as the foot's rest sank the right one 5.6 cm in this dance.
+  const std::vector<Pose> joints = joint_positions(after);
+  for (int foot = 0; foot < 2; ++foot) {
+    const std::vector<double> speed = horizontal_speed(joints, ankle_of(foot), 30);
+    std::vector<double> rest;
+    double lowest = 1e30;
+    for (size_t f = 0; f < joints.size(); ++f) {
+      if (speed[f] < 0.1 * h) rest.push_back(joints[f][ankle_of(foot)].y);
+      lowest = std::min(lowest, joints[f][ankle_of(foot)].y);
+    }
+    ASSERT_FALSE(rest.empty());
+    std::sort(rest.begin(), rest.end());
+    const double ground = rest[rest.size() / 4];
+    std::cout << (foot == 0 ? "left" : "right") << " ankle: deepest " << 100 * (ground - lowest) << " cm under where it rests\n";
+    EXPECT_LT(ground - lowest, 0.01) << "foot " << foot;
+  }
   for (size_t f = 0; f < after.size(); ++f)
     for (int foot = 0; foot < 2; ++foot)
       ASSERT_NEAR(leg_length(after[f].joints, foot), leg_length(before[f].joints, foot), 0.01 * leg_length(before[f].joints, foot)) << f;
