@@ -15,10 +15,12 @@ struct MotionLibrary {
   void index();  // fills offset
   std::pair<int, int> locate(int64_t global) const;  // (clip, frame)
   std::vector<int> clip_of_frames() const;           // the clip of every global frame
-  // The vertical shift that stands a clip on the first clip's floor (metres): each take's floor
-  // is where its capture was calibrated, and across the 15 CMU 005 clips the ankles' floors
-  // (MotionClip::ankle_floor, the mean of the two feet) differ by up to 4 cm, so that a dance
-  // mixing them sank its feet into one clip's floor and hovered over another's.
+  // The vertical shift that stands a clip, in a dance, where the dance's skeleton (the first
+  // clip's: the dance is put on it) stands, metres. Each clip is on its own ground already (its
+  // lowest foot joint's floor at y = 0, stand_on_the_ground), but a toe is a noisy ground: the
+  // 15 CMU 005 clips' ankle floors (MotionClip::ankle_floor, the mean of the two feet) still lie
+  // 3.6 cm apart above it, and a dance mixing them sank its feet into one clip's floor and
+  // hovered over another's. Ankles are what the cleanup plants, so ankles are aligned.
   double floor_shift(int clip) const;
 };
 
