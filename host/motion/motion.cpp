@@ -24,7 +24,7 @@ const std::vector<ParamDecl<MotionParams>>& MotionParams::params() {
       {"sigma1", "s", 0.01, 2.0, &MotionParams::sigma1, "Eq. 1 time tolerance around keyframes"},
       {"sigma2", "s", 0.01, 5.0, &MotionParams::sigma2, "Eq. 2 spread of the inter-keyframe maximum speed"},
       {"stop-prominence", "h/s", 0.0, 5.0, &MotionParams::stop_prominence,
-       "a keyframe's hand speed must rise this much on both sides (mocap noise at rest rises ~0.02)"},
+       "a keyframe's hand speed must rise this much on both sides: the stops a viewer sees as accents (mocap noise at rest rises ~0.02; at 0.15, every wiggle counted and the beat alignment's gain over shifted beats was 0.013 lower on each of three seed sets)"},
       {"stop-window", "s", 0.05, 5.0, &MotionParams::stop_window,
        "how far on each side the rise of stop-prominence is looked for (about a beat)"},
       {"stop-peak-floor", "h/s", 0.0, 10.0, &MotionParams::stop_peak_floor,

@@ -23,7 +23,7 @@ struct MotionParams {
   // A keyframe is a moving hand that stops (Sec. II-A): a minimum of the smoothed hand speed
   // counts only where the speed rises by stop_prominence within stop_window on both sides and
   // was at least stop_peak_floor before it. Speeds in body heights per second (h/s).
-  double stop_prominence = 0.15;  // h/s (about 0.25 m/s on a 1.7 m dancer)
+  double stop_prominence = 0.6;   // h/s (about 1 m/s on a 1.7 m dancer: a decisive stop, see motion.cpp)
   double stop_window = 0.5;       // s
   double stop_peak_floor = 0.3;   // h/s (about 0.5 m/s)
   double energy_smooth = 0.25;    // s: Gaussian smoothing of the per-frame motion energy

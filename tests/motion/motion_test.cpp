@@ -107,11 +107,13 @@ TEST(Motion, KeyframesAreTheKnownStops) {
 }
 
 TEST(Motion, SyntheticStopsGiveExactlyThoseKeyframes) {
-  // A hand that moves with speed |sin(pi t / T)| (stops every T seconds) in the body frame.
+  // A hand that moves with speed |sin(pi t / T)| (stops every T seconds) in the body frame, by
+  // `stroke` metres a swing (peaking at 1.1 h/s: a decisive stop, over stop-prominence).
   MotionClip c;
   c.fps = 30;
   const int n = 300;
   const int stop_every = 24;
+  const double stroke = 0.9;
   for (int f = 0; f < n; ++f) {
     Pose p{};
     p[kHips] = {0, 1, 0};
@@ -128,7 +130,7 @@ TEST(Motion, SyntheticStopsGiveExactlyThoseKeyframes) {
     // Position: integral of |sin|, i.e. a cosine ramp between stops.
     const double phase = double(f % stop_every) / stop_every;
     const double cycles = f / stop_every;
-    const double x = 0.3 * (cycles + (1 - std::cos(M_PI * phase)) / 2);
+    const double x = stroke * (cycles + (1 - std::cos(M_PI * phase)) / 2);
     p[kLWrist] = {0.5, 1.2 + x, 0};
     p[kRWrist] = {-0.5, 1.2 + x, 0};
     c.poses.push_back(p);
@@ -141,12 +143,12 @@ TEST(Motion, SyntheticStopsGiveExactlyThoseKeyframes) {
   std::vector<int> expect;
   for (int f = stop_every; f < n - 1; f += stop_every) expect.push_back(f);
   EXPECT_NEAR(c.body_height, 1.65, 1e-9);
-  EXPECT_EQ(c.keyframes[0], expect);
-  EXPECT_EQ(c.keyframes[1], expect);
+  ASSERT_EQ(c.keyframes[0], expect);
+  ASSERT_EQ(c.keyframes[1], expect);
   // Eq. 1, weighted by the stop: the speed each hand stopped, in body heights per second. With
-  // central differences at 30 fps the swing's peak speed is 4.5 sin(pi/24) m/s and the speed
-  // at the stop frame 4.5 (1 - cos(pi/24)) m/s.
-  const double stopped = 4.5 * (std::sin(M_PI / 24) - (1 - std::cos(M_PI / 24))) / 1.65;
+  // central differences at 30 fps the swing's peak speed is 15 stroke sin(pi/24) m/s and the
+  // speed at the stop frame 15 stroke (1 - cos(pi/24)) m/s.
+  const double stopped = 15 * stroke * (std::sin(M_PI / 24) - (1 - std::cos(M_PI / 24))) / 1.65;
   for (size_t j = 0; j < expect.size(); ++j) EXPECT_NEAR(c.stop_strength[0][j], stopped, 1e-9);
   for (size_t j = 0; j < expect.size(); ++j)
     EXPECT_NEAR(c.mc_stop[expect[j]], c.stop_strength[0][j] + c.stop_strength[1][j], 1e-6);
