@@ -53,7 +53,7 @@ int cmd_motion(const std::vector<std::string>& args) {
     const MotionFigures fig = motion_figures(c.poses, c.fps, 0, no_repeats);
     j["figures"] = {{"body_height_m", fig.body_height}, {"energy_h_per_s", fig.energy}, {"still_fraction", fig.still_fraction},
                     {"foot_slide_h_per_s", fig.foot_slide}, {"root_speed_p999_h_per_s", fig.root_speed_p999},
-                    {"pfc", fig.pfc}};
+                    {"foot_sink_h", fig.foot_sink}, {"pfc", fig.pfc}};
     for (int h = 0; h < 2; ++h) {
       std::vector<double> t;
       for (int f : c.keyframes[h]) t.push_back(f / c.fps);
@@ -73,9 +73,10 @@ int cmd_motion(const std::vector<std::string>& args) {
       for (auto& [k, v] : map.items()) text += " " + k + "=" + v.get<std::string>();
       text += "\n";
       std::snprintf(line, sizeof line,
-                    "  figures: body height %.2f m, energy %.2f h/s, still %.2f, foot slide %.2f h/s, root speed p99.9 %.2f h/s, "
-                    "PFC %.2f\n",
-                    fig.body_height, fig.energy, fig.still_fraction, fig.foot_slide, fig.root_speed_p999, fig.pfc);
+                    "  figures: body height %.2f m, energy %.2f h/s, still %.2f, foot slide %.2f h/s, an ankle %.1f cm at most "
+                    "under where it rests, root speed p99.9 %.2f h/s, PFC %.2f\n",
+                    fig.body_height, fig.energy, fig.still_fraction, fig.foot_slide, 100 * fig.foot_sink * fig.body_height,
+                    fig.root_speed_p999, fig.pfc);
       text += line;
       for (int h = 0; h < 2; ++h) {
         text += h ? "  right-hand keyframes (s):" : "  left-hand keyframes (s):";

@@ -113,6 +113,25 @@ double foot_slide(const std::vector<Pose>& poses, double fps, double h, const Fi
   return on_floor ? slide / on_floor : 0;
 }
 
+double foot_sink(const std::vector<Pose>& poses, double fps, double h) {
+  double deepest = 0;
+  for (int foot = 0; foot < 2; ++foot) {
+    const int ankle = ankle_of(foot);
+    const std::vector<double> speed = horizontal_speed(poses, ankle, fps);
+    std::vector<double> rest;
+    double lowest = 1e300;
+    for (size_t f = 0; f < poses.size(); ++f) {
+      if (speed[f] < 0.1 * h) rest.push_back(poses[f][ankle].y);
+      lowest = std::min(lowest, poses[f][ankle].y);
+    }
+    if (rest.empty()) continue;  // a foot never at rest has no rest to sink under
+    auto q = rest.begin() + static_cast<std::ptrdiff_t>(rest.size() / 10);
+    std::nth_element(rest.begin(), q, rest.end());
+    deepest = std::max(deepest, (*q - lowest) / h);
+  }
+  return deepest;
+}
+
 double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) { return percentile(root_speed(poses, fps, h), 0.999); }
 
 double physical_foot_contact(const std::vector<Pose>& poses, double fps) {
@@ -159,6 +178,7 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
   m.repeat_fraction = repeat_fraction(poses, fps, m.body_height, p);
   m.kinematic_beats_s = kinematic_beats(m.speed, fps, p);
   m.foot_slide = foot_slide(poses, fps, m.body_height, p);
+  m.foot_sink = foot_sink(poses, fps, m.body_height);
   m.root_speed_p999 = root_speed_p999(poses, fps, m.body_height);
   m.pfc = physical_foot_contact(poses, fps);
   return m;
@@ -181,6 +201,7 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
     all.pfc += m.pfc;  // eval_pfc.py: the mean over files
     ++clips;
     all.root_speed_p999 = std::max(all.root_speed_p999, m.root_speed_p999);
+    all.foot_sink = std::max(all.foot_sink, m.foot_sink);
     h += m.body_height * n;
     frames += n;
     if (with_repeat) {

@@ -10,6 +10,8 @@
 //   whose rise to the fastest speed within 0.5 s before and after is at least 0.1 h/s each;
 // - foot slide: the mean horizontal speed of an ankle while it is on the floor, i.e. within
 //   0.03 h above that ankle's 2nd-percentile height in the same motion (issue 14's definition);
+// - foot sink: the deepest an ankle goes under where it rests (the 25th percentile of its heights
+//   on the frames where it moves under 0.1 h/s horizontally), h: a foot through the floor;
 // - root speed: the 99.9th percentile of the speed of the hips' midpoint, h/s;
 // - PFC, EDGE's Physical Foot Contact score (Tseng et al. 2023) as their eval_pfc.py computes it:
 //   per frame, the product of each leg's smaller horizontal displacement (ankle or toe, metres
@@ -33,6 +35,7 @@ struct MotionFigures {
   std::vector<double> speed;   // per frame: mean major-joint speed, h/s (unsmoothed)
   std::vector<double> kinematic_beats_s;
   double foot_slide = 0;        // h/s
+  double foot_sink = 0;         // h
   double root_speed_p999 = 0;   // h/s
   double pfc = 0;               // EDGE's PFC (lower is better)
 };
@@ -63,7 +66,7 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
                              const FigureParams& p = FigureParams{});
 
 // The library's own figures, measured clip by clip the same way and weighted by frames (the root
-// speed: the largest clip's). The
+// speed and the foot sink: the largest clip's). The
 // repeat fraction compares all pairs of a clip's frames, so it is measured on the first clips
 // up to `repeat_budget_frames` in all: every dance reports it, and a database of millions of
 // frames must not cost each dance minutes.

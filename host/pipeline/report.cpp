@@ -98,6 +98,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                   {"kinematic_beats_significant_s", q.figures.kinematic_beats_s},
                   {"foot_slide_h_per_s", q.figures.foot_slide},
                   {"root_speed_p999_h_per_s", q.figures.root_speed_p999},
+                  {"foot_sink_h", q.figures.foot_sink},
                   {"pfc", q.figures.pfc},
                   {"contacts_locked", res.footplant.contacts},
                   {"largest_foot_correction_cm", 100 * res.footplant.max_correction_m},
@@ -105,12 +106,14 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                   {"keyframes_played", res.snap.keyframes},
                   {"keyframes_snapped_to_beats", res.snap.snapped},
                   {"largest_speed_change", res.snap.max_rate},
-                  {"library", {{"energy_h_per_s", res.library_figures.energy},
+                  {"library", {{"body_height_m", res.library_figures.body_height},
+                               {"energy_h_per_s", res.library_figures.energy},
                                {"still_fraction", res.library_figures.still_fraction},
                                {"repeat_fraction", res.library_figures.repeat_fraction},
                                {"foot_slide_h_per_s", res.library_figures.foot_slide},
                                {"played_frames_foot_slide_h_per_s", res.played_frames_slide},
                                {"root_speed_p999_h_per_s", res.library_figures.root_speed_p999},
+                               {"foot_sink_h", res.library_figures.foot_sink},
                                {"pfc", res.library_figures.pfc}}}};
   r["graph"] = {{"clips", req.graph.library.clips.size()}, {"frames", req.graph.stats.frames},
                 {"transitions", req.graph.transitions.size()}, {"component_frames", req.graph.stats.component_frames}};

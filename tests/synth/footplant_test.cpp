@@ -344,25 +344,12 @@ TEST(Footplant, ARealDanceSlidesLessAndKeepsItsLegs) {
             << " contacts held, largest correction " << 100 * r.max_correction_m << " cm\n";
   EXPECT_LT(slide_after, 0.7 * slide_before);
   EXPECT_GT(r.contacts, 10);
-  // The feet stand on one ground: measured from the output, no ankle goes more than 1 cm below
-  // the height where that foot rests (the 25th percentile of its heights on the frames where it
-  // is nearly still, under 0.1 h/s). Each clip on its own floor and each transition's dip held
-  // as the foot's rest sank the right one 5.6 cm in this dance.
-  const std::vector<Pose> joints = joint_positions(after);
-  for (int foot = 0; foot < 2; ++foot) {
-    const std::vector<double> speed = horizontal_speed(joints, ankle_of(foot), 30);
-    std::vector<double> rest;
-    double lowest = 1e30;
-    for (size_t f = 0; f < joints.size(); ++f) {
-      if (speed[f] < 0.1 * h) rest.push_back(joints[f][ankle_of(foot)].y);
-      lowest = std::min(lowest, joints[f][ankle_of(foot)].y);
-    }
-    ASSERT_FALSE(rest.empty());
-    std::sort(rest.begin(), rest.end());
-    const double ground = rest[rest.size() / 4];
-    std::cout << (foot == 0 ? "left" : "right") << " ankle: deepest " << 100 * (ground - lowest) << " cm under where it rests\n";
-    EXPECT_LT(ground - lowest, 0.01) << "foot " << foot;
-  }
+  // The feet stand on one ground: measured from the output (figures.h's foot sink), no ankle goes
+  // more than 1 cm under where it rests. Each clip on its own floor and each transition's dip held
+  // as the foot's rest sank one 5.3 cm in this dance.
+  const double sink = motion_figures(joint_positions(after), 30, h).foot_sink * h;
+  std::cout << "an ankle " << 100 * sink << " cm at most under where it rests\n";
+  EXPECT_LT(sink, 0.01);
   for (size_t f = 0; f < after.size(); ++f)
     for (int foot = 0; foot < 2; ++foot)
       ASSERT_NEAR(leg_length(after[f].joints, foot), leg_length(before[f].joints, foot), 0.01 * leg_length(before[f].joints, foot)) << f;
