@@ -5,6 +5,7 @@
 #include <map>
 #include <numeric>
 #include <random>
+#include <tuple>
 
 #include "host/synth/pose_sequence.h"
 #include "host/util/error.h"
@@ -497,11 +498,37 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
 }
 
 // BP = the top-k paths by beat score, less the replay penalty, less mood-weight x the mean
+// The random-walk baseline: each decision taken uniformly among the ways on, as a walker on the
+// graph takes them (how long to stay in the clip, then which transition, and so on), not a uniform
+// draw over whole paths. Clusters of alike, still poses hold most of the paths (every frame of
+// them has transitions to every other), and a uniform draw stood the figure still in 87% of its
+// frames where the clips stand in 25%.
+int random_descent(const std::vector<Path>& paths, std::mt19937_64& rng) {
+  std::vector<int> alive(paths.size());
+  std::iota(alive.begin(), alive.end(), 0);
+  for (size_t depth = 0; alive.size() > 1; ++depth) {
+    // The distinct next items (a path that has ended is one more way: stop here), first seen first.
+    std::vector<std::vector<int>> ways;
+    std::map<std::tuple<int64_t, int32_t, bool>, size_t> way_of;
+    for (int i : alive) {
+      const Path& p = paths[i];
+      const auto key = depth < p.size() ? std::make_tuple(p[depth].start, p[depth].len, p[depth].transition)
+                                        : std::make_tuple(int64_t(-1), int32_t(-1), false);
+      auto [it, fresh] = way_of.emplace(key, ways.size());
+      if (fresh) ways.emplace_back();
+      ways[it->second].push_back(i);
+    }
+    alive = ways[std::uniform_int_distribution<size_t>(0, ways.size() - 1)(rng)];
+    if (ways.size() == 1 && depth >= paths[alive[0]].size()) break;  // identical paths
+  }
+  return alive.empty() ? 0 : alive[0];
+}
+
 // distance of the path's motion energy from the energy target (the mood term), among the paths that
 // replay no frame inside the reuse window (all paths when every one does); among BP, the best
 // Eq. 12 match less skate-weight x the skate of its feet. (Random walk: any path; no beats: the
 // match alone; rhythm only: the beat score alone.)
-int choose_path(SynthContext& c, const PathScores& s, int Weff, SynthStep& st) {
+int choose_path(SynthContext& c, const std::vector<Path>& paths, const PathScores& s, int Weff, SynthStep& st) {
   const int n = static_cast<int>(s.beat.size());
   bool any_fresh = false;
   for (int i = 0; i < n && !any_fresh; ++i) any_fresh = !s.replays[i];
@@ -522,7 +549,7 @@ int choose_path(SynthContext& c, const PathScores& s, int Weff, SynthStep& st) {
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key(a) > key(b); });
   int chosen = order[0];
   if (c.p.random_walk) {
-    chosen = std::uniform_int_distribution<int>(0, n - 1)(c.rng);
+    chosen = random_descent(paths, c.rng);
   } else if (c.music.beats.empty()) {
     for (int i : order)
       if (match(i) - s.reuse[i] > match(chosen) - s.reuse[chosen]) chosen = i;
@@ -581,7 +608,7 @@ void synthesis_step(SynthContext& c) {
   st.out_frame = pos;
   st.paths = static_cast<int>(e.paths.size());
   st.truncated = e.truncated;
-  const int chosen = choose_path(c, scores, Weff, st);
+  const int chosen = choose_path(c, e.paths, scores, Weff, st);
   c.ch.any_truncated |= e.truncated;
   st.committed = commit_path(c, e.paths[chosen], Weff);
   c.ch.steps.push_back(st);
