@@ -125,9 +125,7 @@ double foot_sink(const std::vector<Pose>& poses, double fps, double h) {
       lowest = std::min(lowest, poses[f][ankle].y);
     }
     if (rest.empty()) continue;  // a foot never at rest has no rest to sink under
-    auto q = rest.begin() + static_cast<std::ptrdiff_t>(rest.size() / 10);
-    std::nth_element(rest.begin(), q, rest.end());
-    deepest = std::max(deepest, (*q - lowest) / h);
+    deepest = std::max(deepest, (percentile(std::move(rest), 0.1) - lowest) / h);
   }
   return deepest;
 }

@@ -10,7 +10,7 @@
 //   whose rise to the fastest speed within 0.5 s before and after is at least 0.1 h/s each;
 // - foot slide: the mean horizontal speed of an ankle while it is on the floor, i.e. within
 //   0.03 h above that ankle's 2nd-percentile height in the same motion (issue 14's definition);
-// - foot sink: the deepest an ankle goes under where it rests (the 25th percentile of its heights
+// - foot sink: the deepest an ankle goes under where it rests (the 10th percentile of its heights
 //   on the frames where it moves under 0.1 h/s horizontally), h: a foot through the floor;
 // - root speed: the 99.9th percentile of the speed of the hips' midpoint, h/s;
 // - PFC, EDGE's Physical Foot Contact score (Tseng et al. 2023) as their eval_pfc.py computes it:

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/util/signal.h"
 
 namespace dg {
 
@@ -155,13 +156,8 @@ std::array<double, 2> foot_ground(const std::vector<Pose>& poses, const FootCont
     std::vector<double> y;
     for (size_t f = 0; f < poses.size() && f < contacts[foot].size(); ++f)
       if (contacts[foot][f]) y.push_back(poses[f][ankle].y);
-    if (y.empty()) {
-      ground[foot] = -1e30;  // never planted: nothing to stand on
-      continue;
-    }
-    auto k = y.begin() + static_cast<std::ptrdiff_t>(0.1 * double(y.size() - 1));
-    std::nth_element(y.begin(), k, y.end());
-    ground[foot] = *k - 0.003 * h;
+    // Never planted: nothing to stand on.
+    ground[foot] = y.empty() ? -1e30 : percentile(std::move(y), 0.1) - 0.003 * h;
   }
   return ground;
 }

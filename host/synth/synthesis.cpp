@@ -497,7 +497,6 @@ PathScores score_paths(SynthContext& c, const std::vector<Path>& paths, int64_t 
   return s;
 }
 
-// BP = the top-k paths by beat score, less the replay penalty, less mood-weight x the mean
 // The random-walk baseline: each decision taken uniformly among the ways on, as a walker on the
 // graph takes them (how long to stay in the clip, then which transition, and so on), not a uniform
 // draw over whole paths. Clusters of alike, still poses hold most of the paths (every frame of
@@ -524,9 +523,10 @@ int random_descent(const std::vector<Path>& paths, std::mt19937_64& rng) {
   return alive.empty() ? 0 : alive[0];
 }
 
+// BP = the top-k paths by beat score, less the replay penalty, less mood-weight x the mean
 // distance of the path's motion energy from the energy target (the mood term), among the paths that
 // replay no frame inside the reuse window (all paths when every one does); among BP, the best
-// Eq. 12 match less skate-weight x the skate of its feet. (Random walk: any path; no beats: the
+// Eq. 12 match less skate-weight x the skate of its feet. (Random walk: random_descent; no beats: the
 // match alone; rhythm only: the beat score alone.)
 int choose_path(SynthContext& c, const std::vector<Path>& paths, const PathScores& s, int Weff, SynthStep& st) {
   const int n = static_cast<int>(s.beat.size());
