@@ -53,6 +53,7 @@ int cmd_motion(const std::vector<std::string>& args) {
     const MotionFigures fig = motion_figures(c.poses, c.fps, 0, no_repeats);
     j["figures"] = {{"body_height_m", fig.body_height}, {"energy_h_per_s", fig.energy}, {"still_fraction", fig.still_fraction},
                     {"foot_slide_h_per_s", fig.foot_slide}, {"root_speed_p999_h_per_s", fig.root_speed_p999},
+                    {"ankle_accel_p999_h_per_s2", fig.ankle_accel_p999},
                     {"foot_sink_h", fig.foot_sink}, {"pfc", fig.pfc}};
     for (int h = 0; h < 2; ++h) {
       std::vector<double> t;
@@ -74,9 +75,9 @@ int cmd_motion(const std::vector<std::string>& args) {
       text += "\n";
       std::snprintf(line, sizeof line,
                     "  figures: body height %.2f m, energy %.2f h/s, still %.2f, foot slide %.2f h/s, an ankle %.1f cm at most "
-                    "under where it rests, root speed p99.9 %.2f h/s, PFC %.2f\n",
+                    "under where it rests, root speed p99.9 %.2f h/s, ankle acceleration p99.9 %.0f h/s^2, PFC %.2f\n",
                     fig.body_height, fig.energy, fig.still_fraction, fig.foot_slide, 100 * fig.foot_sink * fig.body_height,
-                    fig.root_speed_p999, fig.pfc);
+                    fig.root_speed_p999, fig.ankle_accel_p999, fig.pfc);
       text += line;
       for (int h = 0; h < 2; ++h) {
         text += h ? "  right-hand keyframes (s):" : "  left-hand keyframes (s):";

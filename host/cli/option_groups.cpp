@@ -127,10 +127,11 @@ void print_dance_summary(const DanceResult& r, const DanceRequest& req) {
               lib.repeat_fraction, q.energy_loud, q.energy_quiet, q.beat_alignment_significant, q.beat_alignment_shifted);
   std::printf("feet: slide %.2f h/s on the floor (library %.2f; its frames this dance plays %.2f), %d contacts locked, "
               "largest correction %.1f cm, an ankle %.1f cm at most under where it rests (library's deepest clip %.1f), "
-              "root speed p99.9 %.2f h/s (library's largest %.2f), PFC %.2f (library clips %.2f)\n",
+              "root speed p99.9 %.2f h/s (library's largest %.2f), ankle acceleration p99.9 %.0f h/s^2 (library's largest %.0f), "
+              "PFC %.2f (library clips %.2f)\n",
               q.figures.foot_slide, lib.foot_slide, r.played_frames_slide, r.footplant.contacts, 100 * r.footplant.max_correction_m,
               100 * q.figures.foot_sink * q.figures.body_height, 100 * lib.foot_sink * lib.body_height,
-              q.figures.root_speed_p999, lib.root_speed_p999, q.figures.pfc, lib.pfc);
+              q.figures.root_speed_p999, lib.root_speed_p999, q.figures.ankle_accel_p999, lib.ankle_accel_p999, q.figures.pfc, lib.pfc);
   std::printf("time per stage:");
   for (auto& [k, v] : t.items()) std::printf(" %s %.2f s;", k.c_str(), v.get<double>());
   std::printf("\n");

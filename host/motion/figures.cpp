@@ -132,6 +132,13 @@ double foot_sink(const std::vector<Pose>& poses, double fps, double h) {
 
 double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) { return percentile(root_speed(poses, fps, h), 0.999); }
 
+double ankle_accel_p999(const std::vector<Pose>& poses, double fps, double h) {
+  std::vector<double> a;
+  for (size_t f = 1; f + 1 < poses.size(); ++f)
+    for (int ankle : {kLAnkle, kRAnkle}) a.push_back(glm::length(poses[f + 1][ankle] - 2.0 * poses[f][ankle] + poses[f - 1][ankle]) * fps * fps / h);
+  return a.empty() ? 0.0 : percentile(std::move(a), 0.999);
+}
+
 double physical_foot_contact(const std::vector<Pose>& poses, double fps) {
   const size_t n = poses.size();
   if (n < 3) return 0;
@@ -178,6 +185,7 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
   m.foot_slide = foot_slide(poses, fps, m.body_height, p);
   m.foot_sink = foot_sink(poses, fps, m.body_height);
   m.root_speed_p999 = root_speed_p999(poses, fps, m.body_height);
+  m.ankle_accel_p999 = ankle_accel_p999(poses, fps, m.body_height);
   m.pfc = physical_foot_contact(poses, fps);
   return m;
 }
@@ -199,6 +207,7 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
     all.pfc += m.pfc;  // eval_pfc.py: the mean over files
     ++clips;
     all.root_speed_p999 = std::max(all.root_speed_p999, m.root_speed_p999);
+    all.ankle_accel_p999 = std::max(all.ankle_accel_p999, m.ankle_accel_p999);
     all.foot_sink = std::max(all.foot_sink, m.foot_sink);
     h += m.body_height * n;
     frames += n;

@@ -13,6 +13,9 @@
 // - foot sink: the deepest an ankle goes under where it rests (the 10th percentile of its heights
 //   on the frames where it moves under 0.1 h/s horizontally), h: a foot through the floor;
 // - root speed: the 99.9th percentile of the speed of the hips' midpoint, h/s;
+// - ankle acceleration: the 99.9th percentile over frames and both ankles of the ankle's
+//   acceleration (second differences), h/s^2: a foot that jerks (a pop) where the capture never
+//   does;
 // - PFC, EDGE's Physical Foot Contact score (Tseng et al. 2023) as their eval_pfc.py computes it:
 //   per frame, the product of each leg's smaller horizontal displacement (ankle or toe, metres
 //   per frame) and the root's acceleration (its upward part clamped at 0, normalised by the
@@ -37,6 +40,7 @@ struct MotionFigures {
   double foot_slide = 0;        // h/s
   double foot_sink = 0;         // h
   double root_speed_p999 = 0;   // h/s
+  double ankle_accel_p999 = 0;  // h/s^2
   double pfc = 0;               // EDGE's PFC (lower is better)
 };
 
@@ -66,7 +70,7 @@ MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double 
                              const FigureParams& p = FigureParams{});
 
 // The library's own figures, measured clip by clip the same way and weighted by frames (the root
-// speed and the foot sink: the largest clip's). The
+// speed, the ankle acceleration and the foot sink: the largest clip's). The
 // repeat fraction compares all pairs of a clip's frames, so it is measured on the first clips
 // up to `repeat_budget_frames` in all: every dance reports it, and a database of millions of
 // frames must not cost each dance minutes.

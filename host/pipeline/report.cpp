@@ -98,6 +98,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                   {"kinematic_beats_significant_s", q.figures.kinematic_beats_s},
                   {"foot_slide_h_per_s", q.figures.foot_slide},
                   {"root_speed_p999_h_per_s", q.figures.root_speed_p999},
+                  {"ankle_accel_p999_h_per_s2", q.figures.ankle_accel_p999},
                   {"foot_sink_h", q.figures.foot_sink},
                   {"pfc", q.figures.pfc},
                   {"contacts_locked", res.footplant.contacts},
@@ -113,6 +114,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
                                {"foot_slide_h_per_s", res.library_figures.foot_slide},
                                {"played_frames_foot_slide_h_per_s", res.played_frames_slide},
                                {"root_speed_p999_h_per_s", res.library_figures.root_speed_p999},
+                               {"ankle_accel_p999_h_per_s2", res.library_figures.ankle_accel_p999},
                                {"foot_sink_h", res.library_figures.foot_sink},
                                {"pfc", res.library_figures.pfc}}}};
   r["graph"] = {{"clips", req.graph.library.clips.size()}, {"frames", req.graph.stats.frames},

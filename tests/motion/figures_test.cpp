@@ -66,6 +66,26 @@ TEST(Figures, PlantedFeetDoNotSlideAndSkatingOnesDo) {
   EXPECT_NEAR(a.root_speed_p999 * a.body_height, 0.05 * 2 * M_PI, 0.01);
 }
 
+// Ankles that circle smoothly accelerate by w^2 r; one frame of the left ankle 5 cm off its path
+// (a pop) gives second differences of 5 and 10 cm a frame^2, which the 99.9th percentile sees: ten
+// times the smooth path's 0.44 cm.
+TEST(Figures, AnkleAccelerationSeesAPop) {
+  const double r = 0.1, w = 2 * M_PI;  // 10 cm at 1 Hz
+  std::vector<Pose> poses;
+  for (int f = 0; f < 300; ++f) {
+    const double a = w * f / 30.0;
+    Pose p = standing();
+    for (int ankle : {kLAnkle, kRAnkle}) p[ankle] += glm::dvec3(r * std::cos(a), 0, r * std::sin(a));
+    poses.push_back(p);
+  }
+  const MotionFigures smooth = motion_figures(poses, 30);
+  // Second differences read 2 (1 - cos(w / 30)) r a frame^2 (0.2% under w^2 r).
+  EXPECT_NEAR(smooth.ankle_accel_p999 * smooth.body_height, 2 * (1 - std::cos(w / 30)) * r * 900, 1e-6);
+  poses[150][kLAnkle].x += 0.05;
+  const MotionFigures popped = motion_figures(poses, 30);
+  EXPECT_GT(popped.ankle_accel_p999, 9 * smooth.ankle_accel_p999);
+}
+
 TEST(Figures, EnergyIsTheMeanMajorJointSpeedAndLoopsRepeat) {
   // The wrists circle at 1 m/s on a 2 s loop: 2 of the 11 major joints move at 1 m/s.
   std::vector<Pose> poses;
