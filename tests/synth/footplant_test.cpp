@@ -350,6 +350,14 @@ TEST(Footplant, ARealDanceSlidesLessAndKeepsItsLegs) {
   const double sink = motion_figures(joint_positions(after), 30, h).foot_sink * h;
   std::cout << "an ankle " << 100 * sink << " cm at most under where it rests\n";
   EXPECT_LT(sink, 0.01);
+  // Nor does a foot pop: the ankles' sharpest accelerations (figures.h, the 99.9th percentile)
+  // stay under 1.6 times the uncleaned dance's (1.39 here; the root carried by the stance adds most
+  // of that). Blends that drew a swinging foot towards the spot it stood on, by a growing part of
+  // its distance, and let it go as it moved off took them to 2.03 times.
+  const double accel_before = motion_figures(joint_positions(before), 30, h).ankle_accel_p999;
+  const double accel_after = motion_figures(joint_positions(after), 30, h).ankle_accel_p999;
+  std::cout << "ankle acceleration p99.9 " << accel_before << " h/s^2 -> " << accel_after << "\n";
+  EXPECT_LT(accel_after, 1.6 * accel_before);
   for (size_t f = 0; f < after.size(); ++f)
     for (int foot = 0; foot < 2; ++foot)
       ASSERT_NEAR(leg_length(after[f].joints, foot), leg_length(before[f].joints, foot), 0.01 * leg_length(before[f].joints, foot)) << f;
