@@ -32,7 +32,11 @@ struct FootplantReport {
 };
 
 // The contact labels along a dance: a clip frame's own, and on a transition frame a contact
-// where both of its ends agree (Eq. 10 blends the two).
+// where either of its ends is planted (Eq. 10 blends the two); the cleanup holds a label only
+// where the dance's ankle is near its floor, which drops it where the blend lifts that foot.
+// Labels where both ends agree left the feet of a transition between a stance and a step
+// unheld: over the GTZAN dances (seeds 1-3) the foot slide went from 0.11 to 0.18 h/s (worst
+// 0.20 to 0.32) and the ankles' 99.9th-percentile acceleration from 115 to 121 h/s^2.
 FootContacts contacts_along(const MotionGraph& graph, const Choreography& choreo);
 
 FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootContacts& contacts, double fps,
