@@ -119,6 +119,14 @@ struct FootLock {
     const double hold = reach <= 0 ? 1.0 : inside ? std::clamp(2.0 - dist / reach, 0.0, 1.0) : std::min(1.0, reach / dist);
     return ankle + std::min(1.0, weight) * hold * offset;
   }
+  // Whether the ankle is held at one spot: one piece alone holds it (no blend of another on it),
+  // within reach.
+  bool planted(const glm::dvec3& ankle, double reach) const {
+    if (!inside || weight != 1.0) return false;
+    glm::dvec3 offset = weighted_at - ankle;
+    offset.y = weighted_lift;
+    return reach <= 0 || glm::length(offset) <= reach;
+  }
 };
 
 std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& frames, const FootContacts& contacts,
@@ -260,10 +268,12 @@ FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootCon
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<std::array<glm::dvec3, 2>> targets(n);
   std::vector<uint8_t> below(n, 0);
+  for (int foot = 0; foot < 2; ++foot) rep.planted[foot].assign(n, 0);
   for (int64_t f = 0; f < n; ++f)
     for (int foot = 0; foot < 2; ++foot) {
       glm::dvec3& t = targets[f][foot];
       t = locks[f][foot].target(frames[f].joints[ankle_of(foot)], p.foot_max_correction * h);
+      rep.planted[foot][f] = locks[f][foot].planted(frames[f].joints[ankle_of(foot)], p.foot_max_correction * h);
       if (t.y < ground[foot]) t.y = ground[foot], below[f] = 1;
     }
   const std::vector<double> drop = root_drops(frames, targets, blend);

@@ -29,6 +29,9 @@ struct FootplantReport {
   int contacts = 0;               // contacts (pieces of them) held
   double max_correction_m = 0;    // the largest move of an ankle
   double max_root_drop_m = 0;     // the most the pelvis was lowered
+  // Per foot and frame: 1 where the ankle was held at one spot (inside a held piece, within
+  // foot-max-correction, and no other piece's blend on it): between a contact's blends.
+  FootContacts planted;
 };
 
 // The contact labels along a dance: a clip frame's own, and on a transition frame a contact

@@ -358,6 +358,20 @@ TEST(Footplant, ARealDanceSlidesLessAndKeepsItsLegs) {
   const double accel_after = motion_figures(joint_positions(after), 30, h).ankle_accel_p999;
   std::cout << "ankle acceleration p99.9 " << accel_before << " h/s^2 -> " << accel_after << "\n";
   EXPECT_LT(accel_after, 1.6 * accel_before);
+  // Planted feet stay planted: between a contact's blends the ankle moves under 1 mm a frame, and
+  // that covers most of the labelled contact frames (the rest: a label on a foot the dance lifts
+  // off its floor, a transition's sweep let go, two pieces blending).
+  const FootContacts labels = contacts_along(g, ch);
+  size_t labelled = 0, planted = 0;
+  for (int foot = 0; foot < 2; ++foot)
+    for (size_t f = 1; f < after.size(); ++f) {
+      labelled += labels[foot][f] && labels[foot][f - 1];
+      if (!r.planted[foot][f] || !r.planted[foot][f - 1]) continue;
+      ++planted;
+      EXPECT_LT(glm::length(after[f].joints[ankle_of(foot)] - after[f - 1].joints[ankle_of(foot)]), 1e-3) << foot << " " << f;
+    }
+  std::cout << planted << " of " << labelled << " labelled frame pairs held at one spot\n";
+  EXPECT_GT(planted, labelled * 7 / 10);
   for (size_t f = 0; f < after.size(); ++f)
     for (int foot = 0; foot < 2; ++foot)
       ASSERT_NEAR(leg_length(after[f].joints, foot), leg_length(before[f].joints, foot), 0.01 * leg_length(before[f].joints, foot)) << f;
