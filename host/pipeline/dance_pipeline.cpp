@@ -125,7 +125,9 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   // or glTF costs on top of the dance.)
   if (!req.foot.no_foot_cleanup) {
     play_on_skeleton(skeleton, frames);
-    clean_footplants(frames, res.contacts, res.choreo.fps, req.foot);
+    FootplantParams foot = req.foot;
+    foot.ankle_accel_limit *= s;  // the rig's feet turn as the scaled dance's
+    clean_footplants(frames, res.contacts, res.choreo.fps, foot);
   }
   write_skeleton_outputs(req, skeleton, frames, res.choreo.fps);
 }
@@ -177,6 +179,10 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   res.frames = pose_sequence(req.graph, res.choreo);
   res.contacts = contacts_along(req.graph, res.choreo);
   beat_snap_stage(req, res);
+  // The blends turn an ankle no sharper than the library's feet turn (footplant.h).
+  res.library_figures = library_figures(req.graph.library);
+  if (req.foot.ankle_accel_limit <= 0)
+    req.foot.ankle_accel_limit = res.library_figures.ankle_accel_p999 * res.library_figures.body_height / (res.choreo.fps * res.choreo.fps);
   res.footplant = clean_footplants(res.frames, res.contacts, res.choreo.fps, req.foot);
   // Then as the library's first skeleton plays it (its own bone lengths, not each clip's median
   // ones, move the feet), cleaned again: the video, the figures and the BVH all show these poses.
@@ -198,7 +204,6 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     export_skeleton_stage(req, res);
     timing["bvh_s"] = watch.lap();
   }
-  res.library_figures = library_figures(req.graph.library);
   {
     std::vector<int64_t> played;
     played.reserve(res.choreo.items.size());

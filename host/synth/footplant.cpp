@@ -129,8 +129,29 @@ struct FootLock {
   }
 };
 
+// The blend at a held piece's end (`end`, the foot leaving it in direction `dir`): foot-blend, or
+// longer where catching the foot up over it would turn the ankle sharper than `accel_limit` (m a
+// frame^2): a foot held while its source slides catches up with it there. Over a raised cosine of
+// L frames, the pull's second difference is at most about (pi x)^2 / 2 times the distance d from
+// the spot to the foot's own path plus pi x times the foot's own speed v, x = 1 / (L + 1); the
+// least L that keeps that within the limit. At most four times foot-blend.
+int blend_length(const std::vector<OutputFrame>& frames, int ankle, const glm::dvec3& at, int64_t end, int dir, int blend,
+                 double accel_limit) {
+  if (accel_limit <= 0 || blend <= 0) return blend;
+  const int64_t n = static_cast<int64_t>(frames.size());
+  const int64_t next = std::clamp<int64_t>(end + dir, 0, n - 1);
+  glm::dvec3 gap = at - frames[end].joints[ankle], step = frames[next].joints[ankle] - frames[end].joints[ankle];
+  gap.y = 0, step.y = 0;
+  const double d = glm::length(gap), v = glm::length(step), a = accel_limit;
+  // (pi^2 d / 2) x^2 + pi v x = a
+  const double x = d > 1e-12 ? (-M_PI * v + std::sqrt(M_PI * M_PI * v * v + 2 * M_PI * M_PI * d * a)) / (M_PI * M_PI * d)
+                             : (v > 1e-12 ? a / (M_PI * v) : 1.0);
+  return std::clamp(static_cast<int>(std::ceil(1 / x)) - 1, blend, 4 * blend);
+}
+
 std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& frames, const FootContacts& contacts,
-                                                int blend, double max_shift, const std::array<double, 2>& ground, int& held) {
+                                                int blend, double max_shift, double accel_limit, const std::array<double, 2>& ground,
+                                                int& held) {
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<std::array<FootLock, 2>> locks(n);
   held = 0;
@@ -146,9 +167,12 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
       at.y = frames[r.begin].joints[ankle].y;
       for (int64_t f = r.begin; f <= r.end; ++f) at.y = std::min(at.y, frames[f].joints[ankle].y);
       at.y = std::max(at.y, ground[r.foot]);  // a transition's dip is not where the foot rests
-      for (int64_t f = std::max<int64_t>(0, r.begin - blend); f <= std::min(n - 1, r.end + blend); ++f) {
+      const int before = blend_length(frames, ankle, at, r.begin, -1, blend, accel_limit);
+      const int after = blend_length(frames, ankle, at, r.end, +1, blend, accel_limit);
+      for (int64_t f = std::max<int64_t>(0, r.begin - before); f <= std::min(n - 1, r.end + after); ++f) {
         const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
-        const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (blend + 1)));
+        const int len = f < r.begin ? before : after;
+        const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (len + 1)));
         locks[f][r.foot].weight += w;
         locks[f][r.foot].inside |= dist == 0;
         locks[f][r.foot].weighted_at += w * at;
@@ -264,7 +288,7 @@ FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootCon
   }
   const std::array<double, 2> ground = foot_ground(poses, contacts, h);
   if (p.foot_carry_root > 0) carry_root_with_stance(frames, held, p.foot_carry_root * h / fps);
-  const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, ground, rep.contacts);
+  const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, p.ankle_accel_limit, ground, rep.contacts);
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<std::array<glm::dvec3, 2>> targets(n);
   std::vector<uint8_t> below(n, 0);

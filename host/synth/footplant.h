@@ -22,6 +22,11 @@ struct FootplantParams {
   double foot_floor_height = 0.05;  // h
   double foot_max_correction = 0.15;  // h
   double foot_carry_root = 1.5;  // h/s
+  // The sharpest an ankle may turn, metres per frame^2 (0: no limit): a blend lengthens where
+  // catching its foot up within foot-blend would turn it sharper. The dance sets it from its
+  // library (the largest clip's 99.9th-percentile ankle acceleration), as Eq. 10's transitions
+  // keep within the data's angular speeds.
+  double ankle_accel_limit = 0;
   static const std::vector<ParamDecl<FootplantParams>>& params();
 };
 

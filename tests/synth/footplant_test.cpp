@@ -276,6 +276,36 @@ TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
   EXPECT_LT(glm::length(frames[60].joints[kLAnkle] - frames[69].joints[kLAnkle]), 1e-3);
 }
 
+// A foot labelled planted while its source slides (4 cm a frame, as a transition can carry it) is
+// held, and after the contact it must catch up with its source. Over foot-blend alone it turns
+// about 6 times sharper than the limit given (17.6 mm a frame^2 against 3); the blend lengthens so
+// that it turns within about the limit.
+TEST(Footplant, AFootHeldWhileItsSourceSlidesCatchesUpWithinTheAccelerationLimit) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 90; ++f) {
+    Pose p = standing();
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].z += 0.01 * f;  // the leg slides forward under the body
+    poses.push_back(p);
+  }
+  auto sharpest = [](const std::vector<OutputFrame>& frames) {
+    double a = 0;
+    for (size_t f = 1; f + 1 < frames.size(); ++f)
+      a = std::max(a, glm::length(frames[f + 1].joints[kLAnkle] - 2.0 * frames[f].joints[kLAnkle] + frames[f - 1].joints[kLAnkle]));
+    return a;
+  };
+  FootplantParams fixed;
+  fixed.foot_carry_root = 0;  // the foot's own catch-up, not the body's
+  FootplantParams limited = fixed;
+  limited.ankle_accel_limit = 0.003;  // 3 mm a frame^2
+  std::vector<OutputFrame> a = frames_of(poses), b = frames_of(poses);
+  clean_footplants(a, left_foot_planted(poses.size(), 20, 45), 30, fixed);
+  clean_footplants(b, left_foot_planted(poses.size(), 20, 45), 30, limited);
+  std::cout << "sharpest ankle turn: foot-blend " << 1000 * sharpest(a) << " mm a frame^2, limited " << 1000 * sharpest(b) << "\n";
+  EXPECT_GT(sharpest(a), 3 * limited.ankle_accel_limit);
+  EXPECT_LT(sharpest(b), 1.5 * limited.ankle_accel_limit);
+  for (int f = 21; f < 45; ++f) EXPECT_LT(glm::length(b[f].joints[kLAnkle] - b[f - 1].joints[kLAnkle]), 1e-3) << f;
+}
+
 // Golden images, kept after looking at them: five frames of a planted foot that drifts 15 cm,
 // overlaid (each pixel the darkest of the five), before and after the cleanup. Before, the left
 // foot is smeared along the floor; after, both feet stand in one place, the body travels half the
