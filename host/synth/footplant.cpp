@@ -113,19 +113,24 @@ struct FootLock {
   // uncleaned 108 h/s^2 to 168; with the bounded pull, 115; the library's sharpest clip is 82).
   glm::dvec3 target(const glm::dvec3& ankle, double reach) const {
     if (weight <= 0) return ankle;
-    glm::dvec3 offset = weighted_at / weight - ankle;
-    offset.y = weighted_lift / weight;
-    const double dist = glm::length(offset);
+    const glm::dvec3 to_hold = offset(ankle);
+    const double dist = glm::length(to_hold);
     const double hold = reach <= 0 ? 1.0 : inside ? std::clamp(2.0 - dist / reach, 0.0, 1.0) : std::min(1.0, reach / dist);
-    return ankle + std::min(1.0, weight) * hold * offset;
+    return ankle + std::min(1.0, weight) * hold * to_hold;
   }
   // Whether the ankle is held at one spot: one piece alone holds it (no blend of another on it),
   // within reach.
   bool planted(const glm::dvec3& ankle, double reach) const {
-    if (!inside || weight != 1.0) return false;
-    glm::dvec3 offset = weighted_at - ankle;
-    offset.y = weighted_lift;
-    return reach <= 0 || glm::length(offset) <= reach;
+    return inside && weight == 1.0 && (reach <= 0 || glm::length(offset(ankle)) <= reach);
+  }
+
+ private:
+  // The full correction the locks ask for: to the held spots across the floor, the nearest ends'
+  // correction in height (weight > 0).
+  glm::dvec3 offset(const glm::dvec3& ankle) const {
+    glm::dvec3 o = weighted_at / weight - ankle;
+    o.y = weighted_lift / weight;
+    return o;
   }
 };
 
