@@ -42,7 +42,7 @@ struct SynthParams {
   double mood_dense_onsets = 8;
   double mood_density_share = 0.25;  // the rest is loudness
   double energy_calm = 0.3;        // target percentile of the calmest mood
-  double energy_lively = 0.9;      // and of the liveliest
+  double energy_lively = 0.8;      // and of the liveliest
   double passage_gain = 0.27;      // target percentile per standard deviation of momentary loudness
   double passage_min_db = 1.5;     // dB: the least standard deviation passages are measured in
   double passage_smooth = 0.5;     // s
@@ -53,7 +53,7 @@ struct SynthParams {
   double skate_weight = 1;
   // Beat snapping (host/synth/beat_snap.h): the chosen keyframes within beat_snap of a beat are
   // moved onto it by a time warp whose playback speed stays within 1/(1+r) .. 1+r.
-  double beat_snap = 0.15;         // s (0: off)
+  double beat_snap = 0.2;          // s (0: off)
   double beat_snap_rate = 0.2;
   static const std::vector<ParamDecl<SynthParams>>& params();
   static const std::vector<ParamRule>& param_rules();

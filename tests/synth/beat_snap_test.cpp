@@ -137,13 +137,16 @@ TEST(BeatSnap, ASpeedUpKeepsTheRootWithinTheLimit) {
   ASSERT_GT(held.snapped, 0);
   const std::vector<double> v1 = root_speed(joint_positions(warp_frames(d.frames, held)), 30, h);
   // Sped up, the root stays within the limit; elsewhere within the unwarped dance's speed around
-  // the frame it shows (2% for the interpolation across an anchor).
+  // the frame it shows (2% for the interpolation across an anchor). A root at rest jitters at
+  // rounding level, where central differences of a zigzag cancel and those of frames interpolated
+  // between its samples do not: speeds under 1e-5 h/s (half a micrometre a frame) are rest.
+  const double rest = 1e-5;
   const auto& s = held.source;
   for (size_t i = 1; i + 1 < s.size(); ++i) {
     const size_t a = static_cast<size_t>(std::floor(s[i - 1])), b = std::min(s.size() - 1, static_cast<size_t>(std::ceil(s[i + 1])));
     const double local = *std::max_element(v0.begin() + a, v0.begin() + b + 1);
     const bool sped_up = s[i + 1] - s[i - 1] > 2 + 1e-9;
-    EXPECT_LE(v1[i], (sped_up ? std::max(limit, 0.0) : local) * 1.02 + 1e-9) << i;
+    EXPECT_LE(v1[i], (sped_up ? std::max(limit, 0.0) : local) * 1.02 + rest) << i;
   }
 }
 
