@@ -10,7 +10,7 @@ namespace dg {
 const std::vector<ParamDecl<FootplantParams>>& FootplantParams::params() {
   static const std::vector<ParamDecl<FootplantParams>> table = {
       {"no-foot-cleanup", "", 0, 0, &FootplantParams::no_foot_cleanup, "leave the feet as the graph plays them (to compare)"},
-      {"foot-blend", "s", 0.0, 2.0, &FootplantParams::foot_blend, "the corrections blend in and out over this at each contact's ends"},
+      {"foot-blend", "s", 0.0, 2.0, &FootplantParams::foot_blend, "the corrections blend in and out over this at each contact's ends, within the gaps to the foot's neighbouring contacts (0.15 s: the GTZAN dances' ankles turned sharper, 108 against 104 h/s^2 at the 99.9th percentile, PFC 0.35 against 0.26)"},
       {"foot-floor-height", "h", 0.0, 1.0, &FootplantParams::foot_floor_height,
        "a contact label holds only where the dance's ankle is within this of its floor (its 2nd-percentile height)"},
       {"foot-max-correction", "h", 0.0, 2.0, &FootplantParams::foot_max_correction,
@@ -159,31 +159,44 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
                                                 int& held) {
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<std::array<FootLock, 2>> locks(n);
-  held = 0;
+  std::vector<ContactRun> pieces;
   for (const ContactRun& run : contact_runs(contacts))
-    for (const ContactRun& r : held_pieces(frames, run, max_shift)) {
-      ++held;
-      const int ankle = ankle_of(r.foot);
-      glm::dvec3 at(0.0);
-      for (int64_t f = r.begin; f <= r.end; ++f) at += frames[f].joints[ankle];
-      at /= double(r.end - r.begin + 1);
-      // A planted foot rests at the lowest it reaches: at the contact's first frame it is often
-      // still settling, and held there it hovered above where the take put it down.
-      at.y = frames[r.begin].joints[ankle].y;
-      for (int64_t f = r.begin; f <= r.end; ++f) at.y = std::min(at.y, frames[f].joints[ankle].y);
-      at.y = std::max(at.y, ground[r.foot]);  // a transition's dip is not where the foot rests
-      const int before = blend_length(frames, ankle, at, r.begin, -1, blend, accel_limit);
-      const int after = blend_length(frames, ankle, at, r.end, +1, blend, accel_limit);
-      for (int64_t f = std::max<int64_t>(0, r.begin - before); f <= std::min(n - 1, r.end + after); ++f) {
-        const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
-        const int len = f < r.begin ? before : after;
-        const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (len + 1)));
-        locks[f][r.foot].weight += w;
-        locks[f][r.foot].inside |= dist == 0;
-        locks[f][r.foot].weighted_at += w * at;
-        locks[f][r.foot].weighted_lift += w * (at.y - frames[std::clamp(f, r.begin, r.end)].joints[ankle].y);
-      }
+    for (const ContactRun& r : held_pieces(frames, run, max_shift)) pieces.push_back(r);
+  held = static_cast<int>(pieces.size());
+  // A blend stays within the gap to its foot's neighbouring contacts: reaching into one, it
+  // would move a foot that is planted there towards another spot. Where two blends span the same
+  // gap their raised cosines sum to one, and the foot's target eases from one spot to the next.
+  // The pieces of one split contact (no gap) blend into each other, so the target moves on
+  // continuously between them.
+  auto gap = [&](size_t i, int dir) -> int64_t {
+    const size_t j = i + dir;
+    if (j >= pieces.size() || pieces[j].foot != pieces[i].foot) return n;
+    const int64_t g = dir < 0 ? pieces[i].begin - pieces[j].end - 1 : pieces[j].begin - pieces[i].end - 1;
+    return g > 0 ? g : n;
+  };
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const ContactRun& r = pieces[i];
+    const int ankle = ankle_of(r.foot);
+    glm::dvec3 at(0.0);
+    for (int64_t f = r.begin; f <= r.end; ++f) at += frames[f].joints[ankle];
+    at /= double(r.end - r.begin + 1);
+    // A planted foot rests at the lowest it reaches: at the contact's first frame it is often
+    // still settling, and held there it hovered above where the take put it down.
+    at.y = frames[r.begin].joints[ankle].y;
+    for (int64_t f = r.begin; f <= r.end; ++f) at.y = std::min(at.y, frames[f].joints[ankle].y);
+    at.y = std::max(at.y, ground[r.foot]);  // a transition's dip is not where the foot rests
+    const int before = static_cast<int>(std::min<int64_t>(gap(i, -1), blend_length(frames, ankle, at, r.begin, -1, blend, accel_limit)));
+    const int after = static_cast<int>(std::min<int64_t>(gap(i, +1), blend_length(frames, ankle, at, r.end, +1, blend, accel_limit)));
+    for (int64_t f = std::max<int64_t>(0, r.begin - before); f <= std::min(n - 1, r.end + after); ++f) {
+      const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
+      const int len = f < r.begin ? before : after;
+      const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (len + 1)));
+      locks[f][r.foot].weight += w;
+      locks[f][r.foot].inside |= dist == 0;
+      locks[f][r.foot].weighted_at += w * at;
+      locks[f][r.foot].weighted_lift += w * (at.y - frames[std::clamp(f, r.begin, r.end)].joints[ankle].y);
     }
+  }
   return locks;
 }
 

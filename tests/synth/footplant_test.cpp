@@ -276,8 +276,40 @@ TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
   EXPECT_LT(glm::length(frames[60].joints[kLAnkle] - frames[69].joints[kLAnkle]), 1e-3);
 }
 
-// A foot labelled planted while its source slides (4 cm a frame, as a transition can carry it) is
-// held, and after the contact it must catch up with its source. Over foot-blend alone it turns
+// Two contacts of one foot 12 cm apart with a gap of 6 frames between them, shorter than
+// foot-blend (9 frames): each blend stays within the gap, so inside either contact the foot does
+// not move (blends reaching into the neighbour pulled it towards the other spot, up to 10 mm a frame
+// here), and the two raised cosines that span the gap sum to one: the foot eases from one spot to
+// the other in a single sweep, no step of it longer than the cosine's peak, pi / 2 x the mean.
+TEST(Footplant, ABlendStaysWithinTheGapToTheFootsNextContact) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 70; ++f) {
+    Pose p = standing();
+    const double x = f < 30 ? 0.0 : (f >= 36 ? 0.12 : 0.02 * (f - 30));
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += x + 0.002 * std::sin(f);
+    poses.push_back(p);
+  }
+  std::vector<OutputFrame> frames = frames_of(poses);
+  FootContacts c;
+  c[kLeftFoot].assign(poses.size(), 0);
+  c[kRightFoot].assign(poses.size(), 0);
+  for (int f = 0; f < 30; ++f) c[kLeftFoot][f] = 1;
+  for (int f = 36; f < 70; ++f) c[kLeftFoot][f] = 1;
+  FootplantParams p;
+  p.foot_carry_root = 0;  // the foot's own path, not the body's
+  ASSERT_GT(std::lround(p.foot_blend * 30), 6);
+  clean_footplants(frames, c, 30, p);
+  auto step = [&](int f) { return glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]); };
+  for (int f = 1; f < 70; ++f)
+    if (f < 30 || f > 36) EXPECT_LT(step(f), 1e-3) << f;
+  double worst = 0, travelled = 0;
+  for (int f = 30; f <= 36; ++f) worst = std::max(worst, step(f)), travelled += frames[f].joints[kLAnkle].x - frames[f - 1].joints[kLAnkle].x;
+  EXPECT_NEAR(travelled, 0.12, 0.01);
+  EXPECT_LT(worst, M_PI / 2 * 0.12 / 7 * 1.1);
+}
+
+// A foot labelled planted while its source slides (1 cm a frame, as a transition can carry it) is
+// held, and after the contact it must catch up with its source. Over a blend of 0.15 s alone it turns
 // about 6 times sharper than the limit given (17.6 mm a frame^2 against 3); the blend lengthens so
 // that it turns within about the limit.
 TEST(Footplant, AFootHeldWhileItsSourceSlidesCatchesUpWithinTheAccelerationLimit) {
@@ -294,6 +326,7 @@ TEST(Footplant, AFootHeldWhileItsSourceSlidesCatchesUpWithinTheAccelerationLimit
     return a;
   };
   FootplantParams fixed;
+  fixed.foot_blend = 0.15;
   fixed.foot_carry_root = 0;  // the foot's own catch-up, not the body's
   FootplantParams limited = fixed;
   limited.ankle_accel_limit = 0.003;  // 3 mm a frame^2
