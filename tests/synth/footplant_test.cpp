@@ -414,13 +414,14 @@ TEST(Footplant, ARealDanceSlidesLessAndKeepsItsLegs) {
   std::cout << "an ankle " << 100 * sink << " cm at most under where it rests\n";
   EXPECT_LT(sink, 0.01);
   // Nor does a foot pop: the ankles' sharpest accelerations (figures.h, the 99.9th percentile)
-  // stay under 1.6 times the uncleaned dance's (1.39 here; the root carried by the stance adds most
-  // of that). Blends that drew a swinging foot towards the spot it stood on, by a growing part of
-  // its distance, and let it go as it moved off took them to 2.03 times.
+  // stay under the uncleaned dance's (0.71 times here, the swings eased between the spots over
+  // blends of 0.3 s; 1.39 times with 0.15 s blends). Blends that drew a swinging foot towards the
+  // spot it stood on, by a growing part of its distance, and let it go as it moved off took them
+  // to 2.03 times.
   const double accel_before = motion_figures(joint_positions(before), 30, h).ankle_accel_p999;
   const double accel_after = motion_figures(joint_positions(after), 30, h).ankle_accel_p999;
   std::cout << "ankle acceleration p99.9 " << accel_before << " h/s^2 -> " << accel_after << "\n";
-  EXPECT_LT(accel_after, 1.6 * accel_before);
+  EXPECT_LT(accel_after, accel_before);
   // Planted feet stay planted: between a contact's blends the ankle moves under 1 mm a frame, and
   // that covers most of the labelled contact frames (the rest: a label on a foot the dance lifts
   // off its floor, a transition's sweep let go, two pieces blending).
