@@ -50,6 +50,24 @@ FootContacts left_foot_planted(size_t frames, size_t from = 0, size_t to = SIZE_
   return c;
 }
 
+// 70 frames of a stance whose left leg slides 12 cm over frames from..to-1 (a transition between
+// two stances), with some mocap jitter, and the left foot's contacts before and after it.
+std::vector<Pose> left_foot_steps(int from, int to) {
+  std::vector<Pose> poses;
+  for (int f = 0; f < 70; ++f) {
+    Pose p = standing();
+    const double x = f < from ? 0.0 : (f >= to ? 0.12 : 0.12 * (f - from) / (to - from));
+    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += x + 0.002 * std::sin(f);
+    poses.push_back(p);
+  }
+  return poses;
+}
+FootContacts left_foot_planted_apart(size_t frames, size_t first_end, size_t second_begin) {
+  FootContacts c = left_foot_planted(frames, 0, first_end);
+  for (size_t f = second_begin; f < frames; ++f) c[kLeftFoot][f] = 1;
+  return c;
+}
+
 double leg_length(const Pose& p, int foot) {
   return glm::length(p[knee_of(foot)] - p[thigh_of(foot)]) + glm::length(p[ankle_of(foot)] - p[knee_of(foot)]);
 }
@@ -252,21 +270,9 @@ TEST(Footplant, ASweepingLabelledFootCannotThrowTheRoot) {
 // Two contacts of the same foot at places 12 cm apart, with a short step between: the ankle moves
 // from one hold to the other without a jump.
 TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
-  std::vector<Pose> poses;
-  for (int f = 0; f < 70; ++f) {
-    Pose p = standing();
-    // The source slides 12 cm over frames 30..39 (a transition between two stances).
-    const double x = f < 30 ? 0.0 : (f >= 40 ? 0.12 : 0.012 * (f - 30));
-    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += x + 0.002 * std::sin(f);  // and some mocap jitter
-    poses.push_back(p);
-  }
+  const std::vector<Pose> poses = left_foot_steps(30, 40);
   std::vector<OutputFrame> frames = frames_of(poses);
-  FootContacts c;
-  c[kLeftFoot].assign(poses.size(), 0);
-  c[kRightFoot].assign(poses.size(), 0);
-  for (int f = 0; f < 28; ++f) c[kLeftFoot][f] = 1;
-  for (int f = 42; f < 70; ++f) c[kLeftFoot][f] = 1;
-  clean_footplants(frames, c, 30, FootplantParams{});
+  clean_footplants(frames, left_foot_planted_apart(poses.size(), 28, 42), 30, FootplantParams{});
   double worst = 0;
   for (size_t f = 1; f < frames.size(); ++f)
     worst = std::max(worst, glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]));
@@ -282,19 +288,9 @@ TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
 // here), and the two raised cosines that span the gap sum to one: the foot eases from one spot to
 // the other in a single sweep, no step of it longer than the cosine's peak, pi / 2 x the mean.
 TEST(Footplant, ABlendStaysWithinTheGapToTheFootsNextContact) {
-  std::vector<Pose> poses;
-  for (int f = 0; f < 70; ++f) {
-    Pose p = standing();
-    const double x = f < 30 ? 0.0 : (f >= 36 ? 0.12 : 0.02 * (f - 30));
-    for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += x + 0.002 * std::sin(f);
-    poses.push_back(p);
-  }
+  const std::vector<Pose> poses = left_foot_steps(30, 36);
   std::vector<OutputFrame> frames = frames_of(poses);
-  FootContacts c;
-  c[kLeftFoot].assign(poses.size(), 0);
-  c[kRightFoot].assign(poses.size(), 0);
-  for (int f = 0; f < 30; ++f) c[kLeftFoot][f] = 1;
-  for (int f = 36; f < 70; ++f) c[kLeftFoot][f] = 1;
+  const FootContacts c = left_foot_planted_apart(poses.size(), 30, 36);
   FootplantParams p;
   p.foot_carry_root = 0;  // the foot's own path, not the body's
   ASSERT_GT(std::lround(p.foot_blend * 30), 6);
