@@ -15,6 +15,7 @@
 #include "host/io/audio.h"
 #include "host/motion/figures.h"
 #include "host/music/analysis.h"
+#include "host/pipeline/dance_pipeline.h"
 #include "host/synth/bvh_export.h"
 #include "host/synth/quality.h"
 #include "host/synth/pose_sequence.h"
@@ -367,15 +368,20 @@ TEST(conformance, DanceCpuVsVulkanChooseTheSameSegments) {
 TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
   DG_REQUIRE_DATA(data);
   auto cpu = compute::make_cpu_backend();
-  MotionLibrary lib;
-  for (auto& f : find_bvh_files({data + "/bvh/cmu_05_dance_cc"})) lib.clips.push_back(load_motion_clip(f, MotionParams{}));
+  MotionLibrary lib;  // issue 13's library: the 15 clips 005_*.bvh
+  for (auto& f : find_bvh_files({data + "/bvh/cmu_05_dance_cc"}))
+    if (std::filesystem::path(f).filename().string().rfind("005_", 0) == 0) lib.clips.push_back(load_motion_clip(f, MotionParams{}));
+  ASSERT_EQ(lib.clips.size(), 15u);
   MotionGraph g = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
   double hit = 0, hit_rw = 0, hit_shift = 0, bas = 0, bas_rw = 0, bas_shift = 0, corr = 0, corr_rhythm = 0;
   double gain = 0, gain_rw = 0, bas_sig = 0, bas_sig_rw = 0;
   std::vector<double> loudness, energy;
   int n = 0;
+  // country.00000, the loudest, asks for the library's liveliest motion all along: the hardest
+  // for the repeat fraction (0.33 here when the liveliest mood targeted the 90th energy percentile
+  // and beat snapping reached 0.15 s; 0.21 now).
   for (const char* song : {"gtzan/pop.00001", "gtzan/country.00001", "gtzan/hiphop.00002", "gtzan/metal.00002",
-                           "ballroom/Media-105901", "gtzan/classical.00001", "gtzan/jazz.00001"}) {
+                           "ballroom/Media-105901", "gtzan/classical.00001", "gtzan/jazz.00001", "gtzan/country.00000"}) {
     const std::string wav = data + "/audio_beats/" + song + ".wav";
     MusicFeatures m = analyze_music_file(wav, MusicParams{}, *cpu);
     std::vector<double> ref, shifted;
@@ -385,9 +391,16 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
       if (!line.empty() && line[0] != '#' && std::stod(line) <= m.duration) ref.push_back(std::stod(line));
     for (size_t i = 0; i + 1 < ref.size(); ++i) shifted.push_back(0.5 * (ref[i] + ref[i + 1]));  // off the beat
     SynthParams p;
+    // Each dance as the program puts it out (hand stops snapped to the beats, feet cleaned, on the
+    // library's skeleton): the figures are the output's, as issue 13 measures them.
     auto run = [&](const SynthParams& sp) {
-      Choreography ch = synthesize(g, m, sp, *cpu);
-      return std::make_pair(pose_sequence(g, ch), ch);
+      DanceRequest req;
+      req.graph = g;
+      req.song_path = wav;
+      req.synth = sp;
+      req.quiet = true;
+      DanceResult res = run_dance(req, *cpu);
+      return std::make_pair(std::move(res.frames), std::move(res.choreo));
     };
     auto [frames, ch] = run(p);
     DanceQuality q = evaluate_dance(frames, 30, ref, ch.asc_intensity);
