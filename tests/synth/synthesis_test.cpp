@@ -443,6 +443,9 @@ TEST(Synth, BeatsAndIntensityBeatTheBaselinesOnRealData) {
             << n << " songs: " << spearman << "\n";
   EXPECT_GT(gain, gain_rw + 0.05);
   EXPECT_GE(spearman, 0.5);
+  // Issue 13's beat-alignment targets, on this subset of its songs (seed 1).
+  EXPECT_GE(bas_sig, 0.30);
+  EXPECT_GE(gain, 0.12);
   std::cout << "beats with a keyframe within 50 ms: " << hit << " (random walk " << hit_rw << ", shifted beats " << hit_shift
             << ")\nbeat alignment score: " << bas << " (random walk " << bas_rw << ", shifted beats " << bas_shift
             << ")\nintensity correlation: " << corr << " (rhythm only " << corr_rhythm << ")\n";
