@@ -3,9 +3,9 @@
 // horizontal positions, at the lowest height it reaches in the contact), each leg is solved with
 // analytic two-bone IK (hip, knee, ankle) in the knee's own swivel plane, the pelvis is lowered
 // by the least amount that lets a leg reach, and the corrections blend in and out over
-// foot-blend at each contact's ends, within the gaps between a foot's contacts. No ankle goes below the ground its foot rests on (the
-// 10th-percentile height of its planted frames, less 5 mm), nor is a contact held under it.
-// Thigh and shin lengths are those the pose had before.
+// foot-blend at each contact's ends, within the gaps between a foot's contacts. No ankle goes
+// below the ground its foot rests on (the 10th-percentile height of its planted frames, less
+// 5 mm), nor is a contact held under it. Thigh and shin lengths are those the pose had before.
 #pragma once
 #include <vector>
 
