@@ -168,7 +168,10 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
   // gap their raised cosines sum to one, and the foot's target eases from one spot to the next.
   // The pieces of one split contact (no gap) blend into each other, so the target moves on
   // continuously between them.
-  auto gap = [&](size_t i, int dir) -> int64_t {
+  // How far piece i's blend may reach on side `dir`: the frames between it and the foot's
+  // neighbouring contact; n (no bound) where there is none, or the neighbour is a piece of the
+  // same contact.
+  auto room = [&](size_t i, int dir) -> int64_t {
     const size_t j = i + dir;
     if (j >= pieces.size() || pieces[j].foot != pieces[i].foot) return n;
     const int64_t g = dir < 0 ? pieces[i].begin - pieces[j].end - 1 : pieces[j].begin - pieces[i].end - 1;
@@ -185,8 +188,8 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
     at.y = frames[r.begin].joints[ankle].y;
     for (int64_t f = r.begin; f <= r.end; ++f) at.y = std::min(at.y, frames[f].joints[ankle].y);
     at.y = std::max(at.y, ground[r.foot]);  // a transition's dip is not where the foot rests
-    const int before = static_cast<int>(std::min<int64_t>(gap(i, -1), blend_length(frames, ankle, at, r.begin, -1, blend, accel_limit)));
-    const int after = static_cast<int>(std::min<int64_t>(gap(i, +1), blend_length(frames, ankle, at, r.end, +1, blend, accel_limit)));
+    const int before = static_cast<int>(std::min<int64_t>(room(i, -1), blend_length(frames, ankle, at, r.begin, -1, blend, accel_limit)));
+    const int after = static_cast<int>(std::min<int64_t>(room(i, +1), blend_length(frames, ankle, at, r.end, +1, blend, accel_limit)));
     for (int64_t f = std::max<int64_t>(0, r.begin - before); f <= std::min(n - 1, r.end + after); ++f) {
       const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
       const int len = f < r.begin ? before : after;
