@@ -46,6 +46,8 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"chroma-max-hz", "Hz", 200.0, 8000.0, &MusicParams::chroma_max_hz, "upper edge of the beat-synchronous chroma"},
       {"bar-repetition-weight", "", 0.0, 10.0, &MusicParams::bar_repetition_weight,
        "weight of bar-length repetition (beats 4 and 8 apart alike, against 3 and 6) in the bar decoder, per standardised unit of harmonic change"},
+      {"half-bar-weight", "", 0.0, 10.0, &MusicParams::half_bar_weight,
+       "weight of the half-bar change (chroma of the two beats before a beat against the two it opens: beat 1 from beat 3) in the bar decoder, per standardised unit of harmonic change"},
       {"backbeat-weight", "", 0.0, 10.0, &MusicParams::backbeat_weight,
        "weight of the backbeat (snare and hats on the weak beats) in the bar decoder, per standardised unit of harmonic change"},
       {"meter-change-cost", "", 0.0, 1000.0, &MusicParams::meter_change_cost,
@@ -463,16 +465,31 @@ std::vector<std::array<double, 12>> beat_chromas(const MusicContext& c, const st
   return chroma;
 }
 
-std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
-  const std::vector<std::array<double, 12>> chroma = beat_chromas(c, beats);
-  std::vector<double> change(beats.size(), 0.0);
-  for (size_t b = 1; b < beats.size(); ++b) {
-    double dot = 0;
-    for (int q = 0; q < 12; ++q) dot += chroma[b][q] * chroma[b - 1][q];
-    change[b] = 1 - dot;
+// Harmonic change across windows of `w` beats: one minus the cosine between the summed chroma of
+// the w beats before beat i and of the w beats it opens (fewer at the song's ends). One beat (w 1)
+// sees every chord change; two beats see the chords that hold for half a bar and more, and average
+// out the passing notes and the walking bass that change on every beat.
+std::vector<double> windowed_chroma_changes(const std::vector<std::array<double, 12>>& chroma, size_t w) {
+  const size_t n = chroma.size();
+  std::vector<double> change(n, 0.0);
+  auto sum = [&](size_t a, size_t b) {
+    std::array<double, 12> v{};
+    for (size_t i = a; i < b; ++i)
+      for (int q = 0; q < 12; ++q) v[q] += chroma[i][q];
+    return v;
+  };
+  for (size_t i = 1; i < n; ++i) {
+    const std::array<double, 12> before = sum(i >= w ? i - w : 0, i), after = sum(i, std::min(n, i + w));
+    double dot = 0, nb = 0, na = 0;
+    for (int q = 0; q < 12; ++q) dot += before[q] * after[q], nb += before[q] * before[q], na += after[q] * after[q];
+    change[i] = nb > 0 && na > 0 ? 1 - dot / std::sqrt(nb * na) : 0.0;
   }
-  if (beats.size() > 1) change[0] = change[1];
+  if (n > 1) change[0] = change[1];
   return change;
+}
+
+std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
+  return windowed_chroma_changes(beat_chromas(c, beats), 1);
 }
 
 // The mean over beats of `x`'s peak near each beat + phase x its inter-beat interval, within a
@@ -599,15 +616,29 @@ std::vector<double> chord_changes(const MusicContext& c) {
   return change;
 }
 
-std::vector<double> standardised(const std::vector<double>& v) {
-  double mean = 0, var = 0;
-  for (double x : v) mean += x;
-  mean /= std::max<size_t>(1, v.size());
-  for (double x : v) var += (x - mean) * (x - mean);
-  const double sd = std::sqrt(var / std::max<size_t>(1, v.size()));
+struct Spread {
+  double mean = 0, sd = 0;
+};
+
+// The mean and standard deviation of `v` over [edge, size - edge).
+Spread spread_inside(const std::vector<double>& v, size_t edge) {
+  const size_t a = std::min(edge, v.size()), b = std::max(a, v.size() - a);
+  Spread s;
+  for (size_t i = a; i < b; ++i) s.mean += v[i];
+  s.mean /= std::max<size_t>(1, b - a);
+  for (size_t i = a; i < b; ++i) s.sd += (v[i] - s.mean) * (v[i] - s.mean);
+  s.sd = std::sqrt(s.sd / std::max<size_t>(1, b - a));
+  return s;
+}
+
+// `v` less its mean over `unit` (its standard deviation where none is given), both over
+// [edge, size - edge); the `edge` values at either end are 0 (no evidence either way).
+std::vector<double> standardised(const std::vector<double>& v, size_t edge = 0, double unit = -1) {
+  const Spread s = spread_inside(v, edge);
+  if (unit < 0) unit = s.sd;
   std::vector<double> z(v.size(), 0.0);
-  if (sd > 0)
-    for (size_t i = 0; i < v.size(); ++i) z[i] = (v[i] - mean) / sd;
+  if (unit > 0)
+    for (size_t i = std::min(edge, v.size()); i + edge < v.size(); ++i) z[i] = (v[i] - s.mean) / unit;
   return z;
 }
 
@@ -686,9 +717,20 @@ std::vector<double> backbeat_template(int meter) {
   return meter == 3 ? std::vector<double>{std::sqrt(2.0), -std::sqrt(0.5), -std::sqrt(0.5)} : std::vector<double>{1, -1, 1, -1};
 }
 
+// The half-bar change's template: where a chord holds for a bar, the change between the two beats
+// before a beat and the two it opens is whole at the bar line, half at the beats beside it (one of
+// the two windows straddles the line) and none at the half bar of a bar of four, where both
+// windows lie inside the bar (1 1/2 0 1/2 in four, 1 1/2 1/2 in three). This is what tells beat 1
+// from beat 3, which the backbeat and the one-beat change score alike. Centred, unit RMS per beat.
+std::vector<double> half_bar_template(int meter) {
+  return meter == 3 ? std::vector<double>{std::sqrt(2.0), -std::sqrt(0.5), -std::sqrt(0.5)}
+                    : std::vector<double>{std::sqrt(2.0), 0, -std::sqrt(2.0), 0};
+}
+
 // Per-beat evidence for the bar decoder: each cue is scored against its template of the metre.
 struct BarCues {
   std::vector<double> harmonic;        // chord and chroma change (accent_template)
+  std::vector<double> half_bar;        // chroma change across two-beat windows (half_bar_template)
   std::vector<double> backbeat;        // the snare-and-hat accent, negated (backbeat_template)
   std::vector<double> four_over_three; // bar-length repetition: for bars of four, against bars of three
 };
@@ -708,15 +750,16 @@ BarPath decode_bars(const BarCues& cues, double change_cost) {
   for (int m : meters)
     for (int k = 0; k < m; ++k) states.push_back({m, k});
   const int S = static_cast<int>(states.size());
-  std::vector<std::vector<double>> templates(5), backbeat(5);
-  for (int m : meters) templates[m] = accent_template(m), backbeat[m] = backbeat_template(m);
+  std::vector<std::vector<double>> templates(5), backbeat(5), half_bar(5);
+  for (int m : meters) templates[m] = accent_template(m), backbeat[m] = backbeat_template(m), half_bar[m] = half_bar_template(m);
   auto index = [&](int m, int k) { return (m == 3 ? 0 : 3) + k; };
   const size_t n = cues.harmonic.size();
   std::vector<double> score(S), next(S);
   std::vector<int> back(n * S, -1);
   // Half the bar-repetition evidence for bars of four, half against bars of three.
   auto gain = [&](int m, int k, size_t i) {
-    return templates[m][k] * cues.harmonic[i] + backbeat[m][k] * cues.backbeat[i] + (m == 4 ? 0.5 : -0.5) * cues.four_over_three[i];
+    return templates[m][k] * cues.harmonic[i] + half_bar[m][k] * cues.half_bar[i] + backbeat[m][k] * cues.backbeat[i] +
+           (m == 4 ? 0.5 : -0.5) * cues.four_over_three[i];
   };
   for (int j = 0; j < S; ++j) score[j] = gain(states[j].first, states[j].second, 0);
   for (size_t i = 1; i < n; ++i) {
@@ -764,10 +807,10 @@ bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t
 }
 
 // Bar structure (Assumption 3): the bar lines are where the harmony changes. The decoder above
-// finds the metre (3 or 4) and phase from three cues per beat: the harmonic evidence (its chord
-// change, Eq. 5-6, plus its chroma change, each standardised over the song),
-// the backbeat (snare and hats on the weak beats) and bar-length repetition (bars of four against
-// bars of three). (The kick-and-bass onset strength at the beat was tried as an accent of the
+// finds the metre (3 or 4) and phase from four cues per beat: the harmonic evidence (its chord
+// change, Eq. 5-6, plus its chroma change, each standardised over the song), the half-bar change
+// (the chroma change across two-beat windows, which tells beat 1 from beat 3), the backbeat (snare
+// and hats on the weak beats) and bar-length repetition (bars of four against bars of three). (The kick-and-bass onset strength at the beat was tried as an accent of the
 // strong beats and lowered the downbeat F of both evaluation sets: kicks fall on beats 1 and 3
 // alike, and on every beat in dance music; the low band serves the beat phase and the bars of two
 // instead.) A bar of four whose third beat carries as much
@@ -777,7 +820,9 @@ void bars_stage(MusicContext& c) {
   MusicFeatures& mf = c.mf;
   mf.chord_change = chord_changes(c);
   const size_t n = mf.beats.size();
-  const std::vector<double> chord = standardised(mf.chord_change), chroma = standardised(chroma_changes(c, mf.beats));
+  const std::vector<std::array<double, 12>> chromas = beat_chromas(c, mf.beats);
+  const std::vector<double> one_beat = windowed_chroma_changes(chromas, 1);
+  const std::vector<double> chord = standardised(mf.chord_change), chroma = standardised(one_beat);
   BarCues cues;
   std::vector<double>& evidence = cues.harmonic;
   evidence.resize(n);
@@ -791,6 +836,13 @@ void bars_stage(MusicContext& c) {
     accent[i] = peak_near(c.low_nov, f, std::lround(0.04 * mf.frame_rate));
     high_accent[i] = peak_near(c.high_nov, f, std::lround(0.04 * mf.frame_rate));
   }
+  // The half-bar change in the one-beat change's unit (the same measure, over wider windows): a
+  // song whose harmony never changes has only noise in both, and the average over two strips
+  // must not make that noise count for more. It is evidence only where both windows hold two whole
+  // strips: not at the first two beats, nor at the last two, whose windows take in the last beat's
+  // strip (it runs a period past the last beat, into what may be the song's end).
+  cues.half_bar = standardised(windowed_chroma_changes(chromas, 2), 2, spread_inside(one_beat, 0).sd);
+  for (double& x : cues.half_bar) x *= c.p.half_bar_weight;
   cues.backbeat = standardised(high_accent);
   for (double& x : cues.backbeat) x *= -c.p.backbeat_weight;
   cues.four_over_three = bar_repetition(c, mf.beats);

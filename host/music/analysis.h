@@ -42,6 +42,7 @@ struct MusicParams {
   double chroma_min_hz = 100;     // Hz: band of the beat-synchronous chroma (harmonic change at bar lines)
   double chroma_max_hz = 2000;
   double bar_repetition_weight = 1;  // bar-length repetition against the harmonic change: one standardised unit each
+  double half_bar_weight = 1;        // the half-bar change against the one-beat harmonic change: one standardised unit each
   double backbeat_weight = 1;        // the backbeat cue against the harmonic change: one standardised unit each
   double meter_change_cost = 8;   // the bar decoder's price of a change of metre: the evidence of four clear bars
   double novelty_mean_window = 0.25;  // s: half-width of the local mean removed from the novelty

@@ -91,6 +91,19 @@ TEST(Metre, TheBackbeatPutsTheBarsOnTheKickNotTheSnare) {
   EXPECT_LE(worst_miss(mf.downbeats, strong), 0.020);
 }
 
+// A passing chord on beat 3 changes the harmony there and on beat 4 as much as the bar line does on
+// beat 1, and the backbeat scores beats 1 and 3 alike: only the chord that holds for the first half
+// of the bar (the change across two-beat windows) puts the bar lines on beat 1. (Without that cue,
+// --half-bar-weight 0, the bars start on beat 3.)
+TEST(Metre, APassingChordOnBeatThreeDoesNotMoveTheBarLine) {
+  const auto song = test::passing_chord_song(112, 16, 22050);
+  const MusicFeatures mf = analyse(song.samples);
+  EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
+  EXPECT_EQ(mf.meter, 4);
+  EXPECT_LE(worst_miss(song.downbeats, mf.downbeats, song.downbeats[1] - 0.01), 0.020);
+  EXPECT_LE(worst_miss(mf.downbeats, song.downbeats), 0.020);
+}
+
 TEST(Metre, AThreeAgainstTwoPolyrhythmKeepsTheStatedPulse) {
   const auto song = test::hemiola_song(100, 12, 22050);
   const MusicFeatures mf = analyse(song.samples);

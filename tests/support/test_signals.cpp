@@ -189,6 +189,27 @@ MetreSong backbeat_song(double bpm, int bars, int rate) {
   return song;
 }
 
+MetreSong passing_chord_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm;
+  MetreSong song;
+  int beat_index = 0;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c) {
+    const int q = beat_index++ % 4;
+    // The kick on 1 and on the off-beat after 3 (1, 3-and: the pop and rock pattern), the snare on 2
+    // and 4: no kick on beat 3 for the bars of two to be heard in.
+    if (q == 0) mix.kick(t, 0.7);
+    if (q == 2) mix.kick(t + beat / 2, 0.7);
+    if (q % 2 == 1) mix.snare(t, 0.6);
+    // Beat 3 borrows the chord a fourth up (I IV I: C F C), the other beats keep the bar's.
+    const int shift = q == 2 ? 5 : 0;
+    mix.tone(t, beat, kRoots[c] + shift, 0.15, 3, 3);
+    for (int k = 0; k < 3; ++k) mix.tone(t, beat, kChords[c][k] + shift, 0.06, 1, 2);
+    for (int d = 0; d < 2; ++d) mix.hat(t + d * beat / 2, 0.15, 60);
+  });
+  song.samples = m.out();
+  return song;
+}
+
 MetreSong hemiola_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;

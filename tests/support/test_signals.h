@@ -33,6 +33,9 @@ MetreSong offbeat_song(double bpm, int bars, int rate);
 // A vamp on one chord (no harmonic change at all) with a rock backbeat: the kick on beats 1 and 3,
 // the snare on 2 and 4, the bass and the chord on every beat, hats on every eighth.
 MetreSong backbeat_song(double bpm, int bars, int rate);
+// A chord per bar with a passing chord on beat 3 (the chord a fourth up: I I IV I), the snare on 2
+// and 4, the kick on 1 and on the off-beat after 3: the harmony changes on beats 1, 3 and 4.
+MetreSong passing_chord_song(double bpm, int bars, int rate);
 // A 3:2 polyrhythm: the stated pulse at `bpm` (kick and bass, chords changing every four beats)
 // against a brighter, equally loud pulse three times per two beats.
 MetreSong hemiola_song(double bpm, int bars, int rate);
