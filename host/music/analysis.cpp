@@ -276,10 +276,14 @@ std::vector<double> local_periods(const std::vector<float>& nov, double period, 
   const int step = static_cast<int>(frame_rate);
   if (win >= T) return local_period;
   std::vector<std::pair<double, double>> knots;  // (centre frame, period)
+  // The prior around the global period only breaks near-ties: its width is the half-width of the
+  // search range (in octaves), so a section at the range's edge, a change of tempo, keeps 61 % of
+  // its evidence. (A width of 0.1 octave held a change from 120 to 150 BPM at 120.)
+  const double width = 0.5 * std::log2(p.local_tempo_max / p.local_tempo_min);
   for (int64_t s = 0; s + win <= T; s += step) {
     auto lr = autocorrelation(nov, s, s + win,
                               static_cast<int>(std::min<double>(3 * period * p.local_tempo_lag_span + 2, win - 1)));
-    knots.push_back({s + win / 2.0, pick_period(lr, period * p.local_tempo_min, period * p.local_tempo_max, period, 0.1)});
+    knots.push_back({s + win / 2.0, pick_period(lr, period * p.local_tempo_min, period * p.local_tempo_max, period, width)});
   }
   // Median of three against single-window outliers.
   std::vector<std::pair<double, double>> med = knots;

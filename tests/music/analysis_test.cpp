@@ -2,6 +2,7 @@
 // the annotated songs of the shared data.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -40,6 +41,28 @@ TEST(Music, FollowsATempoRamp) {
   MusicFeatures mf = analyse(test::click_track(truth, 30, 22050));
   EXPECT_GE(test::beat_f_measure(truth, mf.beats), 0.95);
   EXPECT_LE(worst_miss(truth, mf.beats, 1.0), 0.02);
+}
+
+// A change of tempo, not a ramp: 24 s at 120 BPM, then 24 s at 144 (6:5), with softer sixteenths
+// between the beats. Five sixteenths at 144 BPM (0.52 s) last about a beat at 120, so a period
+// near the old one stays in the music after the change: the local tempo must move by the evidence,
+// not stay by the prior. Both sections are followed, beat by beat, after the change's window.
+TEST(Music, FollowsAStepChangeOfTempo) {
+  std::vector<double> truth, sixteenths;
+  for (double t = 0.4; t < 24.4 - 1e-9; t += 60.0 / 120) truth.push_back(t);
+  for (double t = truth.back() + 60.0 / 144; t < 48.0; t += 60.0 / 144) truth.push_back(t);
+  for (size_t i = 0; i + 1 < truth.size(); ++i)
+    for (int k = 1; k < 4; ++k) sixteenths.push_back(truth[i] + k * (truth[i + 1] - truth[i]) / 4);
+  std::vector<float> song = test::click_track(truth, 48.5, 22050);
+  const std::vector<float> soft = test::click_track(sixteenths, 48.5, 22050);
+  for (size_t i = 0; i < song.size(); ++i) song[i] += 0.25f * soft[i];
+  MusicFeatures mf = analyse(song);
+  std::vector<double> before, after;  // a tempo window (8 s) either side of the change left out
+  for (double t : truth) (t < 20.4 ? before : after).push_back(t);
+  after.erase(after.begin(), std::find_if(after.begin(), after.end(), [](double t) { return t > 28.4; }));
+  EXPECT_GE(test::beat_f_measure(truth, mf.beats), 0.9);
+  EXPECT_LE(worst_miss(before, mf.beats, 1.0), 0.02);
+  EXPECT_LE(worst_miss(after, mf.beats), 0.02);
 }
 
 TEST(Music, FindsFourFourAndThreeFourFromChordChanges) {
