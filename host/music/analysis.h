@@ -49,7 +49,10 @@ struct MusicParams {
   double onset_threshold = 0.3;   // onset density counts peaks of D(t) above this x its 95th percentile
   double beat_floor = 0.5;      // ASC_beat at a beat without chord change (mean over beats is 1)
   double min_duration = 2;      // s: shorter songs are refused
-  int block_frames = 4096;      // the spectral stages run over blocks of this many frames (memory, not results)
+  // The spectral stages run over blocks of this many frames (memory and speed, not results). A block's
+  // power, log power and d(t,f) (12 KB a frame together) stay in the cache between the passes at 512;
+  // at 4096 (50 MB) each pass went to memory, and a 60 s song's `beats` took 0.62 s against 0.40 s.
+  int block_frames = 512;
   double chroma_reference_db = -30;  // dB below the song's peak: the chroma's log compression is relative to a sine this loud
   static const std::vector<ParamDecl<MusicParams>>& params();
   static const std::vector<ParamRule>& param_rules();
