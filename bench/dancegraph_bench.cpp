@@ -244,25 +244,35 @@ dg::MotionLibrary synthetic_library(const std::string& clips_dir, int64_t frames
   return lib;
 }
 
-void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int reps) {
+// `backend` "vulkan" builds on the best Vulkan device (the fused candidate kernel); the peer stays
+// OpenBLAS on the CPU.
+void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int reps, const std::string& backend) {
   using namespace dg;
   MotionParams mp;
   MotionLibrary lib = synthetic_library(clips_dir, frames);
   const long rss_before = peak_rss_kb();
-  auto cpu = compute::make_cpu_backend();
+  std::unique_ptr<compute::Backend> owned;
+  if (backend == "vulkan") {
+    compute::BackendOptions o;
+    o.choice = compute::BackendChoice::Vulkan;
+    owned = compute::make_vulkan_backend(o);
+  } else {
+    owned = compute::make_cpu_backend();
+  }
+  compute::Backend& build_backend = *owned;
   GraphParams gp;
   if (tile > 0) gp.tile = tile;
   if (const char* th = std::getenv("DG_BENCH_THRESHOLD")) {
     // The tiled pass alone at another threshold (e.g. one no pair reaches: the GEMM and the scan).
     gp.threshold = std::atof(th);
     auto t1 = Clock::now();
-    auto c = similarity_candidates(lib, gp, mp.fps, *cpu);
+    auto c = similarity_candidates(lib, gp, mp.fps, build_backend);
     std::printf("similarity pass at threshold %g: %.2f s, %zu candidates\n", gp.threshold,
                 std::chrono::duration<double>(Clock::now() - t1).count(), c.size());
     return;
   }
   auto t0 = Clock::now();
-  MotionGraph g = build_motion_graph(std::move(lib), gp, mp, *cpu, {});
+  MotionGraph g = build_motion_graph(std::move(lib), gp, mp, build_backend, {});
   const double t_build = std::chrono::duration<double>(Clock::now() - t0).count();
   const long rss = peak_rss_kb();
   // The peer: bare OpenBLAS sgemm over the same tile shapes, timed on a sample of tiles and
@@ -271,7 +281,7 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
   // 10-20% over seconds, so the pass and the peers are timed in turn `reps` times and each
   // keeps its best.
   const int64_t n = g.library.frames();
-  const int64_t B = gp.tile_side(cpu->traits()), nb = (n + B - 1) / B;
+  const int64_t B = gp.tile_side(build_backend.traits()), nb = (n + B - 1) / B;
   const auto desc = pose_descriptors(g.library, gp.alpha);
   const int64_t tiles = nb * (nb + 1) / 2;
   const int64_t sample = std::min<int64_t>(tiles, 256);
@@ -288,7 +298,7 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
   for (int rep = 0; rep < reps; ++rep) {
     if (rep > 0) {
       t0 = Clock::now();
-      similarity_candidates(g.library, gp, mp.fps, *cpu);
+      similarity_candidates(g.library, gp, mp.fps, build_backend);
       t_pass = std::min(t_pass, std::chrono::duration<double>(Clock::now() - t0).count());
     }
     t0 = Clock::now();
@@ -306,7 +316,7 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
     openblas_set_num_threads(blas_threads);
   }
   const double t_sgemm = std::min(t_threaded, t_per_thread);
-  std::printf("== graph of %lld frames (%zu clips)\n", (long long)n, g.library.clips.size());
+  std::printf("== graph of %lld frames (%zu clips), built on %s\n", (long long)n, g.library.clips.size(), build_backend.device_name().c_str());
   std::printf("build %.2f s (similarity %.2f s at %.1f GFLOP/s, transitions %.2f s, pruning %.2f s); peak memory %.0f MiB "
               "(%.0f MiB before the build); candidates %lld, kept %lld, component %lld frames\n",
               t_build, g.stats.seconds_similarity, g.stats.gflops, g.stats.seconds_transitions, g.stats.seconds_prune,
@@ -563,6 +573,7 @@ int main(int argc, char** argv) {
   std::string clips = "../shared/data/bvh/cmu_05_dance_cc";
   std::string song = "../shared/data/audio_beats/gtzan/pop.00001.wav";
   int tile = 0, reps = 3;
+  std::string backend = "cpu";
   double long_minutes = 180;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
@@ -574,16 +585,17 @@ int main(int argc, char** argv) {
     else if (a == "--tile" && i + 1 < argc) tile = std::atoi(argv[++i]);
     else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
     else if (a == "--long-minutes" && i + 1 < argc) long_minutes = std::atof(argv[++i]);
+    else if (a == "--backend" && i + 1 < argc && (std::string(argv[i + 1]) == "cpu" || std::string(argv[i + 1]) == "vulkan")) backend = argv[++i];
     else if (a == "similarity" || a == "spectrogram" || a == "render" || a == "graph" || a == "e2e" || a == "long" || a == "mpi" || a == "mpi-rank" || a == "all") what = a;
     else {
-      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|mpi|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]\n");
+      std::fprintf(stderr, "usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|mpi|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M] [--backend cpu|vulkan (graph)]\n");
       return 2;
     }
   }
   if (what == "all" || what == "similarity") bench_similarity(n, vulkan_n, 96);
   if (what == "all" || what == "spectrogram") bench_spectrogram(60);
   if (what == "all" || what == "render") bench_render();
-  if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile, std::max(1, reps));
+  if (what == "all" || what == "graph") bench_graph(clips, graph_frames, tile, std::max(1, reps), backend);
   if (what == "all" || what == "e2e") bench_e2e(song, clips);
   if (what == "all" || what == "long") bench_long(song, clips, long_minutes);
   if (what == "all" || what == "mpi") bench_mpi(clips, graph_frames);
