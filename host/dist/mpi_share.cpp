@@ -57,6 +57,12 @@ class MpiShare final : public TileShare {
     check(MPI_Allreduce(&v, &out, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD), "a sum");
     return out;
   }
+  bool same_on_all(uint64_t v) override {
+    uint64_t lo = v, hi = v;
+    check(MPI_Allreduce(&v, &lo, 1, MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD), "a minimum");
+    check(MPI_Allreduce(&v, &hi, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD), "a maximum");
+    return lo == hi;
+  }
 
  private:
   int rank_ = 0, size_ = 1;

@@ -80,6 +80,7 @@ class TileShare {
   virtual std::vector<Transition> gather(const std::vector<Transition>& local) = 0;
   virtual double max_all(double v) = 0;  // over every rank, on every rank
   virtual double sum_all(double v) = 0;
+  virtual bool same_on_all(uint64_t v) = 0;  // every rank gave the same v (the answer on every rank)
 };
 
 // How the tiles of `frames` frames in tiles of side `tile` fall to `ranks` ranks: tiles per rank, and

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "host/util/error.h"
 #include "host/graph/candidates.h"
@@ -64,6 +65,35 @@ void require_keyframes(const MotionLibrary& lib, const MotionParams& mp) {
                     " h/s) and moves on; the dance has nothing to put on the beats");
 }
 
+namespace {
+
+// What the MPI ranks must agree on before they share the tiles: the clips (name, frames and a sum
+// of every joint coordinate), the options that shape the pass and the tile side. Ranks that read
+// different files, or ran with other options or other tile sides, would otherwise merge
+// candidates of different libraries or deal the tiles differently, without a word.
+uint64_t pass_fingerprint(const MotionLibrary& lib, const GraphParams& p, int tile_side, double fps) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a
+  auto mix = [&h](const void* data, size_t bytes) {
+    for (size_t i = 0; i < bytes; ++i) h = (h ^ static_cast<const unsigned char*>(data)[i]) * 1099511628211ull;
+  };
+  auto mix_value = [&mix](auto v) { mix(&v, sizeof v); };
+  for (const MotionClip& c : lib.clips) {
+    mix(c.name.data(), c.name.size());
+    mix_value(uint64_t(c.size()));
+    double sum = 0;
+    for (const Pose& pose : c.poses)
+      for (const glm::dvec3& j : pose) sum += j.x + j.y + j.z;
+    mix_value(sum);
+  }
+  for (double v : {p.alpha, p.threshold, p.min_gap, p.max_transition, p.min_transition, p.omega_percentile,
+                   p.stance_tolerance, fps})
+    mix_value(v);
+  for (int v : {p.max_out, p.candidate_factor, tile_side}) mix_value(v);
+  return h;
+}
+
+}  // namespace
+
 MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, const MotionParams& mp,
                                compute::Backend& backend, const ProgressFn& progress, TileShare* share) {
   MotionGraph g;
@@ -79,6 +109,10 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   validate_params("motion graph", p);
   g.limits = transition_limits(g.library, p.omega_percentile);
 
+  if (share && share->size() > 1 && !share->same_on_all(pass_fingerprint(g.library, p, p.tile_side(backend.traits()), mp.fps)))
+    throw input_error(
+        "the MPI ranks would not build the same graph: their motion libraries (clips, frames or poses), options or tile "
+        "sides differ. Every rank must read the same files with the same options (with mixed backends, give --tile)");
   Stopwatch watch;
   CandidateStats cs;
   std::vector<Transition> all = similarity_candidates(g.library, p, mp.fps, backend, progress, &cs, share);

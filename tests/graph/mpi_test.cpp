@@ -85,5 +85,29 @@ TEST(Mpi, ARanksErrorEndsEveryRankWithItsMessage) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/g.dgraph"));
 }
 
+// A clip missing on one rank's machine (here: rank 1 reads a folder without one of the clips) is
+// caught before any tile is shared: every rank stops with the same clear error and rank 0 writes
+// nothing, instead of merging candidates of two different libraries. (mpirun's MPMD form gives
+// each rank its own command line.)
+TEST(Mpi, RanksThatLoadedDifferentLibrariesStopWithAClearError) {
+  if (!have_mpirun()) GTEST_SKIP() << "mpirun is not installed";
+  const std::string dir = test::temp_dir("mpi-differ");
+  std::filesystem::create_directories(dir + "/all");
+  std::filesystem::create_directories(dir + "/fewer");
+  const auto clips = assets::make_demo_motion_library();
+  for (size_t i = 0; i < clips.size(); ++i) {
+    write_bvh(dir + "/all/" + clips[i].name + ".bvh", clips[i].bvh);
+    if (i > 0) write_bvh(dir + "/fewer/" + clips[i].name + ".bvh", clips[i].bvh);
+  }
+  const std::string out_file = dir + "/g.dgraph";
+  const std::string tail = " --backend cpu --quiet --tile 128 -o " + out_file;
+  std::string out;
+  const int rc = run(mpirun(1, "graph " + dir + "/all" + tail) + " : -n 1 " + DG_BINARY + " graph " + dir + "/fewer" + tail, out);
+  EXPECT_NE(rc, 0) << out;
+  EXPECT_NE(rc, 124) << "the ranks hung: " << out;
+  EXPECT_NE(out.find("(rank 0): error: the MPI ranks would not build the same graph"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(out_file));
+}
+
 }  // namespace
 }  // namespace dg
