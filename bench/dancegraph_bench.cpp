@@ -251,14 +251,9 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
   MotionParams mp;
   MotionLibrary lib = synthetic_library(clips_dir, frames);
   const long rss_before = peak_rss_kb();
-  std::unique_ptr<compute::Backend> owned;
-  if (backend == "vulkan") {
-    compute::BackendOptions o;
-    o.choice = compute::BackendChoice::Vulkan;
-    owned = compute::make_vulkan_backend(o);
-  } else {
-    owned = compute::make_cpu_backend();
-  }
+  compute::BackendOptions o;
+  o.choice = compute::parse_backend_choice(backend);
+  const std::unique_ptr<compute::Backend> owned = compute::make_backend(o);
   compute::Backend& build_backend = *owned;
   GraphParams gp;
   if (tile > 0) gp.tile = tile;

@@ -814,12 +814,12 @@ bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t
 // finds the metre (3 or 4) and phase from four cues per beat: the harmonic evidence (its chord
 // change, Eq. 5-6, plus its chroma change, each standardised over the song), the half-bar change
 // (the chroma change across two-beat windows, which tells beat 1 from beat 3), the backbeat (snare
-// and hats on the weak beats) and bar-length repetition (bars of four against bars of three). (The kick-and-bass onset strength at the beat was tried as an accent of the
-// strong beats and lowered the downbeat F of both evaluation sets: kicks fall on beats 1 and 3
-// alike, and on every beat in dance music; the low band serves the beat phase and the bars of two
-// instead.) A bar of four whose third beat carries as much
-// evidence as its first is two bars of two (2/4, or 6/8 where the beat divides in three): nothing
-// then says the bar spans four beats.
+// and hats on the weak beats) and bar-length repetition (bars of four against bars of three).
+// (The kick-and-bass onset strength at the beat was tried as an accent of the strong beats and
+// lowered the downbeat F of both evaluation sets: kicks fall on beats 1 and 3 alike, and on every
+// beat in dance music; the low band serves the beat phase and the bars of two instead.) A bar of
+// four whose third beat carries as much evidence as its first is two bars of two (2/4, or 6/8
+// where the beat divides in three): nothing then says the bar spans four beats.
 void bars_stage(MusicContext& c) {
   MusicFeatures& mf = c.mf;
   mf.chord_change = chord_changes(c);

@@ -143,8 +143,9 @@ MetreSong metre_song(double bpm, const std::vector<MetreSection>& sections, int 
 
 namespace {
 
-// Bars of four at `bpm`, their beats and downbeats recorded, `on_beat(mixer, time, chord)` adding
-// each beat's sounds; the mixer is returned for more layers.
+// Bars of four at `bpm`, their beats and downbeats recorded, `on_beat(mixer, time, chord, q)`
+// adding each beat's sounds (q: the beat's place in its bar, 0-3); the mixer is returned for more
+// layers.
 template <class OnBeat>
 Mixer four_four_bars(double bpm, int bars, int rate, MetreSong& song, OnBeat&& on_beat) {
   const double beat = 60.0 / bpm, start = 0.5;
@@ -153,7 +154,7 @@ Mixer four_four_bars(double bpm, int bars, int rate, MetreSong& song, OnBeat&& o
     const double t = start + i * beat;
     song.beats.push_back(t);
     if (i % 4 == 0) song.downbeats.push_back(t);
-    on_beat(m, t, (i / 4) % 4);
+    on_beat(m, t, (i / 4) % 4, i % 4);
   }
   return m;
 }
@@ -163,7 +164,7 @@ Mixer four_four_bars(double bpm, int bars, int rate, MetreSong& song, OnBeat&& o
 MetreSong offbeat_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;
-  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c) {
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c, int) {
     mix.kick(t, 0.6);
     mix.tone(t, beat, kRoots[c], 0.15, 3, 3);
     // The off-beat: a loud open hat and a bright chord stab.
@@ -177,8 +178,7 @@ MetreSong offbeat_song(double bpm, int bars, int rate) {
 MetreSong backbeat_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;
-  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int) {
-    const int q = static_cast<int>(std::lround((t - 0.5) / beat)) % 4;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int, int q) {
     if (q % 2 == 0) mix.kick(t, 0.7);
     else mix.snare(t, 0.6);
     mix.tone(t, beat, kRoots[0], 0.15, 3, 3);
@@ -192,9 +192,7 @@ MetreSong backbeat_song(double bpm, int bars, int rate) {
 MetreSong passing_chord_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;
-  int beat_index = 0;
-  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c) {
-    const int q = beat_index++ % 4;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c, int q) {
     // The kick on 1 and on the off-beat after 3 (1, 3-and: the pop and rock pattern), the snare on 2
     // and 4: no kick on beat 3 for the bars of two to be heard in.
     if (q == 0) mix.kick(t, 0.7);
@@ -213,7 +211,7 @@ MetreSong passing_chord_song(double bpm, int bars, int rate) {
 MetreSong hemiola_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;
-  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c) {
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c, int) {
     mix.kick(t, 0.7);
     mix.tone(t, beat, kRoots[c], 0.2, 3, 3);
     for (int k = 0; k < 3; ++k) mix.tone(t, beat, kChords[c][k], 0.07, 1, 2);
