@@ -90,6 +90,21 @@ std::vector<Transition> RowTopK::take() {
   return all;
 }
 
+int64_t RowTopK::count() const {
+  int64_t count = 0;
+  for (uint16_t k : filled_) count += k;
+  return count;
+}
+
+int RowTopK::best(int64_t f, int k, Transition* out) const {
+  thread_local std::vector<Slot> row;
+  row.assign(slots_.begin() + f * keep_, slots_.begin() + f * keep_ + filled_[f]);
+  std::sort(row.begin(), row.end(), [](const Slot& a, const Slot& b) { return better(a, b); });
+  const int m = std::min<int>(k, static_cast<int>(row.size()));
+  for (int i = 0; i < m; ++i) out[i] = {static_cast<uint32_t>(f), row[i].to, 0, row[i].similarity};
+  return m;
+}
+
 // ---- row prefilter ---------------------------------------------------------------------------
 
 namespace {
@@ -216,6 +231,59 @@ float prefilter_row(const RowScan& s, std::vector<int64_t>& marked) {
 
 // ---- the tiled pass --------------------------------------------------------------------------
 
+// The descriptors of tile blocks, computed when a tile needs them and dropped when the least
+// recently used: all of them at a million frames are 408 MB, more than the rest of the pass. Block
+// b holds the rows of its tile side with their one-frame halo, [b B - 1, (b + 1) B + 1) within
+// the library, which is what a tile's rows or columns read. A tile holds its blocks while it
+// works, so a block dropped meanwhile lives on until that tile is done.
+class DescriptorBlocks {
+ public:
+  using Block = std::shared_ptr<const std::vector<float>>;
+  DescriptorBlocks(const MotionLibrary& lib, double alpha, int64_t side, size_t capacity)
+      : lib_(lib), alpha_(alpha), side_(side), n_(lib.frames()), capacity_(std::max<size_t>(capacity, 2)) {}
+  // Rows [first_row(b), ...) of block b.
+  int64_t first_row(int64_t b) const { return std::max<int64_t>(0, b * side_ - 1); }
+  Block get(int64_t b) {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++clock_;
+    for (Entry& e : entries_)
+      if (e.block == b) {
+        e.used = clock_;
+        return e.rows;
+      }
+    const int64_t r0 = first_row(b), r1 = std::min(n_, (b + 1) * side_ + 1);
+    auto rows = std::make_shared<std::vector<float>>(static_cast<size_t>((r1 - r0) * kDescriptorDim));
+    pose_descriptor_rows(lib_, alpha_, r0, r1, rows->data());
+    ++computed_;
+    if (entries_.size() >= capacity_) {
+      auto oldest = std::min_element(entries_.begin(), entries_.end(), [](const Entry& x, const Entry& y) { return x.used < y.used; });
+      *oldest = {b, clock_, rows};
+    } else {
+      entries_.push_back({b, clock_, rows});
+    }
+    return rows;
+  }
+  int64_t computed() const { return computed_; }
+
+ private:
+  struct Entry {
+    int64_t block;
+    uint64_t used;
+    Block rows;
+  };
+  const MotionLibrary& lib_;
+  double alpha_;
+  int64_t side_, n_;
+  size_t capacity_;
+  std::mutex mu_;
+  std::vector<Entry> entries_;
+  uint64_t clock_ = 0;
+  int64_t computed_ = 0;
+};
+
+constexpr int64_t kBandRows = kDescriptorBandRows;
+constexpr size_t kBlocksInHand = kBandRows + 8;  // the band's row blocks and the columns in hand
+
 // Tile (r, c): rows [r0, r1) and columns [c0, c1), computed with a one-frame halo
 // [hr0, hr1) x [hc0, hc1) so that each pair's eight neighbours are at hand.
 struct TileBounds {
@@ -243,7 +311,7 @@ struct CandidatePass {
   compute::Backend& backend;
   const ProgressFn& progress;
   int64_t n = 0;
-  std::vector<float> desc;
+  DescriptorBlocks desc;
   std::vector<int32_t> clip_end;  // one past the last frame of each frame's clip (equal: one clip); the device's too
   std::vector<uint8_t> interior;  // 1 where both neighbours of a frame lie in its clip
   int64_t gap = 0, B = 0, nb = 0;
@@ -261,7 +329,7 @@ struct CandidatePass {
 
 CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params, double fps,
                              compute::Backend& be, const ProgressFn& pr, int rank, int ranks)
-    : p(params), backend(be), progress(pr), n(lib.frames()), desc(pose_descriptors(lib, params.alpha)),
+    : p(params), backend(be), progress(pr), n(lib.frames()), desc(lib, params.alpha, params.tile_side(be.traits()), kBlocksInHand),
       clip_end(n), interior(n, 0), top(n, params.candidate_factor * params.max_out) {
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();
@@ -273,6 +341,11 @@ CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params
   for (int64_t r = 0; r < nb; ++r)
     for (int64_t c = r; c < nb; ++c, ++t)
       if (t % ranks == rank) tiles.push_back({static_cast<int32_t>(r), static_cast<int32_t>(c)});
+  // Each rank's tiles in the order the descriptor cache serves (kBandRows).
+  std::sort(tiles.begin(), tiles.end(), [](const auto& a, const auto& b) {
+    const int64_t band_a = a.first / kBandRows, band_b = b.first / kBandRows;
+    return band_a != band_b ? band_a < band_b : a.second != b.second ? a.second < b.second : a.first < b.first;
+  });
   block_lock = std::vector<std::mutex>(static_cast<size_t>(nb));
 }
 
@@ -289,9 +362,9 @@ void CandidatePass::compute_tile(int64_t r, int64_t c, std::vector<float>& s) {
   const TileBounds t = bounds(r, c);
   const int64_t rows = t.hr1 - t.hr0, cols = t.hc1 - t.hc0;
   s.resize(rows * cols);
-  compute::SimilarityInput in{std::span<const float>(desc.data() + t.hr0 * kDescriptorDim, rows * kDescriptorDim), rows,
-                              std::span<const float>(desc.data() + t.hc0 * kDescriptorDim, cols * kDescriptorDim), cols,
-                              kDescriptorDim};
+  const DescriptorBlocks::Block x = desc.get(r), y = desc.get(c);
+  compute::SimilarityInput in{std::span<const float>(x->data(), rows * kDescriptorDim), rows,
+                              std::span<const float>(y->data(), cols * kDescriptorDim), cols, kDescriptorDim};
   compute::SimilarityOutput out{s};
   backend.similarity(in, out);
   double f = flops.load();
@@ -426,6 +499,7 @@ void CandidatePass::run_fused_tiles() {
     int64_t count = 0;
     float best = 0;
     std::vector<float> row_need, col_need;
+    DescriptorBlocks::Block x, y;  // the tile's descriptors, held while the device reads them
   };
   auto device = [this](size_t k, Result& res) {
     const int64_t r = tiles[k].first, c = tiles[k].second;
@@ -436,8 +510,10 @@ void CandidatePass::run_fused_tiles() {
     for (int64_t f = t.r0; f < t.r1; ++f) res.row_need[f - t.r0] = std::max(th, top.bar(f));
     for (int64_t f = t.c0; f < t.c1; ++f) res.col_need[f - t.c0] = std::max(th, top.bar(f));
     compute::TileMaximaInput in;
-    in.x = std::span<const float>(desc.data() + t.hr0 * kDescriptorDim, (t.hr1 - t.hr0) * kDescriptorDim);
-    in.y = std::span<const float>(desc.data() + t.hc0 * kDescriptorDim, (t.hc1 - t.hc0) * kDescriptorDim);
+    res.x = desc.get(r);
+    res.y = desc.get(c);
+    in.x = std::span<const float>(res.x->data(), (t.hr1 - t.hr0) * kDescriptorDim);
+    in.y = std::span<const float>(res.y->data(), (t.hc1 - t.hc0) * kDescriptorDim);
     in.dim = kDescriptorDim;
     in.frames = n, in.r0 = t.r0, in.r1 = t.r1, in.c0 = t.c0, in.c1 = t.c1;
     in.clip_end_x = std::span<const int32_t>(clip_end.data() + t.hr0, t.hr1 - t.hr0);
@@ -506,9 +582,8 @@ TileSplit split_tiles(int64_t frames, int64_t tile, int ranks) {
   return s;
 }
 
-std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const GraphParams& p, double fps,
-                                              compute::Backend& backend, const ProgressFn& progress,
-                                              CandidateStats* stats, TileShare* share) {
+RowTopK similarity_candidate_rows(const MotionLibrary& lib, const GraphParams& p, double fps, compute::Backend& backend,
+                                  const ProgressFn& progress, CandidateStats* stats, TileShare* share) {
   const int rank = share ? share->rank() : 0, ranks = share ? std::max(1, share->size()) : 1;
   // Frame indices are 32-bit in candidates, transitions and the device's buffers.
   if (lib.frames() > std::numeric_limits<int32_t>::max())
@@ -521,24 +596,16 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
   else pass.run_serial_tiles();
   throw_if_interrupted();
   if (progress) progress("similarity", 1.0);
-  // The descriptors go before the candidates are copied out and the slots as soon as they are,
-  // so that the descriptors and the result are never held at once (a million frames: 408 MB of
-  // descriptors, 192 MB of slots, 384 MB of candidates).
-  std::vector<float>().swap(pass.desc);
-  std::vector<Transition> local = pass.top.take();
   double flops = pass.flops.load(), best = pass.best_sim;
+  RowTopK rows = std::move(pass.top);
   if (ranks > 1) {
     flops = share->sum_all(flops);
     best = share->max_all(best);
     // Each rank's top-k of a row holds every candidate of the global top-k that its tiles found,
     // so the top-k of the union is the one-process result.
-    const std::vector<Transition> all = share->gather(local);
-    local.clear();
-    if (rank == 0) {
-      RowTopK merged(pass.n, p.candidate_factor * p.max_out);
-      for (const Transition& t : all) merged.insert(t);
-      local = merged.take();
-    }
+    const std::vector<Transition> all = share->gather(rows.take());
+    rows = RowTopK(rank == 0 ? pass.n : 0, p.candidate_factor * p.max_out);
+    for (const Transition& t : all) rows.insert(t);
   }
   if (stats) {
     stats->flops = flops;
@@ -547,8 +614,15 @@ std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const Gr
     stats->fused = traits.fused_candidates;
     stats->seconds_waiting = pass.seconds_waiting;
     stats->seconds_merging = pass.seconds_merging;
+    stats->descriptor_blocks_computed = pass.desc.computed();
   }
-  return local;
+  return rows;
+}
+
+std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const GraphParams& p, double fps,
+                                              compute::Backend& backend, const ProgressFn& progress,
+                                              CandidateStats* stats, TileShare* share) {
+  return similarity_candidate_rows(lib, p, fps, backend, progress, stats, share).take();
 }
 
 }  // namespace dg

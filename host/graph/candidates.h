@@ -25,6 +25,10 @@ class RowTopK {
   // its worst kept candidate's. It only rises, so a stale value filters less, never wrongly.
   float bar(int64_t f) const { return bar_[f].load(std::memory_order_relaxed); }
   void insert(const Transition& c);
+  int64_t frames() const { return static_cast<int64_t>(filled_.size()); }
+  int64_t count() const;                    // candidates kept, over all rows
+  // Row f's best min(k, kept) candidates into out, best first (the total order); returns how many.
+  int best(int64_t f, int k, Transition* out) const;
   std::vector<Transition> collect() const;  // by source frame
   std::vector<Transition> take();           // the same, and the slots freed
 
@@ -94,6 +98,13 @@ struct TileSplit {
 };
 TileSplit split_tiles(int64_t frames, int64_t tile, int ranks);
 
+// The pass visits its tiles a band of this many tile rows at a time, column by column within the
+// band, so that the band's row blocks of descriptors and the column in hand are all it needs at
+// once: it holds those (about 21 MB at the CPU's tile side) and computes each column block once
+// per band. At a million frames that is about 11 times the library's descriptors in all, a few
+// tenths of a second against minutes of products, where holding them all took 408 MB.
+constexpr int64_t kDescriptorBandRows = 64;
+
 struct CandidateStats {
   double flops = 0;
   double best_similarity = -1e30;  // the most similar eligible pair, above threshold or not
@@ -102,9 +113,14 @@ struct CandidateStats {
   // and how long it spent merging candidates, overlapped with the device's next tile.
   bool fused = false;
   double seconds_waiting = 0, seconds_merging = 0;
+  int64_t descriptor_blocks_computed = 0;  // tile blocks of descriptors computed (one per tile row, if each once)
 };
-// The candidates of the whole library, by source frame. `progress` hears "similarity". With a
-// share of more than one rank, only rank 0 returns them (the others return none).
+// The candidates of the whole library, each frame's in its row. `progress` hears "similarity".
+// With a share of more than one rank, only rank 0's rows hold them (the others have no rows).
+RowTopK similarity_candidate_rows(const MotionLibrary& lib, const GraphParams& params, double fps,
+                                  compute::Backend& backend, const ProgressFn& progress = {},
+                                  CandidateStats* stats = nullptr, TileShare* share = nullptr);
+// The same as one list, by source frame (rank 0's; the other ranks return none).
 std::vector<Transition> similarity_candidates(const MotionLibrary& lib, const GraphParams& params, double fps,
                                               compute::Backend& backend, const ProgressFn& progress = {},
                                               CandidateStats* stats = nullptr, TileShare* share = nullptr);

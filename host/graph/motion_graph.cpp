@@ -44,11 +44,10 @@ void prune_to_component(MotionGraph& g) {
   const int64_t n = g.library.frames();
   g.out_begin = index_by_source(n, g.transitions);
   g.in_component = largest_component(n, g.library.clip_of_frames(), g.transitions, g.out_begin);
-  std::vector<Transition> kept;
-  for (auto& t : g.transitions)
-    if (g.in_component[t.from] && g.in_component[t.to]) kept.push_back(t);
-  g.stats.dropped_transitions = static_cast<int64_t>(g.transitions.size() - kept.size());
-  g.transitions.swap(kept);
+  // In place: a copy of the kept ones beside them was a third of a million-frame build's peak.
+  const size_t before = g.transitions.size();
+  std::erase_if(g.transitions, [&g](const Transition& t) { return !g.in_component[t.from] || !g.in_component[t.to]; });
+  g.stats.dropped_transitions = static_cast<int64_t>(before - g.transitions.size());
   g.out_begin = index_by_source(n, g.transitions);
   g.stats.component_frames = std::count(g.in_component.begin(), g.in_component.end(), 1);
   g.stats.dropped_frames = n - g.stats.component_frames;
@@ -115,7 +114,7 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
         "sides differ. Every rank must read the same files with the same options (with mixed backends, give --tile)");
   Stopwatch watch;
   CandidateStats cs;
-  std::vector<Transition> all = similarity_candidates(g.library, p, mp.fps, backend, progress, &cs, share);
+  RowTopK candidates = similarity_candidate_rows(g.library, p, mp.fps, backend, progress, &cs, share);
   g.stats.seconds_similarity = watch.lap();
   g.stats.tiles_per_rank = cs.split.tiles;
   g.stats.fused = cs.fused;
@@ -131,8 +130,8 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   g.stats.gflops = cs.flops / std::max(1e-9, g.stats.seconds_similarity) * 1e-9;
   g.stats.best_similarity = cs.best_similarity;
   const double best_sim = cs.best_similarity;
-  g.stats.candidates = static_cast<int64_t>(all.size());
-  if (all.empty())
+  g.stats.candidates = candidates.count();
+  if (g.stats.candidates == 0)
     throw input_error("no pair of frames reaches the similarity threshold " + format_number(p.threshold) +
                       " (the most similar pair scores " + format_number(best_sim) + "; try --threshold " +
                       format_number(std::floor(best_sim * 0.98 * 100) / 100) + ")");
@@ -140,8 +139,9 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   // Transition durations (Eq. 10 and the angular-speed limit).
   const int tmin = std::max(2, static_cast<int>(std::lround(p.min_transition * mp.fps)));
   const int tmax = std::max(tmin, static_cast<int>(std::lround(p.max_transition * mp.fps)));
-  g.transitions = feasible_transitions(g.library, std::move(all), g.limits, p.stance_tolerance,
-                                       p.max_out, tmin, tmax, &g.stats.too_fast, &g.stats.stance_mismatch);
+  g.transitions = feasible_transitions(g.library, candidates, g.limits, p.stance_tolerance, p.max_out, tmin, tmax,
+                                       &g.stats.too_fast, &g.stats.stance_mismatch);
+  candidates = RowTopK(0, 1);  // its slots go before the pruning copies the transitions
   g.stats.seconds_transitions = watch.lap();
   throw_if_interrupted();
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/graph/candidates.h"
+
 #include "host/util/signal.h"
 
 namespace dg {
@@ -11,34 +13,7 @@ namespace {
 double angle(const glm::dvec3& a, const glm::dvec3& b) {
   return std::acos(std::clamp(glm::dot(a, b) / std::max(1e-12, glm::length(a) * glm::length(b)), -1.0, 1.0));
 }
-
-// Where each source frame's run of candidates begins in `c` (grouped by source frame), and its end.
-std::vector<size_t> source_frame_groups(const std::vector<Transition>& c) {
-  std::vector<size_t> group;
-  for (size_t i = 0; i < c.size(); ++i)
-    if (i == 0 || c[i].from != c[i - 1].from) group.push_back(i);
-  group.push_back(c.size());
-  return group;
-}
 }  // namespace
-
-void keep_top_k(std::vector<Transition>& c, int k) {
-  const auto by_source = [](const Transition& a, const Transition& b) { return a.from < b.from; };
-  const auto most_similar = [](const Transition& a, const Transition& b) {
-    return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
-  };
-  // The similarity pass hands its candidates over grouped by source frame; then each group's
-  // order is its own (in parallel), the same order a sort of the whole would give.
-  if (!std::is_sorted(c.begin(), c.end(), by_source)) std::stable_sort(c.begin(), c.end(), by_source);
-  const std::vector<size_t> group = source_frame_groups(c);
-  const int64_t groups = static_cast<int64_t>(group.size()) - 1;
-#pragma omp parallel for schedule(dynamic, 256)
-  for (int64_t g = 0; g < groups; ++g) std::sort(c.begin() + group[g], c.begin() + group[g + 1], most_similar);
-  size_t w = 0;
-  for (int64_t g = 0; g < groups; ++g)
-    for (size_t u = group[g]; u < std::min(group[g + 1], group[g] + static_cast<size_t>(k)); ++u) c[w++] = c[u];
-  c.resize(w);
-}
 
 std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile) {
   std::array<double, kLinks> out{};
@@ -129,9 +104,12 @@ std::array<StepLimit, kLinks> step_limits(const std::array<double, kLinks>& omeg
 // transition_links followed by a check of all of them, without building them. A step's cosine
 // does not depend on the curve's lengths, so the unnormalised curve gives it (to rounding far
 // inside StepLimit's margins: the .dgraph of every shared library is unchanged by this).
+// A link that turns too fast goes to the front of `order`: it is the likeliest to fail the next
+// duration tried too (the answer is the same in any order).
 bool within_angular_speeds(const std::array<LinkEnds, kLinks>& ends, int T, double fps,
-                           const std::array<StepLimit, kLinks>& limits, const std::array<int, kLinks>& order) {
-  for (int l : order) {
+                           const std::array<StepLimit, kLinks>& limits, std::array<int, kLinks>& order) {
+  for (int k = 0; k < kLinks; ++k) {
+    const int l = order[k];
     const StepLimit& s = limits[l];
     if (s.any_step) continue;
     const LinkCubic cubic(ends[l], T);
@@ -141,8 +119,10 @@ bool within_angular_speeds(const std::array<LinkEnds, kLinks>& ends, int T, doub
       const glm::dvec3 next = cubic.raw(f + 1, T);
       const double next_len = glm::length(next);
       const double c = std::clamp(glm::dot(prev, next) / std::max(1e-12, prev_len * next_len), -1.0, 1.0);
-      if (c < s.cos_sure_fast) return false;
-      if (c <= s.cos_sure_ok && std::acos(c) * fps > s.limit) return false;
+      if (c < s.cos_sure_fast || (c <= s.cos_sure_ok && std::acos(c) * fps > s.limit)) {
+        std::rotate(order.begin(), order.begin() + k, order.begin() + k + 1);
+        return false;
+      }
       prev = next, prev_len = next_len;
     }
   }
@@ -250,35 +230,52 @@ bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double toleran
   return glm::length(va - vb) <= tolerance * h;
 }
 
-std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> all,
+std::vector<Transition> feasible_transitions(const MotionLibrary& lib, const RowTopK& candidates,
                                              const TransitionLimits& limits, double stance_tolerance,
                                              int max_out, int tmin, int tmax, int64_t* too_fast, int64_t* stance_mismatch) {
-  keep_top_k(all, max_out * 2);  // sorted by source frame, then most similar first
-  const std::vector<size_t> group = source_frame_groups(all);
   // Per source frame, the candidates in order until max_out are feasible: the kept set is the one
   // that computing every duration and keeping the max_out most similar feasible ones would give.
-  enum : uint8_t { kUnexamined, kFeasible, kTooFast, kApart };
-  std::vector<uint8_t> state(all.size(), kUnexamined);
-  const size_t groups = group.size() - 1;
+  // Two passes over the rows, so that the result is allocated once at its size: the durations of
+  // each row's examined candidates (2 bytes each), then the feasible ones written in place.
+  const int64_t n = candidates.frames();
+  const int width = 2 * max_out;
+  std::vector<uint16_t> duration(static_cast<size_t>(n) * width, 0);
+  std::vector<uint64_t> begin(static_cast<size_t>(n) + 1, 0);  // where each row's feasible ones go
+  int64_t slow = 0, mismatched = 0;
   const DurationSearch search(lib, limits, true);
-#pragma omp parallel for schedule(dynamic, 64)
-  for (size_t g = 0; g < groups; ++g) {
-    int found = 0;
-    for (size_t i = group[g]; i < group[g + 1] && found < max_out; ++i) {
-      if (!stance_holds(lib, all[i].from, all[i].to, stance_tolerance)) {
-        state[i] = kApart;
-        continue;
+#pragma omp parallel reduction(+ : slow, mismatched)
+  {
+    std::vector<Transition> c(static_cast<size_t>(width));
+#pragma omp for schedule(dynamic, 256)
+    for (int64_t f = 0; f < n; ++f) {
+      const int m = candidates.best(f, width, c.data());
+      uint16_t* d = duration.data() + f * width;
+      uint32_t found = 0;
+      for (int i = 0; i < m && found < static_cast<uint32_t>(max_out); ++i) {
+        if (!stance_holds(lib, c[i].from, c[i].to, stance_tolerance)) {
+          ++mismatched;
+          continue;
+        }
+        d[i] = static_cast<uint16_t>(search.duration(c[i].from, c[i].to, tmin, tmax));
+        if (d[i]) ++found;
+        else ++slow;
       }
-      all[i].duration = static_cast<uint16_t>(search.duration(all[i].from, all[i].to, tmin, tmax));
-      state[i] = all[i].duration ? kFeasible : kTooFast;
-      found += state[i] == kFeasible;
+      begin[f + 1] = found;
     }
   }
-  std::vector<Transition> feasible;
-  int64_t slow = 0, mismatched = 0;
-  for (size_t i = 0; i < all.size(); ++i) {
-    slow += state[i] == kTooFast, mismatched += state[i] == kApart;
-    if (state[i] == kFeasible) feasible.push_back(all[i]);
+  for (int64_t f = 0; f < n; ++f) begin[f + 1] += begin[f];
+  std::vector<Transition> feasible(begin[n]);
+#pragma omp parallel
+  {
+    std::vector<Transition> c(static_cast<size_t>(width));
+#pragma omp for schedule(dynamic, 256)
+    for (int64_t f = 0; f < n; ++f) {
+      const int m = candidates.best(f, width, c.data());
+      const uint16_t* d = duration.data() + f * width;
+      uint64_t w = begin[f];
+      for (int i = 0; i < m; ++i)
+        if (d[i]) feasible[w++] = {c[i].from, c[i].to, d[i], c[i].similarity};
+    }
   }
   if (too_fast) *too_fast = slow;
   if (stance_mismatch) *stance_mismatch = mismatched;

@@ -17,10 +17,6 @@ struct Transition {
   float similarity = 0;       // Eq. 9
 };
 
-// Keeps the `k` most similar transitions of each source frame (ties: smaller target first),
-// sorted by source frame.
-void keep_top_k(std::vector<Transition>& t, int k);
-
 // The `percentile` of each link's angular speed over the library (rad/s), at least 0.5 rad/s so
 // that a still library can still move.
 std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile);
@@ -51,11 +47,14 @@ int transition_duration(const MotionLibrary& lib, int64_t a, int64_t b, const Tr
 // placement of the root keeps two planted feet still while they swap places.
 bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double tolerance);
 
+class RowTopK;
 // The candidates' durations (Eq. 10 and the angular-speed limit): of each source frame's
 // 2 x max_out most similar, the max_out most similar feasible ones, examined most similar first
-// until max_out are found. Of the candidates examined, `too_fast` counts those with no feasible
-// duration, `stance_mismatch` those whose planted feet cannot hold (stance_holds).
-std::vector<Transition> feasible_transitions(const MotionLibrary& lib, std::vector<Transition> candidates,
+// until max_out are found, by source frame. Of the candidates examined, `too_fast` counts those
+// with no feasible duration, `stance_mismatch` those whose planted feet cannot hold (stance_holds).
+// The candidates stay in their rows (8 bytes each): a million frames' 24 million as one list of
+// transitions were 384 MB beside the rows.
+std::vector<Transition> feasible_transitions(const MotionLibrary& lib, const RowTopK& candidates,
                                              const TransitionLimits& limits, double stance_tolerance, int max_out, int tmin, int tmax,
                                              int64_t* too_fast, int64_t* stance_mismatch);
 

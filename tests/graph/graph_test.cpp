@@ -28,20 +28,22 @@ MotionLibrary demo_library() {
   return lib;
 }
 
-// The demo clips and a copy of each with 5 mm of noise per joint: near-duplicates give frames
-// many more local maxima than a per-frame cap keeps, as large real libraries do.
+// A clip with 5 mm of noise on every joint of every frame.
+MotionClip noisy_copy(MotionClip c, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0, 0.005);
+  for (auto& pose : c.poses)
+    for (auto& j : pose) j += glm::dvec3(noise(rng), noise(rng), noise(rng));
+  derive_from_poses(c, MotionParams{});
+  return c;
+}
+
+// The demo clips and a noisy copy of each: near-duplicates give frames many more local maxima
+// than a per-frame cap keeps, as large real libraries do.
 MotionLibrary demo_library_with_noisy_copy() {
   MotionLibrary lib = demo_library();
   std::mt19937 rng(11);
-  std::normal_distribution<double> noise(0, 0.005);
   const size_t originals = lib.clips.size();
-  for (size_t i = 0; i < originals; ++i) {
-    MotionClip c = lib.clips[i];
-    for (auto& pose : c.poses)
-      for (auto& j : pose) j += glm::dvec3(noise(rng), noise(rng), noise(rng));
-    derive_from_poses(c, MotionParams{});
-    lib.clips.push_back(std::move(c));
-  }
+  for (size_t i = 0; i < originals; ++i) lib.clips.push_back(noisy_copy(lib.clips[i], rng));
   lib.index();
   return lib;
 }
@@ -60,22 +62,29 @@ struct BruteForceMaxima {
   std::map<std::pair<uint32_t, uint32_t>, double> borderline;
 };
 
-BruteForceMaxima brute_force_maxima(const MotionLibrary& lib, const GraphParams& p) {
+// The maxima of rows [row_begin, row_end) (all rows by default): the matrix is computed for those
+// rows and their neighbours only.
+BruteForceMaxima brute_force_maxima(const MotionLibrary& lib, const GraphParams& p, int64_t row_begin = 0,
+                                    int64_t row_end = -1) {
   const int64_t n = lib.frames();
+  if (row_end < 0) row_end = n;
   const auto d = pose_descriptors(lib, p.alpha);
-  std::vector<double> S(n * n);
-  for (int64_t i = 0; i < n; ++i)
+  const int64_t s0 = std::max<int64_t>(0, row_begin - 1), s1 = std::min(n, row_end + 1);
+  std::vector<double> rows_of_S((s1 - s0) * n);
+  for (int64_t i = s0; i < s1; ++i)
     for (int64_t j = 0; j < n; ++j) {
       double v = 0;
       for (int k = 0; k < kDescriptorDim; ++k) v += double(d[i * kDescriptorDim + k]) * d[j * kDescriptorDim + k];
-      S[i * n + j] = v;
+      rows_of_S[(i - s0) * n + j] = v;
     }
+  // S[i * n + j] for rows s0 .. s1 - 1.
+  const double* S = rows_of_S.data() - s0 * n;
   std::vector<int> clip(n);
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip[lib.offset[c] + f] = static_cast<int>(c);
   const int64_t gap = 30;
   BruteForceMaxima out;
-  for (int64_t i = 0; i < n; ++i)
+  for (int64_t i = row_begin; i < row_end; ++i)
     for (int64_t j = 0; j < n; ++j) {
       if (i == j || (clip[i] == clip[j] && std::llabs(i - j) < gap)) continue;
       const double v = S[i * n + j];
@@ -110,6 +119,53 @@ TEST(Graph, TiledExtractionMatchesBruteForceAcrossTileBorders) {
     for (auto& x : got) differ += !bf.maxima.count(x) && !bf.borderline.count(x);
     for (auto& x : bf.maxima) differ += !got.count(x.first);
     EXPECT_EQ(differ, 0) << "tile " << tile;
+  }
+}
+
+// A library of more tile rows than a band of the pass (kDescriptorBandRows): the descriptor
+// blocks it computes, drops and computes again give the maxima brute force gives, on the rows at
+// the band's borders and at the library's end.
+TEST(Graph, DescriptorBlocksComputedPerBandGiveTheBruteForceMaxima) {
+  MotionLibrary lib;
+  const MotionLibrary demo = demo_library();
+  std::mt19937 rng(5);
+  const int tile = 64;
+  while (lib.frames() < (kDescriptorBandRows + 6) * tile) {
+    for (const MotionClip& original : demo.clips) lib.clips.push_back(noisy_copy(original, rng));
+    lib.index();
+  }
+  GraphParams p;
+  p.max_out = 1000;
+  p.tile = tile;
+  auto cpu = compute::make_cpu_backend();
+  CandidateStats stats;
+  const auto got_all = pairs(similarity_candidates(lib, p, 30, *cpu, {}, &stats));
+  const int64_t tile_rows = (lib.frames() + tile - 1) / tile;
+  ASSERT_GT(tile_rows, kDescriptorBandRows + 1);
+  EXPECT_GT(stats.descriptor_blocks_computed, tile_rows) << "the blocks were never dropped and computed again";
+  const int64_t border = kDescriptorBandRows * tile;
+  for (auto [r0, r1] : {std::pair<int64_t, int64_t>{0, 2 * tile}, {border - 2 * tile, border + 2 * tile},
+                        {lib.frames() - 2 * tile, lib.frames()}}) {
+    const BruteForceMaxima bf = brute_force_maxima(lib, p, r0, r1);
+    ASSERT_GT(bf.maxima.size(), 10u);
+    int differ = 0;
+    for (auto& x : got_all)
+      if (x.first >= r0 && x.first < r1) differ += !bf.maxima.count(x) && !bf.borderline.count(x);
+    for (auto& x : bf.maxima) differ += !got_all.count(x.first);
+    EXPECT_EQ(differ, 0) << "rows " << r0 << " .. " << r1;
+  }
+}
+
+// pose_descriptor_rows gives the rows of pose_descriptors for any range, across clip borders.
+TEST(Graph, DescriptorRowsAreThoseOfTheWholeLibrary) {
+  const MotionLibrary lib = demo_library();
+  const auto whole = pose_descriptors(lib, 0.3);
+  const int64_t n = lib.frames();
+  ASSERT_GT(lib.clips.size(), 2u);
+  for (auto [a, b] : {std::pair<int64_t, int64_t>{0, n}, {lib.offset[1] - 3, lib.offset[2] + 5}, {n - 1, n}, {7, 8}}) {
+    std::vector<float> part((b - a) * kDescriptorDim);
+    pose_descriptor_rows(lib, 0.3, a, b, part.data());
+    EXPECT_TRUE(std::equal(part.begin(), part.end(), whole.begin() + a * kDescriptorDim)) << a << " .. " << b;
   }
 }
 
@@ -492,43 +548,34 @@ TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
   }
 }
 
-// keep_top_k keeps each source frame's k best under the total order (similarity, then smaller
-// target), sorted by source frame, whether its input comes grouped by source frame (as the
-// similarity pass hands it over) or in any order.
-TEST(Graph, KeepTopKIsTheSameWhateverTheInputOrder) {
+// RowTopK::best hands over a row's k best under the total order (similarity, then smaller
+// target), best first, whatever the order the candidates came in; fewer where the row has fewer.
+TEST(Graph, RowTopKHandsOverEachRowsBestInOrder) {
   std::mt19937 rng(11);
   std::vector<Transition> all;
   for (uint32_t from = 0; from < 40; ++from)
     for (uint32_t to = 0; to < 1 + from % 13; ++to) all.push_back({from, to, 0, static_cast<float>(rng() % 5)});
-  std::vector<Transition> want;
-  for (uint32_t from = 0; from < 40; ++from) {
-    std::vector<Transition> row;
-    for (const Transition& t : all)
-      if (t.from == from) row.push_back(t);
-    std::sort(row.begin(), row.end(), [](const Transition& a, const Transition& b) {
-      return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
-    });
-    want.insert(want.end(), row.begin(), row.begin() + std::min<size_t>(row.size(), 4));
+  for (int order = 0; order < 2; ++order) {
+    std::shuffle(all.begin(), all.end(), rng);
+    RowTopK top(40, 6);
+    for (const Transition& t : all) top.insert(t);
+    for (uint32_t from = 0; from < 40; ++from) {
+      std::vector<Transition> want;
+      for (const Transition& t : all)
+        if (t.from == from) want.push_back(t);
+      std::sort(want.begin(), want.end(), [](const Transition& a, const Transition& b) {
+        return a.similarity != b.similarity ? a.similarity > b.similarity : a.to < b.to;
+      });
+      want.resize(std::min<size_t>(want.size(), 4));
+      Transition got[4];
+      ASSERT_EQ(top.best(from, 4, got), static_cast<int>(want.size())) << "row " << from;
+      for (size_t k = 0; k < want.size(); ++k) {
+        EXPECT_EQ(got[k].from, from);
+        EXPECT_EQ(got[k].to, want[k].to) << "row " << from << ", place " << k;
+        EXPECT_EQ(got[k].similarity, want[k].similarity);
+      }
+    }
   }
-  auto same = [](const std::vector<Transition>& a, const std::vector<Transition>& b) {
-    if (a.size() != b.size()) return false;
-    for (size_t i = 0; i < a.size(); ++i)
-      if (a[i].from != b[i].from || a[i].to != b[i].to || a[i].similarity != b[i].similarity) return false;
-    return true;
-  };
-  std::vector<Transition> grouped = all;  // grouped by source frame, each group shuffled
-  for (size_t i = 0; i < grouped.size();) {
-    size_t j = i;
-    while (j < grouped.size() && grouped[j].from == grouped[i].from) ++j;
-    std::shuffle(grouped.begin() + i, grouped.begin() + j, rng);
-    i = j;
-  }
-  keep_top_k(grouped, 4);
-  EXPECT_TRUE(same(grouped, want));
-  std::vector<Transition> shuffled = all;
-  std::shuffle(shuffled.begin(), shuffled.end(), rng);
-  keep_top_k(shuffled, 4);
-  EXPECT_TRUE(same(shuffled, want));
 }
 
 // A library whose clips only stand (a T-pose with mocap noise) has no keyframes: the graph
