@@ -445,6 +445,9 @@ void bench_mpi_rank(const std::string& clips_dir, int64_t frames) {
   auto cpu = compute::make_cpu_backend();
   GraphParams gp;
   MotionParams mp;
+  // The ranks start the pass together (a reduction waits for all of them): a rank that made its
+  // library later must not count as the pass's time.
+  if (share) share->max_all(0.0);
   const auto t0 = Clock::now();
   const auto c = similarity_candidates(lib, gp, mp.fps, *cpu, {}, nullptr, share.get());
   const double t = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -484,10 +487,13 @@ void bench_mpi(const std::string& clips_dir, int64_t frames) {
     }
   }
   const int64_t B = gp.tile_side(cpu->traits());
-  const double desc_mb = double(lib.frames()) * kDescriptorDim * 4 / 1e6;
+  // A rank holds the descriptors of a band of tile rows and the columns in hand (candidates.h).
+  const double desc_mb = double(std::min<int64_t>(lib.frames(), kDescriptorBlocksHeld * (B + 2))) * kDescriptorDim * 4 / 1e6;
+  const double slots_mb = double(lib.frames()) * gp.candidate_factor * gp.max_out * 8 / 1e6;
   const double sent_mb = double(all.size()) * sizeof(Transition) / 1e6;  // every rank's share together, at most
-  std::printf("cost model (tile %lld): descriptors held by every rank %.1f MB; candidates sent to rank 0 at most %.1f MB in all\n",
-              (long long)B, desc_mb, sent_mb);
+  std::printf("cost model (tile %lld): each rank holds at most %.1f MB of descriptors and %.1f MB of per-row top-k; "
+              "candidates sent to rank 0 at most %.1f MB in all\n",
+              (long long)B, desc_mb, slots_mb, sent_mb);
   std::printf("%6s %10s %10s %10s %14s\n", "ranks", "tiles max", "work max", "imbalance", "predicted s");
   const TileSplit one = split_tiles(lib.frames(), B, 1);
   for (int r : {1, 2, 4, 8, 16, 32, 64}) {

@@ -282,7 +282,6 @@ class DescriptorBlocks {
 };
 
 constexpr int64_t kBandRows = kDescriptorBandRows;
-constexpr size_t kBlocksInHand = kBandRows + 8;  // the band's row blocks and the columns in hand
 
 // Tile (r, c): rows [r0, r1) and columns [c0, c1), computed with a one-frame halo
 // [hr0, hr1) x [hc0, hc1) so that each pair's eight neighbours are at hand.
@@ -329,7 +328,7 @@ struct CandidatePass {
 
 CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params, double fps,
                              compute::Backend& be, const ProgressFn& pr, int rank, int ranks)
-    : p(params), backend(be), progress(pr), n(lib.frames()), desc(lib, params.alpha, params.tile_side(be.traits()), kBlocksInHand),
+    : p(params), backend(be), progress(pr), n(lib.frames()), desc(lib, params.alpha, params.tile_side(be.traits()), kDescriptorBlocksHeld),
       clip_end(n), interior(n, 0), top(n, params.candidate_factor * params.max_out) {
   for (size_t c = 0; c < lib.clips.size(); ++c)
     for (size_t f = 0; f < lib.clips[c].size(); ++f) clip_end[lib.offset[c] + f] = lib.offset[c] + lib.clips[c].size();

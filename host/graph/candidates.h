@@ -104,6 +104,7 @@ TileSplit split_tiles(int64_t frames, int64_t tile, int ranks);
 // per band. At a million frames that is about 11 times the library's descriptors in all, a few
 // tenths of a second against minutes of products, where holding them all took 408 MB.
 constexpr int64_t kDescriptorBandRows = 64;
+constexpr int64_t kDescriptorBlocksHeld = kDescriptorBandRows + 8;  // the band's row blocks and the columns in hand
 
 struct CandidateStats {
   double flops = 0;
