@@ -601,10 +601,11 @@ RowTopK similarity_candidate_rows(const MotionLibrary& lib, const GraphParams& p
     flops = share->sum_all(flops);
     best = share->max_all(best);
     // Each rank's top-k of a row holds every candidate of the global top-k that its tiles found,
-    // so the top-k of the union is the one-process result.
-    const std::vector<Transition> all = share->gather(rows.take());
-    rows = RowTopK(rank == 0 ? pass.n : 0, p.candidate_factor * p.max_out);
-    for (const Transition& t : all) rows.insert(t);
+    // so the top-k of the union is the one-process result: rank 0 adds the others' to its own
+    // (the top-k does not depend on the order of insertion).
+    const std::vector<Transition> others = share->gather(rank == 0 ? std::vector<Transition>{} : rows.take());
+    if (rank != 0) rows = RowTopK(0, p.candidate_factor * p.max_out);
+    for (const Transition& t : others) rows.insert(t);
   }
   if (stats) {
     stats->flops = flops;
