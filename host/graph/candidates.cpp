@@ -96,11 +96,15 @@ int64_t RowTopK::count() const {
   return count;
 }
 
-int RowTopK::best(int64_t f, int k, Transition* out) const {
-  thread_local std::vector<Slot> row;
-  row.assign(slots_.begin() + f * keep_, slots_.begin() + f * keep_ + filled_[f]);
-  std::sort(row.begin(), row.end(), [](const Slot& a, const Slot& b) { return better(a, b); });
-  const int m = std::min<int>(k, static_cast<int>(row.size()));
+int RowTopK::best(int64_t f, int k, Transition* out) {
+  Slot* row = slots_.data() + f * keep_;
+  const int filled = filled_[f];
+  const auto order = [](const Slot& a, const Slot& b) { return better(a, b); };
+  if (!std::is_sorted(row, row + filled, order)) {
+    std::sort(row, row + filled, order);
+    if (filled == keep_) worst_slot_[f] = static_cast<uint16_t>(keep_ - 1);
+  }
+  const int m = std::min(k, filled);
   for (int i = 0; i < m; ++i) out[i] = {static_cast<uint32_t>(f), row[i].to, 0, row[i].similarity};
   return m;
 }

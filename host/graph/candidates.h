@@ -28,7 +28,8 @@ class RowTopK {
   int64_t frames() const { return static_cast<int64_t>(filled_.size()); }
   int64_t count() const;                    // candidates kept, over all rows
   // Row f's best min(k, kept) candidates into out, best first (the total order); returns how many.
-  int best(int64_t f, int k, Transition* out) const;
+  // The row's slots are left in that order (a second call only reads them).
+  int best(int64_t f, int k, Transition* out);
   std::vector<Transition> collect() const;  // by source frame
   std::vector<Transition> take();           // the same, and the slots freed
 

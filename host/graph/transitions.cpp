@@ -10,9 +10,13 @@
 namespace dg {
 
 namespace {
-double angle(const glm::dvec3& a, const glm::dvec3& b) {
-  return std::acos(std::clamp(glm::dot(a, b) / std::max(1e-12, glm::length(a) * glm::length(b)), -1.0, 1.0));
+double cosine(const glm::dvec3& a, const glm::dvec3& b) {
+  return std::clamp(glm::dot(a, b) / std::max(1e-12, glm::length(a) * glm::length(b)), -1.0, 1.0);
 }
+double angle(const glm::dvec3& a, const glm::dvec3& b) { return std::acos(cosine(a, b)); }
+// At least acos(c): acos(c) = 2 asin(sqrt((1 - c) / 2)) and asin(x) <= pi x / 2 on [0, 1]; with a
+// margin far wider than the rounding of either side.
+double angle_bound(double c) { return M_PI * std::sqrt(std::max(0.0, (1 - c) / 2)) * (1 + 1e-6) + 1e-12; }
 }  // namespace
 
 std::array<double, kLinks> max_angular_speeds(const MotionLibrary& lib, double percentile) {
@@ -157,21 +161,27 @@ class DurationSearch {
     const MotionClip &A = lib_.clips[ca], &B = lib_.clips[cb];
     const double fps = A.fps;
     // Lower bound: every link must turn through its angular distance at no more than its maximum.
+    // A link whose bound on that (angle_bound) stays under the need so far cannot raise it, so its
+    // arc cosine is not taken: most transitions are as short as they may be.
     double need = tmin;
     std::array<double, kLinks> link_need;
+    std::array<double, kLinks> cosines;
     for (int l = 0; l < kLinks; ++l) {
-      link_need[l] = angle(A.links[fa][l], B.links[fb][l]) * fps / omega_max[l];
-      need = std::max(need, link_need[l]);
+      cosines[l] = cosine(A.links[fa][l], B.links[fb][l]);
+      link_need[l] = angle_bound(cosines[l]) * fps / omega_max[l];
     }
-    // The links that must turn furthest for their speed are checked first: a duration that is too
-    // short fails there soonest (the answer is the same in any order).
+    for (int l = 0; l < kLinks; ++l)
+      if (link_need[l] > need) need = std::max(need, std::acos(cosines[l]) * fps / omega_max[l]);
+    // The link that must turn furthest for its speed is checked first: a duration that is too
+    // short fails there soonest (the answer is the same in any order; within_angular_speeds
+    // moves a link that fails to the front).
     std::array<int, kLinks> order;
     for (int l = 0; l < kLinks; ++l) order[l] = l;
-    std::sort(order.begin(), order.end(), [&](int x, int y) { return link_need[x] > link_need[y] || (link_need[x] == link_need[y] && x < y); });
+    std::swap(order[0], order[std::max_element(link_need.begin(), link_need.end()) - link_need.begin()]);
     // The links are in the body frame, which the transition turns too: a 55-degree change of lean
     // in 5 frames sweeps the feet half a metre per frame however slowly the links turn.
     if (limits_.tilt > 0 && !A.frames.empty() && !B.frames.empty())
-      need = std::max(need, 1.5 * tilt(ca, fa, cb, fb) * fps / limits_.tilt);
+      need = std::max(need, tilt_need(ca, fa, cb, fb, fps, need));
     // The root's height follows a cubic from the one end to the other: rising from a crouch into a
     // jump in four frames throws the whole body upwards faster than any clip does.
     if (limits_.rise > 0 && !A.frames.empty() && !B.frames.empty())
@@ -184,9 +194,14 @@ class DurationSearch {
   }
 
  private:
-  double tilt(int ca, int fa, int cb, int fb) const {
-    if (level_[ca].empty() || level_[cb].empty()) return tilt_angle(lib_.clips[ca].frames[fa].R, lib_.clips[cb].frames[fb].R);
-    return tilt_between_heading_free(level_[ca][fa], level_[cb][fb]);
+  // What the change of lean needs (frames), or at most `need` where it cannot need more (the arc
+  // cosine is then not taken).
+  double tilt_need(int ca, int fa, int cb, int fb, double fps, double need) const {
+    if (level_[ca].empty() || level_[cb].empty())
+      return 1.5 * tilt_angle(lib_.clips[ca].frames[fa].R, lib_.clips[cb].frames[fb].R) * fps / limits_.tilt;
+    const double c = tilt_cosine_between_heading_free(level_[ca][fa], level_[cb][fb]);
+    if (1.5 * angle_bound(c) * fps / limits_.tilt <= need) return need;
+    return 1.5 * std::acos(c) * fps / limits_.tilt;
   }
 
   const MotionLibrary& lib_;
@@ -230,7 +245,7 @@ bool stance_holds(const MotionLibrary& lib, int64_t a, int64_t b, double toleran
   return glm::length(va - vb) <= tolerance * h;
 }
 
-std::vector<Transition> feasible_transitions(const MotionLibrary& lib, const RowTopK& candidates,
+std::vector<Transition> feasible_transitions(const MotionLibrary& lib, RowTopK& candidates,
                                              const TransitionLimits& limits, double stance_tolerance,
                                              int max_out, int tmin, int tmax, int64_t* too_fast, int64_t* stance_mismatch) {
   // Per source frame, the candidates in order until max_out are feasible: the kept set is the one

@@ -54,7 +54,7 @@ class RowTopK;
 // with no feasible duration, `stance_mismatch` those whose planted feet cannot hold (stance_holds).
 // The candidates stay in their rows (8 bytes each): a million frames' 24 million as one list of
 // transitions were 384 MB beside the rows.
-std::vector<Transition> feasible_transitions(const MotionLibrary& lib, const RowTopK& candidates,
+std::vector<Transition> feasible_transitions(const MotionLibrary& lib, RowTopK& candidates,
                                              const TransitionLimits& limits, double stance_tolerance, int max_out, int tmin, int tmax,
                                              int64_t* too_fast, int64_t* stance_mismatch);
 

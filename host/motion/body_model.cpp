@@ -230,9 +230,13 @@ glm::dmat3 yaw_matrix(double a) {
 
 glm::dmat3 heading_free(const glm::dmat3& R) { return yaw_matrix(-yaw_of(R)) * R; }
 
-double tilt_between_heading_free(const glm::dmat3& a, const glm::dmat3& b) {
+double tilt_cosine_between_heading_free(const glm::dmat3& a, const glm::dmat3& b) {
   const glm::dmat3 d = glm::transpose(a) * b;
-  return std::acos(std::clamp((d[0][0] + d[1][1] + d[2][2] - 1) / 2, -1.0, 1.0));
+  return std::clamp((d[0][0] + d[1][1] + d[2][2] - 1) / 2, -1.0, 1.0);
+}
+
+double tilt_between_heading_free(const glm::dmat3& a, const glm::dmat3& b) {
+  return std::acos(tilt_cosine_between_heading_free(a, b));
 }
 
 double tilt_angle(const glm::dmat3& Ra, const glm::dmat3& Rb) {

@@ -65,5 +65,6 @@ double tilt_angle(const glm::dmat3& Ra, const glm::dmat3& Rb);
 // compare one frame with many).
 glm::dmat3 heading_free(const glm::dmat3& R);
 double tilt_between_heading_free(const glm::dmat3& a, const glm::dmat3& b);
+double tilt_cosine_between_heading_free(const glm::dmat3& a, const glm::dmat3& b);  // its cosine
 
 }  // namespace dg

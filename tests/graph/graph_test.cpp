@@ -250,11 +250,11 @@ TEST(Graph, PrunedGraphHasNoDeadEndsAndIsStronglyConnected) {
   EXPECT_EQ(members, g.stats.component_frames);
 }
 
-TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
-  auto cpu = compute::make_cpu_backend();
-  MotionGraph g = build_motion_graph(demo_library(), GraphParams{}, MotionParams{}, *cpu);
+// Every `stride`-th transition of g turns its links, lifts its root and tilts its body no faster
+// than the data's maxima, and its duration is the shortest that does.
+void expect_transitions_within_limits(const MotionGraph& g, size_t stride) {
   ASSERT_FALSE(g.transitions.empty());
-  for (size_t i = 0; i < g.transitions.size(); i += 17) {
+  for (size_t i = 0; i < g.transitions.size(); i += stride) {
     const Transition& t = g.transitions[i];
     auto v = transition_links(g.library, t.from, t.to, t.duration);
     // The ends are the two poses.
@@ -272,6 +272,9 @@ TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
     // The root's height changes no faster than the data's (a cubic peaks at 1.5 x its mean rate).
     const double rise = std::abs(g.library.clips[cb].frames[fb].t.y - g.library.clips[ca].frames[fa].t.y);
     EXPECT_LE(1.5 * rise * 30 / t.duration, g.limits.rise * (1 + 1e-9));
+    // So does its lean (the body frame's tilt, blended by a smoothstep: 1.5 x its mean rate).
+    const double tilt = tilt_angle(g.library.clips[ca].frames[fa].R, g.library.clips[cb].frames[fb].R);
+    EXPECT_LE(1.5 * tilt * 30 / t.duration, g.limits.tilt * (1 + 1e-9));
     // The one-pair search (each frame's heading-free body frame taken when asked) finds the
     // build's duration (taken ahead for the whole library).
     EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.limits, 3, 45), t.duration);
@@ -280,6 +283,22 @@ TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
       EXPECT_EQ(transition_duration(g.library, t.from, t.to, g.limits, 3, t.duration - 1), 0);
     }
   }
+}
+
+TEST(Graph, TransitionsKeepAngularSpeedsWithinTheDataMaximum) {
+  auto cpu = compute::make_cpu_backend();
+  expect_transitions_within_limits(build_motion_graph(demo_library(), GraphParams{}, MotionParams{}, *cpu), 17);
+}
+
+// The same on real dance capture, every transition: its leans and rises are what bound many of
+// its durations (the demo's figure barely leans).
+TEST(Graph, RealTransitionsKeepTheDataMaxima) {
+  DG_REQUIRE_DATA(data);
+  auto cpu = compute::make_cpu_backend();
+  MotionLibrary lib;
+  for (const auto& f : find_bvh_files({data + "/bvh/cmu_05_dance_cc"})) lib.clips.push_back(load_motion_clip(f, MotionParams{}));
+  lib.index();
+  expect_transitions_within_limits(build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu), 1);
 }
 
 // Two stances with both feet planted: the left foot forward and the right back, and the mirror.
@@ -550,6 +569,7 @@ TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
 
 // RowTopK::best hands over a row's k best under the total order (similarity, then smaller
 // target), best first, whatever the order the candidates came in; fewer where the row has fewer.
+// It leaves the row sorted, and candidates inserted after that still find the row's worst.
 TEST(Graph, RowTopKHandsOverEachRowsBestInOrder) {
   std::mt19937 rng(11);
   std::vector<Transition> all;
@@ -558,7 +578,11 @@ TEST(Graph, RowTopKHandsOverEachRowsBestInOrder) {
   for (int order = 0; order < 2; ++order) {
     std::shuffle(all.begin(), all.end(), rng);
     RowTopK top(40, 6);
-    for (const Transition& t : all) top.insert(t);
+    const size_t half = all.size() / 2;
+    for (size_t i = 0; i < half; ++i) top.insert(all[i]);
+    Transition first[6];
+    for (uint32_t from = 0; from < 40; ++from) top.best(from, 6, first);
+    for (size_t i = half; i < all.size(); ++i) top.insert(all[i]);
     for (uint32_t from = 0; from < 40; ++from) {
       std::vector<Transition> want;
       for (const Transition& t : all)
