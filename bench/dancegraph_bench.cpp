@@ -490,7 +490,8 @@ void bench_mpi(const std::string& clips_dir, int64_t frames) {
   // A rank holds the descriptors of a band of tile rows and the columns in hand (candidates.h).
   const double desc_mb = double(std::min<int64_t>(lib.frames(), kDescriptorBlocksHeld * (B + 2))) * kDescriptorDim * 4 / 1e6;
   const double slots_mb = double(lib.frames()) * gp.candidate_factor * gp.max_out * 8 / 1e6;
-  const double sent_mb = double(all.size()) * sizeof(Transition) / 1e6;  // every rank's share together, at most
+  // Every rank's packed top-k together, at most: 8 bytes a candidate and 2 a frame per rank.
+  const double sent_mb = (double(all.size()) * 8 + 2.0 * lib.frames()) / 1e6;
   std::printf("cost model (tile %lld): each rank holds at most %.1f MB of descriptors and %.1f MB of per-row top-k; "
               "candidates sent to rank 0 at most %.1f MB in all\n",
               (long long)B, desc_mb, slots_mb, sent_mb);

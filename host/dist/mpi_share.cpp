@@ -29,19 +29,18 @@ class MpiShare final : public TileShare {
   ~MpiShare() override { MPI_Finalize(); }
   int rank() const override { return rank_; }
   int size() const override { return size_; }
-  // Byte counts travel as ints: each rank's candidates must stay under 2 GiB (134 million).
-  std::vector<Transition> gather(const std::vector<Transition>& local) override {
-    const uint64_t bytes = local.size() * sizeof(Transition);
-    if (bytes > static_cast<uint64_t>(INT32_MAX)) throw Error(ErrorKind::Internal, "MPI: a rank's candidates exceed 2 GiB");
-    int mine = static_cast<int>(bytes);
+  // Byte counts travel as ints: each rank's part must stay under 2 GiB (about 270 million candidates).
+  std::vector<uint8_t> gather(const std::vector<uint8_t>& local) override {
+    if (local.size() > static_cast<uint64_t>(INT32_MAX)) throw Error(ErrorKind::Internal, "MPI: a rank's candidates exceed 2 GiB");
+    int mine = static_cast<int>(local.size());
     std::vector<int> counts(static_cast<size_t>(size_)), displs(static_cast<size_t>(size_));
     check(MPI_Gather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD), "gathering the counts");
-    std::vector<Transition> all;
+    std::vector<uint8_t> all;
     if (rank_ == 0) {
       uint64_t total = 0;
       for (int r = 0; r < size_; ++r) displs[r] = static_cast<int>(total), total += static_cast<uint64_t>(counts[r]);
       if (total > static_cast<uint64_t>(INT32_MAX)) throw Error(ErrorKind::Internal, "MPI: the candidates exceed 2 GiB");
-      all.resize(total / sizeof(Transition));
+      all.resize(total);
     }
     check(MPI_Gatherv(local.data(), mine, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, 0, MPI_COMM_WORLD),
           "gathering the candidates");

@@ -90,6 +90,36 @@ std::vector<Transition> RowTopK::take() {
   return all;
 }
 
+std::vector<uint8_t> RowTopK::take_packed() {
+  const size_t rows = filled_.size(), kept = static_cast<size_t>(count());
+  std::vector<uint8_t> out(rows * sizeof(uint16_t) + kept * sizeof(Slot));
+  std::memcpy(out.data(), filled_.data(), rows * sizeof(uint16_t));
+  uint8_t* at = out.data() + rows * sizeof(uint16_t);
+  for (size_t f = 0; f < rows; ++f) {
+    std::memcpy(at, &slots_[f * keep_], filled_[f] * sizeof(Slot));
+    at += filled_[f] * sizeof(Slot);
+  }
+  std::vector<Slot>().swap(slots_);
+  return out;
+}
+
+size_t RowTopK::insert_packed(const uint8_t* bytes, size_t size) {
+  const size_t rows = filled_.size();
+  if (size < rows * sizeof(uint16_t)) throw std::logic_error("RowTopK::insert_packed: a truncated top-k");
+  std::vector<uint16_t> counts(rows);
+  std::memcpy(counts.data(), bytes, rows * sizeof(uint16_t));
+  size_t at = rows * sizeof(uint16_t);
+  for (size_t f = 0; f < rows; ++f) {
+    if (size - at < counts[f] * sizeof(Slot)) throw std::logic_error("RowTopK::insert_packed: a truncated top-k");
+    for (int i = 0; i < counts[f]; ++i, at += sizeof(Slot)) {
+      Slot s;
+      std::memcpy(&s, bytes + at, sizeof(Slot));
+      insert({static_cast<uint32_t>(f), s.to, 0, s.similarity});
+    }
+  }
+  return at;
+}
+
 int64_t RowTopK::count() const {
   int64_t count = 0;
   for (uint16_t k : filled_) count += k;
@@ -607,9 +637,9 @@ RowTopK similarity_candidate_rows(const MotionLibrary& lib, const GraphParams& p
     // Each rank's top-k of a row holds every candidate of the global top-k that its tiles found,
     // so the top-k of the union is the one-process result: rank 0 adds the others' to its own
     // (the top-k does not depend on the order of insertion).
-    const std::vector<Transition> others = share->gather(rank == 0 ? std::vector<Transition>{} : rows.take());
+    const std::vector<uint8_t> others = share->gather(rank == 0 ? std::vector<uint8_t>{} : rows.take_packed());
     if (rank != 0) rows = RowTopK(0, p.candidate_factor * p.max_out);
-    for (const Transition& t : others) rows.insert(t);
+    for (size_t at = 0; at < others.size();) at += rows.insert_packed(others.data() + at, others.size() - at);
   }
   if (stats) {
     stats->flops = flops;

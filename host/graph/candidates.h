@@ -32,6 +32,11 @@ class RowTopK {
   int best(int64_t f, int k, Transition* out);
   std::vector<Transition> collect() const;  // by source frame
   std::vector<Transition> take();           // the same, and the slots freed
+  // The kept candidates as bytes (each row's count, then the rows' slots: 8 bytes a candidate,
+  // half a list of transitions), for another process's insert_packed; the slots freed.
+  std::vector<uint8_t> take_packed();
+  // Inserts the candidates of a take_packed() of a top-k of as many frames; returns the bytes it read.
+  size_t insert_packed(const uint8_t* bytes, size_t size);
 
  private:
   // A kept candidate: its row is its source frame, and a candidate has no duration yet (8 bytes,
@@ -81,8 +86,8 @@ class TileShare {
   virtual ~TileShare() = default;
   virtual int rank() const = 0;
   virtual int size() const = 0;
-  // Rank 0: every rank's candidates, its own included, in rank order; the others: empty.
-  virtual std::vector<Transition> gather(const std::vector<Transition>& local) = 0;
+  // Rank 0: every rank's bytes, its own included, one after another in rank order; the others: empty.
+  virtual std::vector<uint8_t> gather(const std::vector<uint8_t>& local) = 0;
   virtual double max_all(double v) = 0;  // over every rank, on every rank
   virtual double sum_all(double v) = 0;
   virtual bool same_on_all(uint64_t v) = 0;  // every rank gave the same v (the answer on every rank)

@@ -555,6 +555,35 @@ TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
       EXPECT_EQ(got_to, want_to) << "row " << from;
       EXPECT_EQ(top.bar(from), want[4].similarity);
     }
+    // A packed copy inserted into an empty top-k of as many rows gives the same rows; the packed
+    // top-k of half the candidates inserted into one holding the other half gives the top-k of all
+    // (how an MPI rank's candidates meet rank 0's).
+    RowTopK copy(20, 5), both_halves(20, 5);
+    {
+      RowTopK source(20, 5), first_half(20, 5);
+      for (auto& t : all) source.insert(t);
+      const std::vector<uint8_t> packed = source.take_packed();
+      EXPECT_EQ(copy.insert_packed(packed.data(), packed.size()), packed.size());
+      RowTopK truncated(20, 5);
+      EXPECT_THROW(truncated.insert_packed(packed.data(), packed.size() - 1), std::logic_error);
+      for (size_t i = 0; i < all.size(); ++i) (i % 2 ? first_half : both_halves).insert(all[i]);
+      const std::vector<uint8_t> half = first_half.take_packed();
+      both_halves.insert_packed(half.data(), half.size());
+    }
+    const auto copied = copy.collect(), both = both_halves.collect();
+    ASSERT_EQ(copied.size(), kept.size());
+    ASSERT_EQ(both.size(), kept.size());
+    for (uint32_t from = 0; from < 20; ++from) {
+      std::set<uint32_t> want_to, copied_to, both_to;
+      for (auto& t : kept)
+        if (t.from == from) want_to.insert(t.to);
+      for (auto& t : copied)
+        if (t.from == from) copied_to.insert(t.to);
+      for (auto& t : both)
+        if (t.from == from) both_to.insert(t.to);
+      EXPECT_EQ(copied_to, want_to) << "row " << from;
+      EXPECT_EQ(both_to, want_to) << "row " << from;
+    }
     // take() gives what collect() does (each with its source frame and similarity).
     const auto taken = top.take();
     ASSERT_EQ(taken.size(), kept.size());
