@@ -315,8 +315,6 @@ class DescriptorBlocks {
   int64_t computed_ = 0;
 };
 
-constexpr int64_t kBandRows = kDescriptorBandRows;
-
 // Tile (r, c): rows [r0, r1) and columns [c0, c1), computed with a one-frame halo
 // [hr0, hr1) x [hc0, hc1) so that each pair's eight neighbours are at hand.
 struct TileBounds {
@@ -374,9 +372,9 @@ CandidatePass::CandidatePass(const MotionLibrary& lib, const GraphParams& params
   for (int64_t r = 0; r < nb; ++r)
     for (int64_t c = r; c < nb; ++c, ++t)
       if (t % ranks == rank) tiles.push_back({static_cast<int32_t>(r), static_cast<int32_t>(c)});
-  // Each rank's tiles in the order the descriptor cache serves (kBandRows).
+  // Each rank's tiles in the order the descriptor cache serves (a band at a time, column by column).
   std::sort(tiles.begin(), tiles.end(), [](const auto& a, const auto& b) {
-    const int64_t band_a = a.first / kBandRows, band_b = b.first / kBandRows;
+    const int64_t band_a = a.first / kDescriptorBandRows, band_b = b.first / kDescriptorBandRows;
     return band_a != band_b ? band_a < band_b : a.second != b.second ? a.second < b.second : a.first < b.first;
   });
   block_lock = std::vector<std::mutex>(static_cast<size_t>(nb));

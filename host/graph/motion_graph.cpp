@@ -141,7 +141,7 @@ MotionGraph build_motion_graph(MotionLibrary library, const GraphParams& p, cons
   const int tmax = std::max(tmin, static_cast<int>(std::lround(p.max_transition * mp.fps)));
   g.transitions = feasible_transitions(g.library, candidates, g.limits, p.stance_tolerance, p.max_out, tmin, tmax,
                                        &g.stats.too_fast, &g.stats.stance_mismatch);
-  candidates = RowTopK(0, 1);  // its slots go before the pruning copies the transitions
+  candidates = RowTopK(0, 1);  // its slots (192 bytes a frame) go before the pruning's arrays
   g.stats.seconds_transitions = watch.lap();
   throw_if_interrupted();
 

@@ -197,11 +197,12 @@ class DurationSearch {
   // What the change of lean needs (frames), or at most `need` where it cannot need more (the arc
   // cosine is then not taken).
   double tilt_need(int ca, int fa, int cb, int fb, double fps, double need) const {
-    if (level_[ca].empty() || level_[cb].empty())
-      return 1.5 * tilt_angle(lib_.clips[ca].frames[fa].R, lib_.clips[cb].frames[fb].R) * fps / limits_.tilt;
-    const double c = tilt_cosine_between_heading_free(level_[ca][fa], level_[cb][fb]);
-    if (1.5 * angle_bound(c) * fps / limits_.tilt <= need) return need;
-    return 1.5 * std::acos(c) * fps / limits_.tilt;
+    const double c = level_[ca].empty() || level_[cb].empty()
+                         ? tilt_cosine_between_heading_free(heading_free(lib_.clips[ca].frames[fa].R),
+                                                            heading_free(lib_.clips[cb].frames[fb].R))
+                         : tilt_cosine_between_heading_free(level_[ca][fa], level_[cb][fb]);
+    const auto frames_for = [&](double angle) { return 1.5 * angle * fps / limits_.tilt; };
+    return frames_for(angle_bound(c)) <= need ? need : frames_for(std::acos(c));
   }
 
   const MotionLibrary& lib_;
