@@ -38,37 +38,46 @@ bool better(const A& a, const B& b) {
 }  // namespace
 
 RowTopK::RowTopK(int64_t frames, int keep)
-    : keep_(keep), slots_(static_cast<size_t>(frames) * keep), filled_(frames, 0), worst_slot_(frames, 0),
+    : keep_(keep), slots_(static_cast<size_t>(frames) * keep), filled_(frames, 0),
       bar_(std::make_unique<std::atomic<float>[]>(static_cast<size_t>(frames))) {
   for (int64_t f = 0; f < frames; ++f) bar_[f].store(-std::numeric_limits<float>::infinity(), std::memory_order_relaxed);
 }
 
-// A full row's worst slot, and its similarity as the row's bar.
-void RowTopK::track_worst(uint32_t from, const Slot* row) {
-  int worst = 0;
-  for (int i = 1; i < keep_; ++i)
-    if (better(row[worst], row[i])) worst = i;
-  worst_slot_[from] = static_cast<uint16_t>(worst);
-  bar_[from].store(row[worst].similarity, std::memory_order_relaxed);
+// A full row is a heap with its worst candidate first (each slot worse than the two after it):
+// a replacement moves the new candidate down past the worse of its two successors, about log2(k)
+// steps, where finding the worst again took a scan of all k slots (a third of the pass's scan
+// time at 50k frames, and more with MPI, where every rank fills its own rows).
+void RowTopK::sift_down(Slot* row, Slot s) const {
+  int i = 0;
+  for (;;) {
+    int child = 2 * i + 1;
+    if (child >= keep_) break;
+    if (child + 1 < keep_ && better(row[child], row[child + 1])) ++child;  // the worse successor
+    if (!better(s, row[child])) break;
+    row[i] = row[child];
+    i = child;
+  }
+  row[i] = s;
 }
 
 // Once a row is full most candidates lose to its worst at once (near-duplicate libraries send
-// dozens per row); only a replacement rescans the row.
+// dozens per row); only a replacement reorders the row.
 void RowTopK::insert(const Transition& c) {
   Slot* row = &slots_[static_cast<size_t>(c.from) * keep_];
   uint16_t& k = filled_[c.from];
   if (k < keep_) {
     row[k++] = {c.to, c.similarity};
-    if (k == keep_) track_worst(c.from, row);
+    if (k == keep_) {
+      std::make_heap(row, row + keep_, [](const Slot& a, const Slot& b) { return better(a, b); });
+      bar_[c.from].store(row[0].similarity, std::memory_order_relaxed);
+    }
     return;
   }
-  // Most candidates lose on similarity alone: the bar (dense, in cache) answers without
-  // touching the row's slots.
+  // The bar (dense, in cache) answers most without touching the row's slots.
   if (c.similarity < bar(c.from)) return;
-  Slot& worst = row[worst_slot_[c.from]];
-  if (!better(c, worst)) return;
-  worst = {c.to, c.similarity};
-  track_worst(c.from, row);
+  if (!better(c, row[0])) return;
+  sift_down(row, {c.to, c.similarity});
+  bar_[c.from].store(row[0].similarity, std::memory_order_relaxed);
 }
 
 std::vector<Transition> RowTopK::collect() const {
@@ -129,13 +138,11 @@ int64_t RowTopK::count() const {
 int RowTopK::best(int64_t f, int k, Transition* out) {
   Slot* row = slots_.data() + f * keep_;
   const int filled = filled_[f];
-  const auto order = [](const Slot& a, const Slot& b) { return better(a, b); };
-  if (!std::is_sorted(row, row + filled, order)) {
-    std::sort(row, row + filled, order);
-    if (filled == keep_) worst_slot_[f] = static_cast<uint16_t>(keep_ - 1);
-  }
+  // Sorted worst first, a full row is still a heap (each slot worse than those after it).
+  const auto worse = [](const Slot& a, const Slot& b) { return better(b, a); };
+  if (!std::is_sorted(row, row + filled, worse)) std::sort(row, row + filled, worse);
   const int m = std::min(k, filled);
-  for (int i = 0; i < m; ++i) out[i] = {static_cast<uint32_t>(f), row[i].to, 0, row[i].similarity};
+  for (int i = 0; i < m; ++i) out[i] = {static_cast<uint32_t>(f), row[filled - 1 - i].to, 0, row[filled - 1 - i].similarity};
   return m;
 }
 

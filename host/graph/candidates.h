@@ -28,7 +28,8 @@ class RowTopK {
   int64_t frames() const { return static_cast<int64_t>(filled_.size()); }
   int64_t count() const;                    // candidates kept, over all rows
   // Row f's best min(k, kept) candidates into out, best first (the total order); returns how many.
-  // The row's slots are left in that order (a second call only reads them).
+  // The row's slots are left sorted, worst first (a second call only reads them; a full row stays
+  // a heap).
   int best(int64_t f, int k, Transition* out);
   std::vector<Transition> collect() const;  // by source frame
   std::vector<Transition> take();           // the same, and the slots freed
@@ -45,10 +46,10 @@ class RowTopK {
     uint32_t to;
     float similarity;
   };
-  void track_worst(uint32_t from, const Slot* row);
+  void sift_down(Slot* row, Slot s) const;
   int keep_;
-  std::vector<Slot> slots_;
-  std::vector<uint16_t> filled_, worst_slot_;
+  std::vector<Slot> slots_;  // k a row; a full row is a heap, its worst first
+  std::vector<uint16_t> filled_;
   std::unique_ptr<std::atomic<float>[]> bar_;
 };
 
