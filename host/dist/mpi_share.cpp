@@ -19,6 +19,8 @@ void check(int rc, const char* what) {
 }
 
 class MpiShare final : public TileShare {
+  static constexpr int kCandidatesTag = 1;
+
  public:
   MpiShare() {
     int provided = 0;
@@ -29,22 +31,20 @@ class MpiShare final : public TileShare {
   ~MpiShare() override { MPI_Finalize(); }
   int rank() const override { return rank_; }
   int size() const override { return size_; }
-  // Byte counts travel as ints: each rank's part must stay under 2 GiB (about 270 million candidates).
-  std::vector<uint8_t> gather(const std::vector<uint8_t>& local) override {
-    if (local.size() > static_cast<uint64_t>(INT32_MAX)) throw Error(ErrorKind::Internal, "MPI: a rank's candidates exceed 2 GiB");
-    int mine = static_cast<int>(local.size());
-    std::vector<int> counts(static_cast<size_t>(size_)), displs(static_cast<size_t>(size_));
-    check(MPI_Gather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD), "gathering the counts");
-    std::vector<uint8_t> all;
-    if (rank_ == 0) {
-      uint64_t total = 0;
-      for (int r = 0; r < size_; ++r) displs[r] = static_cast<int>(total), total += static_cast<uint64_t>(counts[r]);
-      if (total > static_cast<uint64_t>(INT32_MAX)) throw Error(ErrorKind::Internal, "MPI: the candidates exceed 2 GiB");
-      all.resize(total);
-    }
-    check(MPI_Gatherv(local.data(), mine, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, 0, MPI_COMM_WORLD),
-          "gathering the candidates");
-    return all;
+  // Byte counts travel as ints: a message must stay under 2 GiB.
+  void send_to_root(const std::vector<uint8_t>& bytes) override {
+    if (bytes.size() > static_cast<uint64_t>(INT32_MAX)) throw Error(ErrorKind::Internal, "MPI: a message over 2 GiB");
+    check(MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, 0, kCandidatesTag, MPI_COMM_WORLD),
+          "sending candidates");
+  }
+  void receive_from(int from, std::vector<uint8_t>& bytes) override {
+    MPI_Status status;
+    check(MPI_Probe(from, kCandidatesTag, MPI_COMM_WORLD, &status), "waiting for candidates");
+    int count = 0;
+    check(MPI_Get_count(&status, MPI_BYTE, &count), "sizing candidates");
+    bytes.resize(static_cast<size_t>(count));
+    check(MPI_Recv(bytes.data(), count, MPI_BYTE, from, kCandidatesTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
+          "receiving candidates");
   }
   double max_all(double v) override {
     double out = v;

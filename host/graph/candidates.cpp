@@ -99,35 +99,43 @@ std::vector<Transition> RowTopK::take() {
   return all;
 }
 
-std::vector<uint8_t> RowTopK::take_packed() {
-  const size_t rows = filled_.size(), kept = static_cast<size_t>(count());
-  std::vector<uint8_t> out(rows * sizeof(uint16_t) + kept * sizeof(Slot));
-  std::memcpy(out.data(), filled_.data(), rows * sizeof(uint16_t));
-  uint8_t* at = out.data() + rows * sizeof(uint16_t);
-  for (size_t f = 0; f < rows; ++f) {
+void RowTopK::pack_rows(int64_t begin, int64_t end, std::vector<uint8_t>& out) const {
+  const uint32_t header[2] = {static_cast<uint32_t>(begin), static_cast<uint32_t>(end - begin)};
+  size_t kept = 0;
+  for (int64_t f = begin; f < end; ++f) kept += filled_[f];
+  out.resize(sizeof header + (end - begin) * sizeof(uint16_t) + kept * sizeof(Slot));
+  std::memcpy(out.data(), header, sizeof header);
+  std::memcpy(out.data() + sizeof header, filled_.data() + begin, (end - begin) * sizeof(uint16_t));
+  uint8_t* at = out.data() + sizeof header + (end - begin) * sizeof(uint16_t);
+  for (int64_t f = begin; f < end; ++f) {
     std::memcpy(at, &slots_[f * keep_], filled_[f] * sizeof(Slot));
     at += filled_[f] * sizeof(Slot);
   }
-  std::vector<Slot>().swap(slots_);
-  return out;
 }
 
 size_t RowTopK::insert_packed(const uint8_t* bytes, size_t size) {
-  const size_t rows = filled_.size();
-  if (size < rows * sizeof(uint16_t)) throw std::logic_error("RowTopK::insert_packed: a truncated top-k");
+  uint32_t header[2];
+  if (size < sizeof header) throw std::logic_error("RowTopK::insert_packed: a truncated top-k");
+  std::memcpy(header, bytes, sizeof header);
+  const uint64_t begin = header[0], rows = header[1];
+  if (begin + rows > filled_.size()) throw std::logic_error("RowTopK::insert_packed: rows past this top-k's");
+  size_t at = sizeof header;
+  if (size - at < rows * sizeof(uint16_t)) throw std::logic_error("RowTopK::insert_packed: a truncated top-k");
   std::vector<uint16_t> counts(rows);
-  std::memcpy(counts.data(), bytes, rows * sizeof(uint16_t));
-  size_t at = rows * sizeof(uint16_t);
-  for (size_t f = 0; f < rows; ++f) {
-    if (size - at < counts[f] * sizeof(Slot)) throw std::logic_error("RowTopK::insert_packed: a truncated top-k");
-    for (int i = 0; i < counts[f]; ++i, at += sizeof(Slot)) {
+  std::memcpy(counts.data(), bytes + at, rows * sizeof(uint16_t));
+  at += rows * sizeof(uint16_t);
+  for (uint64_t r = 0; r < rows; ++r) {
+    if (size - at < counts[r] * sizeof(Slot)) throw std::logic_error("RowTopK::insert_packed: a truncated top-k");
+    for (int i = 0; i < counts[r]; ++i, at += sizeof(Slot)) {
       Slot s;
       std::memcpy(&s, bytes + at, sizeof(Slot));
-      insert({static_cast<uint32_t>(f), s.to, 0, s.similarity});
+      insert({static_cast<uint32_t>(begin + r), s.to, 0, s.similarity});
     }
   }
   return at;
 }
+
+void RowTopK::free_slots() { std::vector<Slot>().swap(slots_); }
 
 int64_t RowTopK::count() const {
   int64_t count = 0;
@@ -642,9 +650,25 @@ RowTopK similarity_candidate_rows(const MotionLibrary& lib, const GraphParams& p
     // Each rank's top-k of a row holds every candidate of the global top-k that its tiles found,
     // so the top-k of the union is the one-process result: rank 0 adds the others' to its own
     // (the top-k does not depend on the order of insertion).
-    const std::vector<uint8_t> others = share->gather(rank == 0 ? std::vector<uint8_t>{} : rows.take_packed());
-    if (rank != 0) rows = RowTopK(0, p.candidate_factor * p.max_out);
-    for (size_t at = 0; at < others.size();) at += rows.insert_packed(others.data() + at, others.size() - at);
+    // They travel in messages of about a megabyte, each packed into (and received into) the same
+    // memory: on this machine first touching fresh pages cost more than the copies (a single
+    // gather of 9 MB at 50k frames, packed and received anew, took 0.05 s; these take 0.02 s).
+    const int64_t rows_per_message = std::max<int64_t>(1, (int64_t{1} << 20) / (p.candidate_factor * p.max_out * 8 + 2));
+    std::vector<uint8_t> message;
+    for (int from = 1; from < ranks; ++from) {
+      if (rank != 0 && rank != from) continue;
+      for (int64_t f = 0; f < pass.n; f += rows_per_message) {
+        if (rank == 0) {
+          share->receive_from(from, message);
+          if (rows.insert_packed(message.data(), message.size()) != message.size())
+            throw Error(ErrorKind::Internal, "MPI: rank " + std::to_string(from) + " sent more than its candidates");
+        } else {
+          rows.pack_rows(f, std::min(pass.n, f + rows_per_message), message);
+          share->send_to_root(message);
+        }
+      }
+    }
+    if (rank != 0) rows.free_slots();
   }
   if (stats) {
     stats->flops = flops;

@@ -33,11 +33,13 @@ class RowTopK {
   int best(int64_t f, int k, Transition* out);
   std::vector<Transition> collect() const;  // by source frame
   std::vector<Transition> take();           // the same, and the slots freed
-  // The kept candidates as bytes (each row's count, then the rows' slots: 8 bytes a candidate,
-  // half a list of transitions), for another process's insert_packed; the slots freed.
-  std::vector<uint8_t> take_packed();
-  // Inserts the candidates of a take_packed() of a top-k of as many frames; returns the bytes it read.
+  // Rows [begin, end) as bytes, for another process's insert_packed, into out (resized; its memory
+  // reused): the first row and the row count (4 bytes each), each row's count (2 bytes), then the
+  // rows' slots (8 bytes a candidate, half a transition).
+  void pack_rows(int64_t begin, int64_t end, std::vector<uint8_t>& out) const;
+  // Inserts the candidates of a pack_rows() of a top-k of as many frames; returns the bytes it read.
   size_t insert_packed(const uint8_t* bytes, size_t size);
+  void free_slots();
 
  private:
   // A kept candidate: its row is its source frame, and a candidate has no duration yet (8 bytes,
@@ -87,8 +89,10 @@ class TileShare {
   virtual ~TileShare() = default;
   virtual int rank() const = 0;
   virtual int size() const = 0;
-  // Rank 0: every rank's bytes, its own included, one after another in rank order; the others: empty.
-  virtual std::vector<uint8_t> gather(const std::vector<uint8_t>& local) = 0;
+  // A rank other than 0: sends bytes to rank 0, and returns once they may be reused.
+  virtual void send_to_root(const std::vector<uint8_t>& bytes) = 0;
+  // Rank 0: the next bytes that rank `from` sent, into bytes (resized; its memory reused).
+  virtual void receive_from(int from, std::vector<uint8_t>& bytes) = 0;
   virtual double max_all(double v) = 0;  // over every rank, on every rank
   virtual double sum_all(double v) = 0;
   virtual bool same_on_all(uint64_t v) = 0;  // every rank gave the same v (the answer on every rank)

@@ -562,13 +562,19 @@ TEST(Graph, RowTopKKeepsTheBestUnderATotalOrder) {
     {
       RowTopK source(20, 5), first_half(20, 5);
       for (auto& t : all) source.insert(t);
-      const std::vector<uint8_t> packed = source.take_packed();
+      std::vector<uint8_t> packed;
+      source.pack_rows(0, 20, packed);
       EXPECT_EQ(copy.insert_packed(packed.data(), packed.size()), packed.size());
-      RowTopK truncated(20, 5);
+      RowTopK truncated(20, 5), fewer_rows(19, 5);
       EXPECT_THROW(truncated.insert_packed(packed.data(), packed.size() - 1), std::logic_error);
+      EXPECT_THROW(fewer_rows.insert_packed(packed.data(), packed.size()), std::logic_error);
       for (size_t i = 0; i < all.size(); ++i) (i % 2 ? first_half : both_halves).insert(all[i]);
-      const std::vector<uint8_t> half = first_half.take_packed();
-      both_halves.insert_packed(half.data(), half.size());
+      // In messages of a few rows, into one buffer (as MPI ranks send them).
+      std::vector<uint8_t> message;
+      for (int64_t f = 0; f < 20; f += 7) {
+        first_half.pack_rows(f, std::min<int64_t>(20, f + 7), message);
+        EXPECT_EQ(both_halves.insert_packed(message.data(), message.size()), message.size());
+      }
     }
     const auto copied = copy.collect(), both = both_halves.collect();
     ASSERT_EQ(copied.size(), kept.size());
