@@ -463,8 +463,7 @@ double run_mpi_ranks(int ranks, const std::string& clips_dir, int64_t frames) {
   char line[512];
   double t = -1;
   while (std::fgets(line, sizeof line, f)) std::sscanf(line, "mpi-rank: %*d ranks, similarity %lf s", &t);
-  ::pclose(f);
-  return t;
+  return ::pclose(f) == 0 ? t : -1;  // every rank must end well, not rank 0 alone
 }
 
 void bench_mpi(const std::string& clips_dir, int64_t frames) {
@@ -483,7 +482,8 @@ void bench_mpi(const std::string& clips_dir, int64_t frames) {
   } else {
     for (int r : {1, 2}) {
       const double t = run_mpi_ranks(r, clips_dir, frames);
-      std::printf("mpirun -n %d, one thread each: %.2f s = %.2f x the one process's throughput\n", r, t, t > 0 ? t_single / t : 0.0);
+      if (t <= 0) std::printf("mpirun -n %d, one thread each: FAILED (a rank did not end well)\n", r);
+      else std::printf("mpirun -n %d, one thread each: %.2f s = %.2f x the one process's throughput\n", r, t, t_single / t);
     }
   }
   const int64_t B = gp.tile_side(cpu->traits());

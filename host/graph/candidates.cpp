@@ -135,8 +135,6 @@ size_t RowTopK::insert_packed(const uint8_t* bytes, size_t size) {
   return at;
 }
 
-void RowTopK::free_slots() { std::vector<Slot>().swap(slots_); }
-
 int64_t RowTopK::count() const {
   int64_t count = 0;
   for (uint16_t k : filled_) count += k;
@@ -668,7 +666,7 @@ RowTopK similarity_candidate_rows(const MotionLibrary& lib, const GraphParams& p
         }
       }
     }
-    if (rank != 0) rows.free_slots();
+    if (rank != 0) rows = RowTopK(0, p.candidate_factor * p.max_out);  // what it sent, freed: it holds none
   }
   if (stats) {
     stats->flops = flops;

@@ -39,7 +39,6 @@ class RowTopK {
   void pack_rows(int64_t begin, int64_t end, std::vector<uint8_t>& out) const;
   // Inserts the candidates of a pack_rows() of a top-k of as many frames; returns the bytes it read.
   size_t insert_packed(const uint8_t* bytes, size_t size);
-  void free_slots();
 
  private:
   // A kept candidate: its row is its source frame, and a candidate has no duration yet (8 bytes,
