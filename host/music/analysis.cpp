@@ -335,11 +335,39 @@ double log_normal_prior(double L, double centre, double width_octaves) {
   return std::exp(-0.5 * oct * oct);
 }
 
+}  // namespace
+
+int choose_tempo_level(const std::vector<TempoLevel>& levels) {
+  int best = -1;
+  for (size_t k = 0; k < levels.size(); ++k)
+    if (best < 0 || levels[k].score > levels[best].score) best = static_cast<int>(k);
+  if (best < 0) return best;
+  int faster = -1;
+  for (size_t k = 0; k < levels.size(); ++k) {
+    // The tempo stage's relatives lie within 4 % of their ratio, so 8 % covers two such estimates.
+    const bool three_two_faster = std::abs(levels[k].period / levels[best].period * 1.5 - 1) < 0.08;
+    if (three_two_faster && levels[k].comb > levels[best].comb && levels[k].objective > levels[best].objective &&
+        (faster < 0 || levels[k].comb > levels[faster].comb))
+      faster = static_cast<int>(k);
+  }
+  return faster >= 0 ? faster : best;
+}
+
+namespace {
+
 // Beat interval (Sec. III-A, Assumption 2) over the metrical hierarchy: the best comb x prior
 // period, then its octave and 3:2 relatives (x 1/2, 2/3, 3/2, 2), each at its own comb peak, are
 // scored again by the comb, the prior and the beat tracker's own objective at that tempo (the
 // mean novelty at the beats it finds, square-rooted: a second opinion on the same evidence), and
-// the best is kept. Then the local period around it.
+// the best is kept (choose_tempo_level). Where the level 3:2 faster beats it on the comb and on
+// the objective both, the evidence decides, not the prior, which may only break near-ties. Only
+// that way: a slower level's beats are a subset of a faster one's onsets wherever they nest, so
+// both measures lean to slower levels by construction (the comb at a longer period takes in the
+// bar's lags, and the tracker at a slow level picks the stronger beats and scores as high). A
+// faster level wins the objective only where its added beats land on onsets too. Letting octave
+// levels overrule the prior moved 11 of the 37 evaluation songs to half tempo, 9 of them wrongly;
+// with slower 3:2 levels too, a song in four at 175 BPM went from half its tempo to a third.
+// Then the local period around it.
 void tempo_stage(MusicContext& c) {
   const MusicParams& p = c.p;
   const double fr = c.mf.frame_rate;
@@ -357,8 +385,7 @@ void tempo_stage(MusicContext& c) {
   double best = prior, best_value = -1;
   for (int L = first; L <= last; ++L)
     if (const double sc = score_of(L); sc > best_value) best_value = sc, best = L;
-  struct Candidate { double period, score; };
-  std::vector<Candidate> candidates;
+  std::vector<TempoLevel> candidates;
   for (double ratio : {1.0, 0.5, 2.0 / 3.0, 1.5, 2.0}) {
     const double target = best / ratio;
     // The relative's own comb peak within 4 % (tempo estimates of related levels are not exact).
@@ -376,12 +403,10 @@ void tempo_stage(MusicContext& c) {
     for (int64_t b : beats)
       if (b > fr && b < c.T - fr) sum += c.nov[b], ++n;
     const double dp_mean = n ? sum / n : 0;
-    candidates.push_back({double(at), score_of(at) * std::sqrt(std::max(0.0, dp_mean))});
+    candidates.push_back({double(at), score_of(at) * std::sqrt(std::max(0.0, dp_mean)), comb_at, dp_mean});
   }
-  int chosen = static_cast<int>(best);
-  double chosen_score = -1;
-  for (const Candidate& k : candidates)
-    if (k.score > chosen_score) chosen_score = k.score, chosen = static_cast<int>(k.period);
+  const int kept = choose_tempo_level(candidates);
+  const int chosen = kept >= 0 ? static_cast<int>(candidates[kept].period) : static_cast<int>(best);
   // Sub-frame period from the comb x prior curve around the chosen lag.
   std::vector<double> curve(static_cast<size_t>(last) + 2, 0.0);
   for (int L = std::max(first, chosen - 1); L <= std::min(last, chosen + 1); ++L) curve[L] = score_of(L);

@@ -93,4 +93,16 @@ MusicFeatures analyze_music(const std::vector<float>& mono, const MusicParams& p
 // Decodes (any FFmpeg format) and analyses.
 MusicFeatures analyze_music_file(const std::string& path, const MusicParams& params, compute::Backend& backend);
 
+// A level of the tempo stage's metrical hierarchy: its beat period (frames); the product that
+// ranks it (the comb, the tempo prior and the square root of the objective); and the evidence
+// alone: its comb (the pulse hierarchy's autocorrelation) and the beat tracker's objective there
+// (the mean novelty at the beats it finds).
+struct TempoLevel {
+  double period = 0, score = 0, comb = 0, objective = 0;
+};
+// The level the tempo stage keeps (an index into `levels`, -1 for none): the best product, unless
+// a level 3:2 faster beats that one on the comb and on the objective both (then the best such by
+// the comb). Octave levels, and slower ones, never overrule the product (analysis.cpp says why).
+int choose_tempo_level(const std::vector<TempoLevel>& levels);
+
 }  // namespace dg

@@ -36,6 +36,26 @@ TEST_P(ClickTrack, EveryBeatWithinTenMilliseconds) {
 }
 INSTANTIATE_TEST_SUITE_P(Tempi, ClickTrack, ::testing::Values(72.0, 96.0, 120.0, 137.0));
 
+// The tempo stage's levels as coconut_run2 (a MIDI render at 180 BPM) gave them: the product
+// (comb x prior x sqrt objective) ranks 120 BPM first, its period 30 frames; the level 3:2 faster
+// (180 BPM) has the larger comb and objective both, so it is kept. The half-tempo level has both
+// larger too, and a slower 3:2 level may have: neither overrules the product.
+TEST(Music, AFasterThreeToTwoLevelOverrulesThePriorOnlyOnBothEvidences) {
+  const std::vector<TempoLevel> levels = {
+      {30, 5.09, 3.06, 2.77}, {60, 2.10, 3.19, 3.30}, {45, 1.94, 1.39, 3.86}, {20, 3.88, 3.22, 3.00}};
+  EXPECT_EQ(choose_tempo_level(levels), 3);
+  auto without_faster_objective = levels;
+  without_faster_objective[3].objective = 2.70;
+  EXPECT_EQ(choose_tempo_level(without_faster_objective), 0);
+  auto without_faster_comb = levels;
+  without_faster_comb[3].comb = 3.00;
+  EXPECT_EQ(choose_tempo_level(without_faster_comb), 0);
+  auto slower_has_both = without_faster_comb;
+  slower_has_both[2].comb = 3.50;
+  EXPECT_EQ(choose_tempo_level(slower_has_both), 0);
+  EXPECT_EQ(choose_tempo_level({}), -1);
+}
+
 TEST(Music, FollowsATempoRamp) {
   const auto truth = test::ramp_beats(100, 130, 0.4, 30);
   MusicFeatures mf = analyse(test::click_track(truth, 30, 22050));

@@ -143,9 +143,11 @@ double beat_f_any_dance_level(const std::vector<double>& ref, const std::vector<
 // (scripts/eval-beats measures the same set, with mir_eval). Files outside the supported metres
 // (5/4) and the human-timed Groove performance are reported, not counted.
 // Issue 15's targets are beat F 0.90 and downbeat F 0.85. The floors below are what the analysis
-// reaches today (measured 0.877 and 0.566, metre 14 of 14, on these 22.05 kHz renders; 0.510 and
-// 13 before the backbeat and bar-repetition cues), held so that they do not slip while the gap is
-// worked on.
+// reaches today (measured 0.894 and 0.581, metre 13 of 14, on these 22.05 kHz renders; 0.877 and
+// 0.566 a stop before; 0.510 and 13 before the backbeat and bar-repetition cues), held so that
+// they do not slip while the gap is worked on. (scripts/eval-beats renders at 44.1 kHz, where
+// coconut_run2 is tracked at 2/3 of its tempo unless the faster level's evidence is
+// heard: 0.876 -> 0.918 there.)
 TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
   DG_REQUIRE_DATA(data);
   if (std::system("command -v fluidsynth > /dev/null") != 0 || !std::filesystem::exists("/usr/share/sounds/sf2/FluidR3_GM.sf2")) {
@@ -189,8 +191,8 @@ TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
   ASSERT_GE(counted, 10);
   std::printf("MIDI renders: %d counted, beat F %.3f, downbeat F %.3f, metre right %d\n", counted, beat_sum / counted,
               down_sum / counted, metre_right);
-  EXPECT_GE(beat_sum / counted, 0.86);
-  EXPECT_GE(down_sum / counted, 0.55);
+  EXPECT_GE(beat_sum / counted, 0.88);
+  EXPECT_GE(down_sum / counted, 0.57);
   EXPECT_GE(metre_right, counted - 1);
 }
 

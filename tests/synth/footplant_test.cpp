@@ -296,8 +296,11 @@ TEST(Footplant, ABlendStaysWithinTheGapToTheFootsNextContact) {
   ASSERT_GT(std::lround(p.foot_blend * 30), 6);
   clean_footplants(frames, c, 30, p);
   auto step = [&](int f) { return glm::length(frames[f].joints[kLAnkle] - frames[f - 1].joints[kLAnkle]); };
-  for (int f = 1; f < 70; ++f)
-    if (f < 30 || f > 36) EXPECT_LT(step(f), 1e-3) << f;
+  for (int f = 1; f < 70; ++f) {
+    if (f < 30 || f > 36) {
+      EXPECT_LT(step(f), 1e-3) << f;
+    }
+  }
   double worst = 0, travelled = 0;
   for (int f = 30; f <= 36; ++f) worst = std::max(worst, step(f)), travelled += frames[f].joints[kLAnkle].x - frames[f - 1].joints[kLAnkle].x;
   EXPECT_NEAR(travelled, 0.12, 0.01);
