@@ -12,8 +12,17 @@
 #include "host/util/error.h"
 #include "host/io/audio.h"
 
+namespace {
+// The file each input is written to, one per fuzzing process, removed when it exits.
+struct InputFile {
+  const std::string path = "/tmp/dancegraph-fuzz-audio-" + std::to_string(::getpid());
+  ~InputFile() { std::remove(path.c_str()); }
+};
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const std::string path = "/tmp/dancegraph-fuzz-audio-" + std::to_string(::getpid());
+  static const InputFile input;
+  const std::string& path = input.path;
   FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) return 0;
   std::fwrite(data, 1, size, f);

@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <mutex>
+#include <unistd.h>
+#include <vector>
 #include <sys/wait.h>
 
 #include "host/util/error.h"
@@ -37,11 +40,37 @@ std::unique_ptr<compute::Backend> vulkan_backend_or_skip(uint64_t max_buffer_byt
   }
 }
 
+namespace {
+
+// The folders this process made, removed when it exits: every run of the tests left them behind
+// (the MIDI renders alone are 180 MB a run). A forked child's exit leaves its parent's alone.
+struct TempDirs {
+  std::mutex mu;
+  std::vector<std::string> paths;
+  const pid_t owner = ::getpid();
+  ~TempDirs() {
+    if (::getpid() != owner || std::getenv("DANCEGRAPH_KEEP_TEST_FILES")) return;
+    for (const auto& p : paths) {
+      std::error_code ec;
+      std::filesystem::remove_all(p, ec);
+    }
+  }
+};
+TempDirs& temp_dirs() {
+  static TempDirs dirs;
+  return dirs;
+}
+
+}  // namespace
+
 std::string temp_dir(const std::string& name) {
   namespace fs = std::filesystem;
   fs::path p = fs::temp_directory_path() / ("dancegraph-test-" + std::to_string(::getpid()) + "-" + name);
   fs::remove_all(p);
   fs::create_directories(p);
+  TempDirs& dirs = temp_dirs();
+  std::lock_guard<std::mutex> lock(dirs.mu);
+  dirs.paths.push_back(p.string());
   return p.string();
 }
 

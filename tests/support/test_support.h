@@ -22,7 +22,9 @@ std::string data_dir();
   }
 bool in_ci();
 std::unique_ptr<compute::Backend> vulkan_backend_or_skip(uint64_t max_buffer_bytes = 0);
-std::string temp_dir(const std::string& name);  // a fresh folder under the build tree
+// A fresh folder under the system's temporary folder, removed when this test process exits
+// (DANCEGRAPH_KEEP_TEST_FILES=1 keeps it, to look at).
+std::string temp_dir(const std::string& name);
 int run_cli(const std::string& args, std::string* output = nullptr);  // runs the dancegraph binary
 
 // The npm clients of tests/web (the Khronos glTF Validator, three.js in headless Chromium),
