@@ -11,7 +11,7 @@ namespace dg {
 const int kMajorJointIndex[kMajorJoints] = {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle,
                                             kLElbow, kRElbow, kLWrist, kRWrist, kHead};
 
-std::vector<double> major_joint_speed(const std::vector<Pose>& poses, double fps, double h) {
+std::vector<double> major_joint_speed(PoseView poses, double fps, double h) {
   const size_t n = poses.size();
   std::vector<double> speed(n, 0.0);
   if (n < 2) return speed;
@@ -24,7 +24,7 @@ std::vector<double> major_joint_speed(const std::vector<Pose>& poses, double fps
   return speed;
 }
 
-std::vector<double> root_speed(const std::vector<Pose>& poses, double fps, double h) {
+std::vector<double> root_speed(PoseView poses, double fps, double h) {
   const size_t n = poses.size();
   std::vector<double> v(n);
   for (size_t f = 0; f < n; ++f) {
@@ -51,7 +51,7 @@ std::array<glm::dvec3, kMajorJoints> canonical_pose(const Pose& p) {
   return out;
 }
 
-double repeat_fraction(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
+double repeat_fraction(PoseView poses, double fps, double h, const FigureParams& p) {
   const size_t n = poses.size();
   const size_t gap = static_cast<size_t>(std::ceil(p.repeat_min_gap * fps));
   if (n <= gap) return 0;
@@ -89,7 +89,7 @@ std::vector<double> kinematic_beats(const std::vector<double>& speed, double fps
 }  // namespace
 
 // Per ankle and frame: its horizontal speed (h/s) where it is on the floor, else -1.
-std::array<std::vector<double>, 2> foot_slide_samples(const std::vector<Pose>& poses, double fps, double h,
+std::array<std::vector<double>, 2> foot_slide_samples(PoseView poses, double fps, double h,
                                                       const FigureParams& p) {
   std::array<std::vector<double>, 2> out;
   for (int foot = 0; foot < 2; ++foot) {
@@ -104,7 +104,7 @@ std::array<std::vector<double>, 2> foot_slide_samples(const std::vector<Pose>& p
 
 namespace {
 
-double foot_slide(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
+double foot_slide(PoseView poses, double fps, double h, const FigureParams& p) {
   double slide = 0;
   size_t on_floor = 0;
   for (const auto& samples : foot_slide_samples(poses, fps, h, p))
@@ -113,7 +113,7 @@ double foot_slide(const std::vector<Pose>& poses, double fps, double h, const Fi
   return on_floor ? slide / on_floor : 0;
 }
 
-double foot_sink(const std::vector<Pose>& poses, double fps, double h) {
+double foot_sink(PoseView poses, double fps, double h) {
   double deepest = 0;
   for (int foot = 0; foot < 2; ++foot) {
     const int ankle = ankle_of(foot);
@@ -130,16 +130,16 @@ double foot_sink(const std::vector<Pose>& poses, double fps, double h) {
   return deepest;
 }
 
-double root_speed_p999(const std::vector<Pose>& poses, double fps, double h) { return percentile(root_speed(poses, fps, h), 0.999); }
+double root_speed_p999(PoseView poses, double fps, double h) { return percentile(root_speed(poses, fps, h), 0.999); }
 
-double ankle_accel_p999(const std::vector<Pose>& poses, double fps, double h) {
+double ankle_accel_p999(PoseView poses, double fps, double h) {
   std::vector<double> a;
   for (size_t f = 1; f + 1 < poses.size(); ++f)
     for (int ankle : {kLAnkle, kRAnkle}) a.push_back(glm::length(poses[f + 1][ankle] - 2.0 * poses[f][ankle] + poses[f - 1][ankle]) * fps * fps / h);
   return a.empty() ? 0.0 : percentile(std::move(a), 0.999);
 }
 
-double physical_foot_contact(const std::vector<Pose>& poses, double fps) {
+double physical_foot_contact(PoseView poses, double fps) {
   const size_t n = poses.size();
   if (n < 3) return 0;
   const double dt = 1 / fps;
@@ -170,7 +170,7 @@ double physical_foot_contact(const std::vector<Pose>& poses, double fps) {
 
 }  // namespace
 
-MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h, const FigureParams& p) {
+MotionFigures motion_figures(PoseView poses, double fps, double h, const FigureParams& p) {
   MotionFigures m;
   m.body_height = h > 0 ? h : body_height(poses);
   if (poses.size() < 2 || m.body_height <= 0) return m;

@@ -55,18 +55,18 @@ struct FigureParams {
 };
 
 // Per frame: the mean speed of the major joints, h/s (central differences, unsmoothed).
-std::vector<double> major_joint_speed(const std::vector<Pose>& poses, double fps, double h);
+std::vector<double> major_joint_speed(PoseView poses, double fps, double h);
 
 // Per frame: the speed of the root (the hips' midpoint), h/s (central differences).
-std::vector<double> root_speed(const std::vector<Pose>& poses, double fps, double h);
+std::vector<double> root_speed(PoseView poses, double fps, double h);
 
 // Per ankle (left, right) and frame: its horizontal speed (h/s) where it is on the floor (within
 // p.floor_height of its 2nd-percentile height), else -1: the samples foot_slide averages.
-std::array<std::vector<double>, 2> foot_slide_samples(const std::vector<Pose>& poses, double fps, double h,
+std::array<std::vector<double>, 2> foot_slide_samples(PoseView poses, double fps, double h,
                                                       const FigureParams& p = FigureParams{});
 
 // `h` > 0 measures in that body height (a dance in its library's); 0 measures the motion's own.
-MotionFigures motion_figures(const std::vector<Pose>& poses, double fps, double h = 0,
+MotionFigures motion_figures(PoseView poses, double fps, double h = 0,
                              const FigureParams& p = FigureParams{});
 
 // The library's own figures, measured clip by clip the same way and weighted by frames (the root

@@ -7,13 +7,13 @@
 
 namespace dg {
 
-double floor_height(const std::vector<Pose>& poses, int joint) {
+double floor_height(PoseView poses, int joint) {
   std::vector<double> y(poses.size());
   for (size_t f = 0; f < poses.size(); ++f) y[f] = poses[f][joint].y;
   return percentile(std::move(y), 0.02);
 }
 
-std::vector<double> horizontal_speed(const std::vector<Pose>& poses, int joint, double fps) {
+std::vector<double> horizontal_speed(PoseView poses, int joint, double fps) {
   const size_t n = poses.size();
   std::vector<double> v(n, 0.0);
   for (size_t f = 0; f < n && n > 1; ++f) {
@@ -28,7 +28,7 @@ FootContactParams foot_contact_params(const MotionParams& p) {
   return {p.contact_height, p.release_height, p.contact_speed, p.release_speed, p.min_contact};
 }
 
-FootContacts detect_foot_contacts(const std::vector<Pose>& poses, double fps, double h, const FootContactParams& p) {
+FootContacts detect_foot_contacts(PoseView poses, double fps, double h, const FootContactParams& p) {
   const size_t n = poses.size();
   FootContacts out;
   if (h <= 0) h = body_height(poses);

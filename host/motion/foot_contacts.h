@@ -28,12 +28,12 @@ FootContactParams foot_contact_params(const MotionParams& p);
 
 // A joint's floor: its 2nd-percentile height over the motion, metres (robust to a few frames of
 // mocap noise below the floor).
-double floor_height(const std::vector<Pose>& poses, int joint);
+double floor_height(PoseView poses, int joint);
 // A joint's horizontal speed at each frame (central differences), metres per second.
-std::vector<double> horizontal_speed(const std::vector<Pose>& poses, int joint, double fps);
+std::vector<double> horizontal_speed(PoseView poses, int joint, double fps);
 
 // `h` > 0 measures in that body height; 0 in the motion's own (body_height()).
-FootContacts detect_foot_contacts(const std::vector<Pose>& poses, double fps, double h = 0,
+FootContacts detect_foot_contacts(PoseView poses, double fps, double h = 0,
                                   const FootContactParams& p = FootContactParams{});
 
 // The contacts as runs [begin, end] of frames, per foot.

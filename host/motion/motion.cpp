@@ -88,11 +88,12 @@ std::vector<std::string> find_bvh_files(const std::vector<std::string>& inputs) 
   return out;
 }
 
-double body_height(const std::vector<Pose>& poses) {
+double body_height(PoseView poses) {
   if (poses.empty()) return 0;
   std::vector<double> h;
   h.reserve(poses.size());
-  for (const Pose& p : poses) {
+  for (size_t f = 0; f < poses.size(); ++f) {
+    const Pose& p = poses[f];
     double lo = p[kHead].y;
     for (int k : {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle, kLElbow, kRElbow, kLWrist, kRWrist})
       lo = std::min(lo, p[k].y);
@@ -251,7 +252,7 @@ double rest_body_height(const BvhClip& skeleton, const SkeletonMapping& mapping)
   forward_kinematics(skeleton, 0, world, true);
   Pose rest;
   for (int k = 0; k < kModelJoints; ++k) rest[k] = to_world(mapping, glm::dvec3(world[mapping.joint[k]][3]));
-  return body_height({rest});
+  return body_height(std::vector<Pose>{rest});
 }
 
 MotionClip load_rig(const std::string& path, const MotionParams& p) {

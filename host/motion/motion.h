@@ -98,7 +98,7 @@ double rest_body_height(const BvhClip& skeleton, const SkeletonMapping& mapping)
 void derive_from_poses(MotionClip& clip, const MotionParams& params);
 // The body height h of a motion: the median over frames of the head's height above the lowest
 // of the major joints: the hips (thigh roots), knees, ankles, elbows, wrists and head (metres).
-double body_height(const std::vector<Pose>& poses);
+double body_height(PoseView poses);
 // Recomputes hand speeds, keyframes and the two features from clip.poses.
 void compute_motion_features(MotionClip& clip, const MotionParams& params);
 

@@ -52,7 +52,7 @@ void beat_snap_stage(const DanceRequest& req, DanceResult& res) {
   const double root_limit = reach > 0 ? library_root_speed_limit(req.graph.library) : 0.0;
   res.snap = beat_snap(req.graph, res.choreo, res.frames, res.music.beats, res.music.asc_beat, reach, req.synth.beat_snap_rate, root_limit);
   if (res.snap.identity()) return;
-  res.frames = warp_frames(res.frames, res.snap);
+  warp_frames_in_place(res.frames, res.snap);
   res.contacts = warp_contacts(res.contacts, res.snap);
   Choreography& ch = res.choreo;
   ch.mc_stop = warp_feature(ch.mc_stop, res.snap);

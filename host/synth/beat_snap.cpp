@@ -121,7 +121,7 @@ BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vect
   if (nodes.size() == 2 || rate <= 0) return snap;
   const double far = 2 * reach_frames * (1 + rate) / rate + 1;
   std::vector<Anchor> chain = best_chain(std::move(nodes), rate, far);
-  const std::vector<Pose> poses = joint_positions(frames);
+  const PoseView poses(frames, &OutputFrame::joints);
   const double h = body_height(poses);
   if (h > 0) keep_root_speed(chain, root_speed(poses, ch.fps, h), root_speed_limit);
   snap.snapped = static_cast<int>(chain.size()) - 2;
@@ -151,31 +151,57 @@ Blend blend_at(double s, size_t n) {
 
 }  // namespace
 
+namespace {
+
+// The frame a fraction w of the way from A to B.
+OutputFrame warped_between(const OutputFrame& A, const OutputFrame& B, double w) {
+  OutputFrame o;
+  o.body.t = glm::mix(A.body.t, B.body.t, w);
+  o.body.R = glm::mat3_cast(glm::slerp(glm::quat_cast(A.body.R), glm::quat_cast(B.body.R), w));
+  o.joints[kHips] = o.body.t;
+  for (int l = 0; l < kLinks; ++l) {
+    const Link& k = kModelLinks[l];
+    o.links[l] = glm::normalize(glm::mix(A.links[l], B.links[l], w));
+    const double len = (1 - w) * glm::length(A.joints[k.to] - A.joints[k.from]) + w * glm::length(B.joints[k.to] - B.joints[k.from]);
+    o.joints[k.to] = o.joints[k.from] + o.body.R * o.links[l] * len;
+  }
+  o.mc_stop = static_cast<float>((1 - w) * A.mc_stop + w * B.mc_stop);
+  o.mc_intensity = static_cast<float>((1 - w) * A.mc_intensity + w * B.mc_intensity);
+  return o;
+}
+
+}  // namespace
+
 std::vector<OutputFrame> warp_frames(const std::vector<OutputFrame>& frames, const BeatSnap& snap) {
   if (snap.identity()) return frames;
   std::vector<OutputFrame> out(snap.source.size());
   const size_t n = frames.size();
   for (size_t i = 0; i < out.size(); ++i) {
     const auto [a, b, w] = blend_at(snap.source[i], n);
-    const OutputFrame &A = frames[a], &B = frames[b];
-    if (w < 1e-9 || a == b) {
-      out[i] = A;
-      continue;
-    }
-    OutputFrame& o = out[i];
-    o.body.t = glm::mix(A.body.t, B.body.t, w);
-    o.body.R = glm::mat3_cast(glm::slerp(glm::quat_cast(A.body.R), glm::quat_cast(B.body.R), w));
-    o.joints[kHips] = o.body.t;
-    for (int l = 0; l < kLinks; ++l) {
-      const Link& k = kModelLinks[l];
-      o.links[l] = glm::normalize(glm::mix(A.links[l], B.links[l], w));
-      const double len = (1 - w) * glm::length(A.joints[k.to] - A.joints[k.from]) + w * glm::length(B.joints[k.to] - B.joints[k.from]);
-      o.joints[k.to] = o.joints[k.from] + o.body.R * o.links[l] * len;
-    }
-    o.mc_stop = static_cast<float>((1 - w) * A.mc_stop + w * B.mc_stop);
-    o.mc_intensity = static_cast<float>((1 - w) * A.mc_intensity + w * B.mc_intensity);
+    out[i] = w < 1e-9 || a == b ? frames[a] : warped_between(frames[a], frames[b], w);
   }
   return out;
+}
+
+void warp_frames_in_place(std::vector<OutputFrame>& frames, const BeatSnap& snap) {
+  if (snap.identity()) return;
+  const size_t n = frames.size();
+  if (snap.source.size() != n) {  // not a warp of these frames: as warp_frames does it
+    frames = warp_frames(frames, snap);
+    return;
+  }
+  // Output frame i reads source frames from floor(source[i]) on, never more than `lag` behind i:
+  // the source frames it overwrites are kept that long, in a ring.
+  size_t lag = 0;
+  for (size_t i = 0; i < n; ++i) lag = std::max(lag, i - std::min(i, blend_at(snap.source[i], n).a));
+  std::vector<OutputFrame> kept(lag + 1);
+  auto source = [&](size_t k, size_t i) -> const OutputFrame& { return k < i ? kept[k % kept.size()] : frames[k]; };
+  for (size_t i = 0; i < n; ++i) {
+    const auto [a, b, w] = blend_at(snap.source[i], n);
+    OutputFrame o = w < 1e-9 || a == b ? source(a, i) : warped_between(source(a, i), source(b, i), w);
+    kept[i % kept.size()] = std::move(frames[i]);
+    frames[i] = std::move(o);
+  }
 }
 
 std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap) {

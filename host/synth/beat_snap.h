@@ -41,6 +41,9 @@ double library_root_speed_limit(const MotionLibrary& library);
 // unwarped dance around its source (root linearly, orientation by slerp, link directions
 // normalised, link lengths linearly, joints rebuilt from them).
 std::vector<OutputFrame> warp_frames(const std::vector<OutputFrame>& frames, const BeatSnap& snap);
+// The same in place, holding only the source frames a later output frame still reads (as far as
+// the warp lags behind the dance, a few frames) instead of a second copy of the dance.
+void warp_frames_in_place(std::vector<OutputFrame>& frames, const BeatSnap& snap);
 // A per-frame feature, interpolated; contact labels, from the nearest source frame.
 std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap);
 FootContacts warp_contacts(const FootContacts& contacts, const BeatSnap& snap);

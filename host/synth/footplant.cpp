@@ -208,7 +208,7 @@ std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& 
 // blends link directions, and between two bent-kneed poses the legs straighten and both feet dip
 // through the floor (by up to 10 cm on the CMU 005 clips); a planted foot held at such a dip
 // stood in the floor for the whole contact. No ankle goes below it.
-std::array<double, 2> foot_ground(const std::vector<Pose>& poses, const FootContacts& contacts, double h) {
+std::array<double, 2> foot_ground(PoseView poses, const FootContacts& contacts, double h) {
   std::array<double, 2> ground{};
   for (int foot = 0; foot < 2; ++foot) {
     const int ankle = ankle_of(foot);
@@ -295,7 +295,8 @@ FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootCon
   validate_params("foot cleanup", p);
   if (p.no_foot_cleanup || frames.empty()) return rep;
   const int blend = static_cast<int>(std::lround(p.foot_blend * fps));
-  const std::vector<Pose> poses = joint_positions(frames);
+  // The poses as they come in (read before the stance carry below moves them).
+  const PoseView poses(frames, &OutputFrame::joints);
   double h = body_height(poses);
   if (h <= 0) h = 1.7;
   // A label holds only where the dance's own foot is on its floor: a transition may carry a

@@ -37,7 +37,7 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
 // The figures a viewer would see, from the joint positions (figures.h).
 void viewer_figures(DanceQuality& q, const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& beats,
                     const std::vector<float>& asc_intensity) {
-  q.figures = motion_figures(joint_positions(frames), fps);
+  q.figures = motion_figures(PoseView(frames, &OutputFrame::joints), fps);
   const double end = (frames.size() - 1) / fps;
   std::vector<double> in_range;
   for (double b : beats)
@@ -75,18 +75,23 @@ DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, 
                             const std::vector<float>& asc_intensity, double window, double sigma) {
   DanceQuality q;
   if (frames.size() < 3) return q;
-  // Hand keyframes of the result, with the same analysis as the library's clips.
-  MotionClip c;
-  c.fps = fps;
-  for (auto& f : frames) {
-    c.poses.push_back(f.joints);
-    c.frames.push_back(f.body);
+  // Hand keyframes of the result, with the same analysis as the library's clips (a clip of the
+  // dance's poses, let go before the figures below make their own per-frame arrays).
+  {
+    MotionClip c;
+    c.fps = fps;
+    c.poses.reserve(frames.size());
+    c.frames.reserve(frames.size());
+    for (auto& f : frames) {
+      c.poses.push_back(f.joints);
+      c.frames.push_back(f.body);
+    }
+    MotionParams mp;
+    mp.fps = fps;
+    compute_motion_features(c, mp);
+    for (int h = 0; h < 2; ++h)
+      for (int f : c.keyframes[h]) q.keyframes_s.push_back(f / fps);
   }
-  MotionParams mp;
-  mp.fps = fps;
-  compute_motion_features(c, mp);
-  for (int h = 0; h < 2; ++h)
-    for (int f : c.keyframes[h]) q.keyframes_s.push_back(f / fps);
   std::sort(q.keyframes_s.begin(), q.keyframes_s.end());
   // Kinematic beats: local minima of the mean joint speed.
   std::vector<double> speed(frames.size(), 0.0);

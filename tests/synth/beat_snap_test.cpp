@@ -2,6 +2,8 @@
 // the warp keeps its speed bound, the dance's ends and length, and the bones' lengths.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <algorithm>
 #include <cmath>
 
@@ -89,6 +91,34 @@ TEST(BeatSnap, TheChosenHandStopsLandOnTheBeats) {
   const double before = on_beat_share(hand_stop_times(d.frames), beats, 0.05);
   const double after = on_beat_share(hand_stop_times(warped), beats, 0.05);
   EXPECT_GT(after, before + 0.15) << "before " << before << ", after " << after;
+}
+
+// The pipeline warps in place, holding only the frames the warp still reads: the same frames, bit
+// for bit, as the copy, on a warp that lags behind the dance (beats 0.1 s later than chosen for)
+// and on one that runs ahead (0.1 s earlier).
+TEST(BeatSnap, TheWarpInPlaceGivesTheCopysFrames) {
+  DemoDance d = demo_dance();
+  for (const double shift : {0.1, -0.1}) {
+    std::vector<double> beats = d.music.beats;
+    for (double& b : beats) b += shift;
+    const BeatSnap snap = beat_snap(d.graph, d.choreo, d.frames, beats, d.music.asc_beat, 0.15, 0.2, library_root_speed_limit(d.graph.library));
+    ASSERT_GT(snap.snapped, 0);
+    double furthest = 0;  // behind the dance (> 0) or ahead of it (< 0)
+    for (size_t i = 0; i < snap.source.size(); ++i)
+      if (std::abs(double(i) - snap.source[i]) > std::abs(furthest)) furthest = double(i) - snap.source[i];
+    EXPECT_GT(shift > 0 ? furthest : -furthest, 1.5) << "shift " << shift << ": furthest " << furthest;
+    const std::vector<OutputFrame> copy = warp_frames(d.frames, snap);
+    std::vector<OutputFrame> in_place = d.frames;
+    warp_frames_in_place(in_place, snap);
+    ASSERT_EQ(in_place.size(), copy.size());
+    for (size_t i = 0; i < copy.size(); ++i) {
+      ASSERT_EQ(std::memcmp(in_place[i].joints.data(), copy[i].joints.data(), sizeof(Pose)), 0) << i;
+      ASSERT_EQ(std::memcmp(&in_place[i].body, &copy[i].body, sizeof(BodyFrame)), 0) << i;
+      ASSERT_EQ(std::memcmp(in_place[i].links.data(), copy[i].links.data(), sizeof(copy[i].links)), 0) << i;
+      ASSERT_EQ(in_place[i].mc_stop, copy[i].mc_stop) << i;
+      ASSERT_EQ(in_place[i].mc_intensity, copy[i].mc_intensity) << i;
+    }
+  }
 }
 
 TEST(BeatSnap, TheWarpKeepsItsSpeedBoundTheEndsAndTheBones) {
