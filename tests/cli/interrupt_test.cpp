@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "assets/demo_motion.h"
@@ -31,7 +32,17 @@ struct Interrupted {
   bool ran_long_enough = false;  // still running when interrupted
 };
 
-// Runs dancegraph with `args`, sends SIGINT after `delay` seconds and times the exit.
+// Whether process `pid` catches SIGINT (its handler is installed): bit 1 of SigCgt in its status.
+bool catches_sigint(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("SigCgt:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (SIGINT - 1)) & 1;
+  return false;
+}
+
+// Runs dancegraph with `args`, sends SIGINT `delay` seconds after it has installed its handler (a
+// sanitizer build on a busy machine can take longer than the delay to start, and the signal's
+// default action then killed it) and times the exit.
 Interrupted interrupt_after(const std::vector<std::string>& args, double delay) {
   std::vector<std::string> argv_s = {DG_BINARY};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
@@ -46,8 +57,15 @@ Interrupted interrupt_after(const std::vector<std::string>& args, double delay) 
   Interrupted r;
   if (posix_spawn(&pid, DG_BINARY, &fa, nullptr, argv.data(), environ) != 0) return r;
   posix_spawn_file_actions_destroy(&fa);
-  std::this_thread::sleep_for(std::chrono::duration<double>(delay));
   int status = 0;
+  for (const auto start = Clock::now(); !catches_sigint(pid) && Clock::now() - start < std::chrono::seconds(30);) {
+    if (waitpid(pid, &status, WNOHANG) != 0) {
+      r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      return r;  // it ended before it could be interrupted
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(delay));
   r.ran_long_enough = waitpid(pid, &status, WNOHANG) == 0;
   if (!r.ran_long_enough) {
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
