@@ -106,15 +106,15 @@ double body_height(PoseView poses) {
 namespace {
 
 // A hand's speed in the body-centre frame (Sec. II-A), m/s, smoothed.
-std::vector<double> hand_speed(const MotionClip& c, int wrist, double smooth_frames) {
-  const size_t n = c.poses.size();
+std::vector<double> hand_speed(PoseView poses, StridedView<BodyFrame> frames, double fps, int wrist, double smooth_frames) {
+  const size_t n = poses.size();
   std::vector<double> speed(n, 0.0);
   for (size_t f = 0; f < n; ++f) {
     const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
     if (a == b) continue;
-    const glm::dvec3 pa = glm::transpose(c.frames[a].R) * (c.poses[a][wrist] - c.frames[a].t);
-    const glm::dvec3 pb = glm::transpose(c.frames[b].R) * (c.poses[b][wrist] - c.frames[b].t);
-    speed[f] = glm::length(pb - pa) * c.fps / double(b - a);
+    const glm::dvec3 pa = glm::transpose(frames[a].R) * (poses[a][wrist] - frames[a].t);
+    const glm::dvec3 pb = glm::transpose(frames[b].R) * (poses[b][wrist] - frames[b].t);
+    speed[f] = glm::length(pb - pa) * fps / double(b - a);
   }
   gaussian_smooth(speed, smooth_frames);
   return speed;
@@ -123,8 +123,8 @@ std::vector<double> hand_speed(const MotionClip& c, int wrist, double smooth_fra
 // Keyframes: the slowest frame within +-radius, not on a plateau, where a moving hand stops:
 // the speed rises by the prominence within the window on both sides, and was at least the
 // floor before. `strength` gets the speed each one stopped (h/s).
-std::vector<int> hand_stops(const std::vector<double>& speed, const MotionParams& p, double fps, double h,
-                            std::vector<double>& strength) {
+std::vector<int> stops_of(const std::vector<double>& speed, const MotionParams& p, double fps, double h,
+                          std::vector<double>& strength) {
   const int n = static_cast<int>(speed.size());
   const int radius = std::max(1, static_cast<int>(std::lround(p.keyframe_radius * fps)));
   const int window = std::max(1, static_cast<int>(std::lround(p.stop_window * fps)));
@@ -151,6 +151,15 @@ std::vector<int> hand_stops(const std::vector<double>& speed, const MotionParams
 
 }  // namespace
 
+HandStops hand_stops(PoseView poses, StridedView<BodyFrame> frames, double fps, double h, const MotionParams& p) {
+  HandStops s;
+  for (int hand = 0; hand < 2; ++hand) {
+    s.speed[hand] = hand_speed(poses, frames, fps, hand == 0 ? kLWrist : kRWrist, p.hand_smooth * fps);
+    s.keyframes[hand] = stops_of(s.speed[hand], p, fps, h, s.strength[hand]);
+  }
+  return s;
+}
+
 void compute_motion_features(MotionClip& c, const MotionParams& p) {
   const size_t n = c.poses.size();
   const double s1 = p.sigma1 * c.fps, s2 = p.sigma2 * c.fps;
@@ -168,23 +177,30 @@ void compute_motion_features(MotionClip& c, const MotionParams& p) {
       for (size_t f = 0; f < c.size(); ++f)
         if (slide[foot][f] > 0 && !c.contacts[foot][f]) c.foot_skate[f] += slide[foot][f];
   }
+  HandStops stops = hand_stops(c.poses, c.frames, c.fps, c.body_height, p);
   for (int h = 0; h < 2; ++h) {
-    const std::vector<double> speed = hand_speed(c, h == 0 ? kLWrist : kRWrist, p.hand_smooth * c.fps);
-    c.hand_speed[h] = speed;
-    const auto& kf = c.keyframes[h] = hand_stops(speed, p, c.fps, c.body_height, c.stop_strength[h]);
-    // Eq. 1, each keyframe weighted by the strength of its stop, and Eq. 2.
+    c.hand_speed[h] = std::move(stops.speed[h]);
+    c.keyframes[h] = std::move(stops.keyframes[h]);
+    c.stop_strength[h] = std::move(stops.strength[h]);
+    const std::vector<double>& speed = c.hand_speed[h];
+    const std::vector<int>& kf = c.keyframes[h];
+    // Eq. 1, each keyframe weighted by the strength of its stop, and Eq. 2. A frame takes the
+    // keyframes within 5 sigma1 and the midpoints within 5 sigma2, in order: those of a window
+    // of keyframes that moves with it (all of them, each frame, cost hours on a 3-hour dance).
+    std::vector<double> vmax(kf.size(), 0.0);  // each stretch's fastest, between keyframes j and j + 1
+    for (size_t j = 0; j + 1 < kf.size(); ++j) vmax[j] = *std::max_element(speed.begin() + kf[j], speed.begin() + kf[j + 1] + 1);
+    const double reach = 5 * std::max(s1, s2);
+    size_t first = 0;  // the first keyframe j whose next keyframe is within reach
     for (size_t f = 0; f < n; ++f) {
+      while (first + 1 < kf.size() && kf[first + 1] <= double(f) - reach) ++first;
       double stop = 0, inten = 0;
-      for (size_t j = 0; j < kf.size(); ++j) {
+      for (size_t j = first; j < kf.size() && kf[j] < double(f) + reach; ++j) {
         const double d = double(f) - kf[j];
         if (std::abs(d) < 5 * s1) stop += c.stop_strength[h][j] * std::exp(-d * d / (s1 * s1));
         if (j + 1 < kf.size()) {
           const double fc = 0.5 * (kf[j] + kf[j + 1]);
           const double e = double(f) - fc;
-          if (std::abs(e) < 5 * s2) {
-            const double vmax = *std::max_element(speed.begin() + kf[j], speed.begin() + kf[j + 1] + 1);
-            inten += vmax * std::exp(-e * e / (s2 * s2));
-          }
+          if (std::abs(e) < 5 * s2) inten += vmax[j] * std::exp(-e * e / (s2 * s2));
         }
       }
       c.mc_stop[f] += stop;

@@ -38,17 +38,18 @@ struct MotionParams {
 
 using Pose = std::array<glm::dvec3, kModelJoints>;  // world positions, metres, Y up
 
-// Poses read in place, without a copy: a vector of poses, or the pose member of each record of a
+// Records read in place, without a copy: a vector of them, or one member of each record of a
 // vector (the dance's frames: a three-hour dance's poses alone are 140 MB).
-class PoseView {
+template <class T>
+class StridedView {
  public:
-  PoseView(const std::vector<Pose>& v)  // NOLINT: a vector of poses is a view of itself
-      : base_(reinterpret_cast<const unsigned char*>(v.data())), stride_(sizeof(Pose)), n_(v.size()) {}
+  StridedView(const std::vector<T>& v)  // NOLINT: a vector is a view of itself
+      : base_(reinterpret_cast<const unsigned char*>(v.data())), stride_(sizeof(T)), n_(v.size()) {}
   template <class Record>
-  PoseView(const std::vector<Record>& v, Pose Record::*member)
+  StridedView(const std::vector<Record>& v, T Record::*member)
       : base_(v.empty() ? nullptr : reinterpret_cast<const unsigned char*>(&(v.data()->*member))),
         stride_(sizeof(Record)), n_(v.size()) {}
-  const Pose& operator[](size_t i) const { return *reinterpret_cast<const Pose*>(base_ + i * stride_); }
+  const T& operator[](size_t i) const { return *reinterpret_cast<const T*>(base_ + i * stride_); }
   size_t size() const { return n_; }
   bool empty() const { return n_ == 0; }
 
@@ -56,6 +57,7 @@ class PoseView {
   const unsigned char* base_;
   size_t stride_, n_;
 };
+using PoseView = StridedView<Pose>;
 
 struct MotionClip {
   std::string name;   // file name without folder
@@ -101,6 +103,15 @@ void derive_from_poses(MotionClip& clip, const MotionParams& params);
 double body_height(PoseView poses);
 // Recomputes hand speeds, keyframes and the two features from clip.poses.
 void compute_motion_features(MotionClip& clip, const MotionParams& params);
+
+// Where each hand stops (Sec. II-A), as compute_motion_features finds it: per hand (0 = left), the
+// speed in the body-centre frame (m/s, smoothed), the keyframes and the speed each stopped from
+// (h/s). For motion that is not a clip (the dance, read in place); `h` is its body height.
+struct HandStops {
+  std::array<std::vector<double>, 2> speed, strength;
+  std::array<std::vector<int>, 2> keyframes;
+};
+HandStops hand_stops(PoseView poses, StridedView<BodyFrame> frames, double fps, double h, const MotionParams& params);
 
 // Every .bvh file under the given files and folders (folders recursively, sorted by path).
 std::vector<std::string> find_bvh_files(const std::vector<std::string>& inputs);

@@ -75,22 +75,15 @@ DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, 
                             const std::vector<float>& asc_intensity, double window, double sigma) {
   DanceQuality q;
   if (frames.size() < 3) return q;
-  // Hand keyframes of the result, with the same analysis as the library's clips (a clip of the
-  // dance's poses, let go before the figures below make their own per-frame arrays).
+  // Hand keyframes of the result, with the same analysis as the library's clips, on the frames
+  // where they are.
   {
-    MotionClip c;
-    c.fps = fps;
-    c.poses.reserve(frames.size());
-    c.frames.reserve(frames.size());
-    for (auto& f : frames) {
-      c.poses.push_back(f.joints);
-      c.frames.push_back(f.body);
-    }
     MotionParams mp;
     mp.fps = fps;
-    compute_motion_features(c, mp);
+    const PoseView poses(frames, &OutputFrame::joints);
+    const HandStops stops = hand_stops(poses, StridedView<BodyFrame>(frames, &OutputFrame::body), fps, body_height(poses), mp);
     for (int h = 0; h < 2; ++h)
-      for (int f : c.keyframes[h]) q.keyframes_s.push_back(f / fps);
+      for (int f : stops.keyframes[h]) q.keyframes_s.push_back(f / fps);
   }
   std::sort(q.keyframes_s.begin(), q.keyframes_s.end());
   // Kinematic beats: local minima of the mean joint speed.

@@ -1,6 +1,7 @@
 // The body model and the motion features.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
@@ -73,6 +74,38 @@ TEST(Motion, ResamplingKeepsDurationAcrossFrameRates) {
   EXPECT_NEAR(a.duration(), (2752 - 1) / 120.0, 1.0 / 30);
   MotionClip b = load_motion_clip(data + "/bvh/cmu_05_dance_cc/005_02.bvh", MotionParams{});
   EXPECT_NEAR(b.duration(), (562 - 1) / 60.0, 1.0 / 30);
+}
+
+// Eq. 1 and 2 summed over a window of keyframes that moves with the frame give, bit for bit, the
+// sums over every keyframe (terms beyond 5 sigma are left out in both), on a real 63 s dance.
+TEST(Motion, StopAndIntensityFeaturesSumTheKeyframesInReach) {
+  DG_REQUIRE_DATA(data);
+  const MotionParams p;
+  const MotionClip c = load_motion_clip(data + "/bvh/bandai_namco_ds1/dataset-1_dance-short_normal_001.bvh", p);
+  const double s1 = p.sigma1 * c.fps, s2 = p.sigma2 * c.fps;
+  ASSERT_GT(c.keyframes[0].size() + c.keyframes[1].size(), 20u);
+  std::vector<double> stop(c.size(), 0.0), intensity(c.size(), 0.0);
+  for (int h = 0; h < 2; ++h) {
+    const auto& kf = c.keyframes[h];
+    for (size_t f = 0; f < c.size(); ++f) {
+      double st = 0, in = 0;
+      for (size_t j = 0; j < kf.size(); ++j) {
+        const double d = double(f) - kf[j];
+        if (std::abs(d) < 5 * s1) st += c.stop_strength[h][j] * std::exp(-d * d / (s1 * s1));
+        if (j + 1 < kf.size()) {
+          const double e = double(f) - 0.5 * (kf[j] + kf[j + 1]);
+          const double vmax = *std::max_element(c.hand_speed[h].begin() + kf[j], c.hand_speed[h].begin() + kf[j + 1] + 1);
+          if (std::abs(e) < 5 * s2) in += vmax * std::exp(-e * e / (s2 * s2));
+        }
+      }
+      stop[f] += st;
+      intensity[f] += in;
+    }
+  }
+  for (size_t f = 0; f < c.size(); ++f) {
+    ASSERT_EQ(c.mc_stop[f], stop[f]) << f;
+    ASSERT_EQ(c.mc_intensity[f], intensity[f]) << f;
+  }
 }
 
 TEST(Motion, KeyframesAreTheKnownStops) {
