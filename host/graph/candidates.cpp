@@ -648,25 +648,26 @@ RowTopK similarity_candidate_rows(const MotionLibrary& lib, const GraphParams& p
     // Each rank's top-k of a row holds every candidate of the global top-k that its tiles found,
     // so the top-k of the union is the one-process result: rank 0 adds the others' to its own
     // (the top-k does not depend on the order of insertion).
-    // They travel in messages of about a megabyte, each packed into (and received into) the same
-    // memory: on this machine first touching fresh pages cost more than the copies (a single
-    // gather of 9 MB at 50k frames, packed and received anew, took 0.05 s; these take 0.02 s).
+    // They travel rank by rank in messages of about a megabyte, each packed into (and received
+    // into) the same memory: on this machine first touching fresh pages cost more than the copies
+    // (at 50k frames one gather of 9 MB, packed and received anew, and its inserts took 0.08 s;
+    // these take 0.038 s). Both sides count the messages alike, by rows.
     const int64_t rows_per_message = std::max<int64_t>(1, (int64_t{1} << 20) / (p.candidate_factor * p.max_out * 8 + 2));
     std::vector<uint8_t> message;
-    for (int from = 1; from < ranks; ++from) {
-      if (rank != 0 && rank != from) continue;
-      for (int64_t f = 0; f < pass.n; f += rows_per_message) {
-        if (rank == 0) {
+    if (rank == 0) {
+      for (int from = 1; from < ranks; ++from)
+        for (int64_t f = 0; f < pass.n; f += rows_per_message) {
           share->receive_from(from, message);
           if (rows.insert_packed(message.data(), message.size()) != message.size())
             throw Error(ErrorKind::Internal, "MPI: rank " + std::to_string(from) + " sent more than its candidates");
-        } else {
-          rows.pack_rows(f, std::min(pass.n, f + rows_per_message), message);
-          share->send_to_root(message);
         }
+    } else {
+      for (int64_t f = 0; f < pass.n; f += rows_per_message) {
+        rows.pack_rows(f, std::min(pass.n, f + rows_per_message), message);
+        share->send_to_root(message);
       }
+      rows = RowTopK(0, p.candidate_factor * p.max_out);  // what it sent, freed: it holds none
     }
-    if (rank != 0) rows = RowTopK(0, p.candidate_factor * p.max_out);  // what it sent, freed: it holds none
   }
   if (stats) {
     stats->flops = flops;

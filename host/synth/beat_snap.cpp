@@ -149,10 +149,6 @@ Blend blend_at(double s, size_t n) {
   return {a, std::min(a + 1, n - 1), s - static_cast<double>(a)};
 }
 
-}  // namespace
-
-namespace {
-
 // The frame a fraction w of the way from A to B.
 OutputFrame warped_between(const OutputFrame& A, const OutputFrame& B, double w) {
   OutputFrame o;
