@@ -59,6 +59,8 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"min-duration", "s", 0.5, 60.0, &MusicParams::min_duration, "shortest song analysed"},
       {"block-frames", "frames", 16, 1 << 20, &MusicParams::block_frames,
        "the spectral stages run over blocks of this many frames: their memory, never their results"},
+      {"hold-chroma-s", "s", 0.0, 1e6, &MusicParams::hold_chroma_s,
+       "songs up to this long keep each frame's chroma and chord peaks (about 150 B a frame); longer ones decode again for the beat-synchronous features: their memory and time, never their results"},
       {"chroma-reference-db", "dB", -120.0, 0.0, &MusicParams::chroma_reference_db,
        "the chroma's log compression is relative to the bin power of a sine this far below the song's peak"},
   };
@@ -156,6 +158,9 @@ struct MusicContext {
   double period = 0;                // global beat period, frames
   std::vector<double> local_period; // per frame
   std::vector<int64_t> beat_frames;
+  // Hands the song's samples to a SpectralBlocks again: a long song's second pass (strip_sums).
+  std::function<void(SpectralBlocks&)> feed;
+  StripSums strips;  // the strips the final beats open (beats_stage), for the bars
 };
 
 // The onset frame nearest time t (s), within the song.
@@ -178,7 +183,7 @@ struct SongLevel {
 };
 
 MusicContext initialize_context(const SongLevel& level, const MusicParams& p, compute::Backend& backend, const std::string& name) {
-  MusicContext c{p, backend, name, {}, 0, 0, 0, 0, 0, {}, {}, {}, {}, {}, 0, {}, {}};
+  MusicContext c{p, backend, name, {}, 0, 0, 0, 0, 0, {}, {}, {}, {}, {}, 0, {}, {}, {}};
   MusicFeatures& mf = c.mf;
   mf.duration = double(level.samples) / p.sample_rate;
   validate_params("music analysis", p);
@@ -204,9 +209,13 @@ MusicContext initialize_context(const SongLevel& level, const MusicParams& p, co
 // Power spectrogram and onset components (Eq. 3-4) on the backend, block by block (`feed` hands
 // the song's samples, in order, to the block stage), then the band novelty: equal parts of the
 // paper's D(t) and the per-octave novelty, each scaled to unit mean.
-void spectral_stage(MusicContext& c, const std::function<void(SpectralBlocks&)>& feed) {
-  SpectralBlocks blocks(c.p, c.backend, c.samples, c.peak);
+void spectral_stage(MusicContext& c, std::function<void(SpectralBlocks&)> feed) {
+  // A song up to hold-chroma-s keeps each frame's chroma and chord peaks (about 150 B a frame);
+  // a longer one passes over the song again once its beats are known (strip_sums).
+  const bool hold = double(c.samples) <= c.p.hold_chroma_s * c.p.sample_rate;
+  SpectralBlocks blocks(c.p, c.backend, c.samples, c.peak, hold);
   feed(blocks);
+  c.feed = std::move(feed);
   c.curves = blocks.finish();
   const int64_t T = c.T;
   c.mf.onset = c.curves.onset;
@@ -471,25 +480,52 @@ void trim_silent_beats(std::vector<int64_t>& beat_frames, const std::vector<floa
   beat_frames = std::vector<int64_t>(beat_frames.begin() + a, beat_frames.begin() + b);
 }
 
+// The strips the beats open: from the frame centred on each beat to the next beat's (the last
+// one as long as the strip before it), at least one frame, within the song.
+StripSums beat_strips(const MusicContext& c, const std::vector<double>& beats, bool chord) {
+  const int64_t T = c.T;
+  auto frame_of = [&](double time) { return strip_frame(time, c.p, T); };
+  std::vector<int64_t> begin(beats.size()), end(beats.size());
+  for (size_t b = 0; b < beats.size(); ++b) {
+    const int64_t f0 = frame_of(beats[b]);
+    const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (b > 0 ? f0 - frame_of(beats[b - 1]) : 1));
+    begin[b] = f0;
+    end[b] = std::min(std::max(f1, f0 + 1), T);
+  }
+  const int chord_hi = std::min(c.F - 2, int(std::floor(c.p.chord_max_hz / c.bin_hz)));
+  return StripSums(std::move(begin), std::move(end), chord ? chord_hi : 0);
+}
+
+// Fills each set's sums: from the frames' chroma and chord peaks where the song held them, else in
+// a second pass over the song (the same additions in the same order).
+void strip_sums(const MusicContext& c, std::vector<StripSums*> sets) {
+  const FrameCurves& fc = c.curves;
+  auto add = [&](const SyncFrame& f) {
+    for (StripSums* s : sets) s->add(f);
+  };
+  if (!fc.chroma.empty()) {
+    for (int64_t t = 0; t < c.T; ++t) {
+      const uint32_t i = fc.chord_peak_start[t];
+      add(SyncFrame{t, &fc.chroma[t], fc.chord_peak_bin.data() + i, fc.chord_peak_power.data() + i, fc.chord_peak_start[t + 1] - i});
+    }
+    return;
+  }
+  SpectralBlocks second(c.p, c.backend, c.samples, c.peak, false, add);
+  c.feed(second);
+  second.finish();
+}
+
 // Harmonic change at each beat: one minus the cosine between the chroma (pitch classes of the
 // log-compressed power between chroma-min and chroma-max Hz) of the strip the beat opens and of
 // the strip before it. Chords change on beats rather than between them, and at bar lines more
-// than inside bars.
-std::vector<std::array<double, 12>> beat_chromas(const MusicContext& c, const std::vector<double>& beats) {
-  const int64_t T = c.T;
-  auto frame_of = [&](double time) { return strip_frame(time, c.p, T); };
-  std::vector<std::array<double, 12>> chroma(beats.size());
-  for (size_t b = 0; b < beats.size(); ++b) {
-    const int64_t f0 = frame_of(beats[b]);
-    const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
-    std::array<double, 12> v{};
-    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
-      for (int q = 0; q < 12; ++q) v[q] += c.curves.chroma[t][q];
+// than inside bars. The strips' chroma, each scaled to unit length:
+std::vector<std::array<double, 12>> beat_chromas(const StripSums& strips) {
+  std::vector<std::array<double, 12>> chroma = strips.chroma;
+  for (std::array<double, 12>& v : chroma) {
     double norm = 0;
     for (double x : v) norm += x * x;
     norm = std::sqrt(norm) + 1e-12;
     for (double& x : v) x /= norm;
-    chroma[b] = v;
   }
   return chroma;
 }
@@ -517,10 +553,6 @@ std::vector<double> windowed_chroma_changes(const std::vector<std::array<double,
   return change;
 }
 
-std::vector<double> chroma_changes(const MusicContext& c, const std::vector<double>& beats) {
-  return windowed_chroma_changes(beat_chromas(c, beats), 1);
-}
-
 // The mean over beats of `x`'s peak near each beat + phase x its inter-beat interval, within a
 // 24th of the interval (a sub-beat position, tempo drift allowed for).
 double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& beats, double phase) {
@@ -542,29 +574,30 @@ double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& bea
 // (the low band), the full novelty and the harmony (chords change on beats): the beat is the
 // phase that holds the larger share of the three together (each share: the phase's value over
 // the sum at both phases).
-void correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
-  if (beats.size() < 4) return;
+struct PhaseEvidence {
+  double shift = 0;          // what the novelty alone decides: 0, or a third for a swung beat
+  bool straight = false;     // else the beat against its off-beat half a period away, harmony included
+  double novelty_share = 0;  // the off-beat's share of the full novelty plus its share of the low band's
+};
+
+PhaseEvidence phase_evidence(const std::vector<int64_t>& beats, const MusicContext& c) {
+  PhaseEvidence e;
+  if (beats.size() < 4) return e;
   const double on = beat_profile(c.nov, beats, 0), third = beat_profile(c.nov, beats, 1.0 / 3);
   const double two_thirds = beat_profile(c.nov, beats, 2.0 / 3), half = beat_profile(c.nov, beats, 0.5);
   const double low_on = beat_profile(c.low_nov, beats, 0), low_half = beat_profile(c.low_nov, beats, 0.5);
-  double shift = 0;
   if (on > 0 && third >= c.p.swing_share * on && third >= 2 * two_thirds) {
-    shift = 1.0 / 3;
+    e.shift = 1.0 / 3;
   } else if (on + half > 0 && low_on + low_half > 0) {
-    // The harmonic change at the beats and at the half-way points.
-    std::vector<double> at_beat, at_half;
-    for (size_t i = 0; i + 1 < beats.size(); ++i) {
-      at_beat.push_back(onset_frame_time(double(beats[i]), c.p));
-      at_half.push_back(onset_frame_time(0.5 * double(beats[i] + beats[i + 1]), c.p));
-    }
-    double harm_on = 0, harm_half = 0;
-    for (double v : chroma_changes(c, at_beat)) harm_on += v;
-    for (double v : chroma_changes(c, at_half)) harm_half += v;
-    const double share = half / (on + half) + low_half / (low_on + low_half) +
-                         (harm_on + harm_half > 0 ? harm_half / (harm_on + harm_half) : 0.5);
-    if (share > 1.5) shift = 0.5;
+    e.straight = true;
+    e.novelty_share = half / (on + half) + low_half / (low_on + low_half);
   }
-  if (shift == 0) return;
+  return e;
+}
+
+// The tracked beats moved later by `shift` of a period, each onto the novelty's peak nearby.
+std::vector<int64_t> shift_beats(const std::vector<int64_t>& beats, double shift, const MusicContext& c) {
+  if (shift == 0) return beats;
   const int64_t T = c.T;
   std::vector<int64_t> moved;
   // The beat before the first tracked one, now that the pulse moves later.
@@ -585,7 +618,7 @@ void correct_beat_phase(std::vector<int64_t>& beats, const MusicContext& c) {
       if (c.nov[u] > m) m = c.nov[u], at = u;
     if (moved[i] < T && (out.empty() || at > out.back())) out.push_back(at);
   }
-  beats = std::move(out);
+  return out;
 }
 
 // Simple or compound: a beat divided in three carries onsets at both its thirds, alike (each at
@@ -599,49 +632,84 @@ int beat_subdivision(const std::vector<int64_t>& beats, const std::vector<float>
   return on > 0 && weaker >= 0.5 * stronger && weaker >= floor_share * on && weaker > 2 * half ? 3 : 2;
 }
 
-void beats_stage(MusicContext& c) {
-  c.beat_frames = track_beat_frames(c.nov, c.local_period, c.p.tightness);
-  correct_beat_phase(c.beat_frames, c);
-  trim_silent_beats(c.beat_frames, c.nov);
-  c.mf.subdivision = beat_subdivision(c.beat_frames, c.nov, c.p.subdivision_floor);
-  std::vector<double> novd(c.nov.begin(), c.nov.end());
-  for (auto f : c.beat_frames) {
+// A phase's beats as the song reports them: trimmed of the silent ends, their subdivision, and
+// their times at the novelty's sub-frame peaks.
+struct BeatPhase {
+  std::vector<int64_t> frames;
+  std::vector<double> times;
+  int subdivision = 2;
+};
+
+BeatPhase finish_beats(std::vector<int64_t> frames, const MusicContext& c, const std::vector<double>& novd) {
+  BeatPhase b;
+  trim_silent_beats(frames, c.nov);
+  b.subdivision = beat_subdivision(frames, c.nov, c.p.subdivision_floor);
+  for (auto f : frames) {
     const double ft = parabolic_peak(novd, static_cast<int>(f));
     const double t = onset_frame_time(ft, c.p);
-    if (t >= 0 && t <= c.mf.duration) c.mf.beats.push_back(t);
+    if (t >= 0 && t <= c.mf.duration) b.times.push_back(t);
   }
+  b.frames = std::move(frames);
+  return b;
+}
+
+// Beats, their phase checked against the off-beat (the harmony's part of that test reads the
+// strips at the beats and half-way between them), and the strips the final beats open. Both
+// phases' beats are found before the harmony is read, so that one pass over the frames' chroma
+// and chord peaks (held, or a second decode of a long song) serves the test and the bars alike.
+void beats_stage(MusicContext& c) {
+  const std::vector<int64_t> tracked = track_beat_frames(c.nov, c.local_period, c.p.tightness);
+  const PhaseEvidence e = phase_evidence(tracked, c);
+  const std::vector<double> novd(c.nov.begin(), c.nov.end());
+  BeatPhase on = finish_beats(shift_beats(tracked, e.shift, c), c, novd), off;
+  std::vector<double> at_beat, at_half;
+  if (e.straight) {
+    off = finish_beats(shift_beats(tracked, 0.5, c), c, novd);
+    for (size_t i = 0; i + 1 < tracked.size(); ++i) {
+      at_beat.push_back(onset_frame_time(double(tracked[i]), c.p));
+      at_half.push_back(onset_frame_time(0.5 * double(tracked[i] + tracked[i + 1]), c.p));
+    }
+  }
+  auto bar_strips = [&](const BeatPhase& b) { return beat_strips(c, b.times.size() >= 2 ? b.times : std::vector<double>{}, true); };
+  StripSums beat_sums = beat_strips(c, at_beat, false), half_sums = beat_strips(c, at_half, false);
+  StripSums on_sums = bar_strips(on), off_sums = bar_strips(off);
+  strip_sums(c, {&beat_sums, &half_sums, &on_sums, &off_sums});
+  bool shifted = false;
+  if (e.straight) {
+    double harm_on = 0, harm_half = 0;
+    for (double v : windowed_chroma_changes(beat_chromas(beat_sums), 1)) harm_on += v;
+    for (double v : windowed_chroma_changes(beat_chromas(half_sums), 1)) harm_half += v;
+    const double share = e.novelty_share + (harm_on + harm_half > 0 ? harm_half / (harm_on + harm_half) : 0.5);
+    shifted = share > 1.5;
+  }
+  BeatPhase& chosen = shifted ? off : on;
+  c.beat_frames = std::move(chosen.frames);
+  c.mf.subdivision = chosen.subdivision;
+  c.mf.beats = std::move(chosen.times);
+  c.strips = std::move(shifted ? off_sums : on_sums);
   if (c.mf.beats.size() < 2) c.mf.warnings.push_back(c.name + ": no steady beat found");
 }
 
 // Chord change at each beat (Eq. 5-6): histogram of spectral peaks below chord-max-hz over each
 // inter-beat strip, its peaks P_peak, and the summed positive change P_diff.
-std::vector<double> chord_changes(const MusicContext& c) {
-  const MusicParams& p = c.p;
-  const std::vector<double>& beats = c.mf.beats;
-  const int64_t T = c.T;
-  const int F = c.F;
-  const int chord_hi = std::min(F - 2, int(std::floor(p.chord_max_hz / c.bin_hz)));
-  auto frame_of = [&](double time) { return strip_frame(time, p, T); };
-  std::vector<std::vector<double>> ppeak(beats.size(), std::vector<double>(chord_hi + 1, 0.0));
-  for (size_t b = 0; b < beats.size(); ++b) {
-    const int64_t f0 = frame_of(beats[b]);
-    const int64_t f1 = b + 1 < beats.size() ? frame_of(beats[b + 1]) : std::min<int64_t>(T, f0 + (f0 - frame_of(beats[b - 1])));
-    std::vector<double> hist(chord_hi + 2, 0.0);
-    const FrameCurves& fc = c.curves;
-    for (int64_t t = f0; t < std::max(f1, f0 + 1) && t < T; ++t)
-      for (uint32_t i = fc.chord_peak_start[t]; i < fc.chord_peak_start[t + 1]; ++i) hist[fc.chord_peak_bin[i]] += fc.chord_peak_power[i];
+std::vector<double> chord_changes(const StripSums& strips) {
+  const size_t n = strips.size();
+  std::vector<std::vector<double>> ppeak(n);
+  for (size_t b = 0; b < n; ++b) {
+    const std::vector<double>& hist = strips.chord_hist[b];
+    ppeak[b].assign(hist.size() - 1, 0.0);
     const double total = std::accumulate(hist.begin(), hist.end(), 0.0);
     if (total <= 0) continue;
-    for (int k = 1; k <= chord_hi; ++k)
+    for (size_t k = 1; k + 1 < hist.size(); ++k)
       if (hist[k] >= hist[k - 1] && hist[k] >= hist[k + 1]) ppeak[b][k] = hist[k] / total;
   }
-  std::vector<double> change(beats.size(), 0.0);
-  for (size_t b = 1; b < beats.size(); ++b) {
+  std::vector<double> change(n, 0.0);
+  for (size_t b = 1; b < n; ++b) {
     double s = 0;
-    for (int k = 0; k <= chord_hi; ++k) s += std::max(0.0, ppeak[b][k] - ppeak[b - 1][k]);
+    for (size_t k = 0; k < ppeak[b].size(); ++k) s += std::max(0.0, ppeak[b][k] - ppeak[b - 1][k]);
     change[b] = s;
   }
-  if (beats.size() > 1) change[0] = change[1];
+  if (n > 1) change[0] = change[1];
   return change;
 }
 
@@ -679,11 +747,11 @@ std::vector<double> standardised(const std::vector<double>& v, size_t edge = 0, 
 // cosines. Per beat: the similarity to the beats 4 and 8 away (bars of four, two of them) less
 // that to the beats 3 and 6 away (bars of three), over the neighbours on either side, scaled to
 // unit RMS over the song (its mean kept: that is the song's metre).
-std::vector<double> bar_repetition(const MusicContext& c, const std::vector<double>& beats) {
+std::vector<double> bar_repetition(const MusicContext& c, const std::vector<double>& beats,
+                                   const std::vector<std::array<double, 12>>& chroma) {
   const size_t n = beats.size();
   std::vector<double> d(n, 0.0);
   if (n < 10) return d;
-  const std::vector<std::array<double, 12>> chroma = beat_chromas(c, beats);
   constexpr int kPhases = 6;
   const double phases[kPhases] = {0, 0.25, 1.0 / 3, 0.5, 2.0 / 3, 0.75};
   std::vector<std::array<double, 2 * kPhases>> rhythm(n);
@@ -847,9 +915,9 @@ bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t
 // where the beat divides in three): nothing then says the bar spans four beats.
 void bars_stage(MusicContext& c) {
   MusicFeatures& mf = c.mf;
-  mf.chord_change = chord_changes(c);
+  mf.chord_change = chord_changes(c.strips);
   const size_t n = mf.beats.size();
-  const std::vector<std::array<double, 12>> chromas = beat_chromas(c, mf.beats);
+  const std::vector<std::array<double, 12>> chromas = beat_chromas(c.strips);
   const std::vector<double> one_beat = windowed_chroma_changes(chromas, 1);
   const std::vector<double> chord = standardised(mf.chord_change), chroma = standardised(one_beat);
   BarCues cues;
@@ -874,7 +942,7 @@ void bars_stage(MusicContext& c) {
   for (double& x : cues.half_bar) x *= c.p.half_bar_weight;
   cues.backbeat = standardised(high_accent);
   for (double& x : cues.backbeat) x *= -c.p.backbeat_weight;
-  cues.four_over_three = bar_repetition(c, mf.beats);
+  cues.four_over_three = bar_repetition(c, mf.beats, chromas);
   for (double& x : cues.four_over_three) x *= c.p.bar_repetition_weight;
   BarPath path = decode_bars(cues, c.p.meter_change_cost);
   // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the

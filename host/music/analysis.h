@@ -53,6 +53,11 @@ struct MusicParams {
   // power, log power and d(t,f) (12 KB a frame together) stay in the cache between the passes at 512;
   // at 4096 (50 MB) each pass went to memory, and a 60 s song's `beats` took 0.62 s against 0.40 s.
   int block_frames = 512;
+  // A song up to this long keeps each frame's chroma and chord peaks (about 150 B a frame: 15 MB
+  // at 10 minutes) for the beat-synchronous features; a longer one decodes again for them once its
+  // beats are known, so that it holds only the few floats a frame of its onset curves. The
+  // results are the same either way; holding saves a 60 s song's second pass (0.07 s of 0.45).
+  double hold_chroma_s = 600;
   double chroma_reference_db = -30;  // dB below the song's peak: the chroma's log compression is relative to a sine this loud
   static const std::vector<ParamDecl<MusicParams>>& params();
   static const std::vector<ParamRule>& param_rules();

@@ -7,8 +7,26 @@
 
 namespace dg {
 
-SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, int64_t total_samples, double peak)
-    : p_(p), backend_(backend), peak_(peak), total_(total_samples) {
+StripSums::StripSums(std::vector<int64_t> begin, std::vector<int64_t> end, int chord_bins)
+    : chroma(begin.size(), std::array<double, 12>{}), begin_(std::move(begin)), end_(std::move(end)) {
+  if (chord_bins > 0) chord_hist.assign(begin_.size(), std::vector<double>(static_cast<size_t>(chord_bins) + 2, 0.0));
+}
+
+void StripSums::add(const SyncFrame& f) {
+  while (first_ < begin_.size() && end_[first_] <= f.t) ++first_;
+  last_ = std::max(last_, first_);
+  while (last_ < begin_.size() && begin_[last_] <= f.t) ++last_;
+  for (size_t b = first_; b < last_; ++b) {
+    if (f.t >= end_[b]) continue;
+    for (int q = 0; q < 12; ++q) chroma[b][q] += (*f.chroma)[q];
+    if (!chord_hist.empty())
+      for (size_t i = 0; i < f.peaks; ++i) chord_hist[b][f.bins[i]] += f.power[i];
+  }
+}
+
+SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, int64_t total_samples, double peak,
+                               bool hold_sync, std::function<void(const SyncFrame&)> sync)
+    : p_(p), backend_(backend), peak_(peak), total_(total_samples), hold_sync_(hold_sync && !sync), sync_(std::move(sync)) {
   frames_ = compute::spectrogram_frames(total_samples, p.nfft, p.hop);
   bins_ = p.nfft / 2 + 1;
   const double bin_hz = double(p.sample_rate) / p.nfft;
@@ -34,12 +52,15 @@ SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, 
   chroma_reference_ = std::pow(amplitude * p.nfft / 4.0, 2.0);
   FrameCurves& c = curves_;
   c.frames = frames_;
+  if (sync_) return;  // the second pass holds nothing
   c.onset.assign(frames_, 0.0f);
   c.band.assign(frames_, 0.0f);
   c.low_band.assign(frames_, 0.0f);
   c.high_band.assign(frames_, 0.0f);
   c.melody_db.assign(frames_, 0.0f);
+  if (!hold_sync_) return;
   c.chroma.assign(frames_, {});
+  c.chord_peak_start.reserve(static_cast<size_t>(frames_) + 1);
   c.chord_peak_start.assign(1, 0);
 }
 
@@ -84,16 +105,23 @@ void SpectralBlocks::process(int64_t t0, int64_t t1) {
   const int64_t first_sample = a * p_.hop;
   const int64_t span = std::min<int64_t>((n - 1) * p_.hop + p_.nfft, total_ - first_sample);
   const std::span<const float> signal(buffer_.data() + (first_sample - buffer_start_), static_cast<size_t>(span));
-  const size_t cells = static_cast<size_t>(n) * bins_;
-  power_.resize(cells);
-  log_power_.resize(cells);
-  d_.resize(cells);
-  total_block_.resize(n);
+  power_.resize(static_cast<size_t>(n) * bins_);
   {
     compute::SpectrogramInput in{signal, p_.nfft, p_.hop, n};
     compute::SpectrogramOutput out{power_};
     backend_.spectrogram(in, out);
   }
+  if (!sync_) onset_curves(t0, t1, a);
+  if (hold_sync_ || sync_) sync_inputs(t0, t1, a);
+}
+
+// The onset curves of frames [t0, t1), from the block's power starting at frame a.
+void SpectralBlocks::onset_curves(int64_t t0, int64_t t1, int64_t a) {
+  const int64_t n = static_cast<int64_t>(power_.size()) / bins_;
+  const size_t cells = static_cast<size_t>(n) * bins_;
+  log_power_.resize(cells);
+  d_.resize(cells);
+  total_block_.resize(n);
   // Onsets on log-compressed power: Eq. 3's comparisons are unchanged (log is monotonic), and
   // the increases no longer depend on the loudness of the instrument that makes them.
   // Row by row over the cores: on one, this pass over every cell took 15% of a song's analysis.
@@ -131,16 +159,34 @@ void SpectralBlocks::process(int64_t t0, int64_t t1) {
     for (int k = melody_lo_; k <= melody_hi_; ++k)
       if (prow[k] > prow[k - 1] && prow[k] >= prow[k + 1]) melody += prow[k];
     c.melody_db[t] = static_cast<float>(10.0 * std::log10(melody + 1e-6));
-    // Chroma.
+  }
+}
+
+// The chroma and the chord peaks of frames [t0, t1): held in the curves, or handed to the second
+// pass's callback.
+void SpectralBlocks::sync_inputs(int64_t t0, int64_t t1, int64_t a) {
+  FrameCurves& c = curves_;
+  std::array<float, 12> chroma{};
+  for (int64_t t = t0; t < t1; ++t) {
+    const float* prow = power_.data() + static_cast<size_t>(t - a) * bins_;
     std::array<double, 12> v{};
     for (int k = chroma_lo_; k <= chroma_hi_; ++k) v[pitch_class_[k]] += std::log1p(prow[k] / chroma_reference_);
-    for (int q = 0; q < 12; ++q) c.chroma[t][q] = static_cast<float>(v[q]);
+    for (int q = 0; q < 12; ++q) chroma[q] = static_cast<float>(v[q]);
     // Eq. 5-6's spectral peaks below chord-max-hz.
+    frame_bins_.clear();
+    frame_power_.clear();
     for (int k = 1; k <= chord_hi_; ++k)
       if (prow[k] > prow[k - 1] && prow[k] >= prow[k + 1]) {
-        c.chord_peak_bin.push_back(static_cast<uint16_t>(k));
-        c.chord_peak_power.push_back(prow[k]);
+        frame_bins_.push_back(static_cast<uint16_t>(k));
+        frame_power_.push_back(prow[k]);
       }
+    if (sync_) {
+      sync_(SyncFrame{t, &chroma, frame_bins_.data(), frame_power_.data(), frame_bins_.size()});
+      continue;
+    }
+    c.chroma[t] = chroma;
+    c.chord_peak_bin.insert(c.chord_peak_bin.end(), frame_bins_.begin(), frame_bins_.end());
+    c.chord_peak_power.insert(c.chord_peak_power.end(), frame_power_.begin(), frame_power_.end());
     c.chord_peak_start.push_back(static_cast<uint32_t>(c.chord_peak_bin.size()));
   }
 }

@@ -10,6 +10,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
 
 #include "host/io/audio.h"
 #include "host/music/analysis.h"
@@ -109,6 +112,62 @@ TEST(Streaming, ASecondPassOfAnotherLengthIsPaddedOrCut) {
   EXPECT_EQ(b.onset, exact.finish().onset);
 }
 
+// Strips that touch and repeat (two beats on one frame open the same one-frame strip): each strip
+// sums exactly the frames inside it, as a loop over each strip's frames does.
+TEST(Streaming, StripSumsAddEachFrameToEveryStripThatHoldsIt) {
+  const std::vector<int64_t> begin{0, 2, 2, 3, 7}, end{2, 3, 3, 7, 8};
+  StripSums sums(begin, end, 4);
+  std::vector<std::array<float, 12>> chroma(9);
+  for (int64_t t = 0; t < 9; ++t) {
+    for (int q = 0; q < 12; ++q) chroma[t][q] = static_cast<float>(t * 12 + q);
+    const uint16_t bins[2] = {1, static_cast<uint16_t>(1 + t % 4)};
+    const float power[2] = {1.0f, static_cast<float>(t)};
+    sums.add(SyncFrame{t, &chroma[t], bins, power, 2});
+  }
+  ASSERT_EQ(sums.size(), begin.size());
+  for (size_t b = 0; b < begin.size(); ++b) {
+    std::array<double, 12> want{};
+    std::vector<double> hist(6, 0.0);
+    for (int64_t t = begin[b]; t < end[b]; ++t) {
+      for (int q = 0; q < 12; ++q) want[q] += chroma[t][q];
+      hist[1] += 1.0, hist[1 + t % 4] += double(t);
+    }
+    EXPECT_EQ(sums.chroma[b], want) << b;
+    EXPECT_EQ(sums.chord_hist[b], hist) << b;
+  }
+}
+
+// A long song's second pass for the beat-synchronous features (hold-chroma-s below its length)
+// gives what holding every frame's chroma and chord peaks gives, bit for bit: from memory and from
+// a file, on a synthetic song in three and on real songs.
+TEST(Streaming, TheSecondPassGivesTheBarsAndChordChangesOfTheHeldChroma) {
+  DG_REQUIRE_DATA(data);
+  auto cpu = compute::make_cpu_backend();
+  MusicParams second;
+  second.hold_chroma_s = 0;
+  auto expect_same = [](const MusicFeatures& a, const MusicFeatures& b, const std::string& what) {
+    EXPECT_EQ(a.beats, b.beats) << what;
+    EXPECT_EQ(a.beat_in_bar, b.beat_in_bar) << what;
+    EXPECT_EQ(a.downbeats, b.downbeats) << what;
+    EXPECT_EQ(a.meter, b.meter) << what;
+    EXPECT_EQ(a.subdivision, b.subdivision) << what;
+    EXPECT_EQ(a.downbeat_confidence, b.downbeat_confidence) << what;
+    EXPECT_EQ(a.chord_change, b.chord_change) << what;
+    EXPECT_EQ(a.asc_beat, b.asc_beat) << what;
+  };
+  const auto song = test::metre_song(104, {{3, 2, 8}}, 22050);
+  expect_same(analyze_music(song.samples, MusicParams{}, *cpu, "held"), analyze_music(song.samples, second, *cpu, "second"), "waltz");
+  int songs = 0;
+  for (const char* name : {"gtzan/blues.00002.wav", "gtzan/jazz.00001.wav", "gtzan/reggae.00001.wav", "ballroom/Media-105901.wav"}) {
+    const std::string path = data + "/audio_beats/" + name;
+    const MusicFeatures held = analyze_music_file(path, MusicParams{}, *cpu);
+    ASSERT_GE(held.beats.size(), 10u) << name;
+    expect_same(held, analyze_music_file(path, second, *cpu), name);
+    ++songs;
+  }
+  EXPECT_EQ(songs, 4);
+}
+
 TEST(Streaming, AFileAnalysedInTwoPassesEqualsTheSongInMemory) {
   const auto song = test::metre_song(104, {{3, 2, 8}}, 22050);
   const std::string wav = test::temp_dir("streaming-file") + "/song.wav";
@@ -151,22 +210,35 @@ TEST(Streaming, ATwentyMinuteSongIsAnalysedInFlatMemory) {
       written += n;
     }
   }
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execl(DG_BINARY, DG_BINARY, "beats", wav.c_str(), "--backend", "cpu", "--quiet", "-o", (dir + "/beats.txt").c_str(), nullptr);
-    _exit(127);
-  }
   // This child's own peak (wait4), not the largest of every child the test process has had.
-  int status = 0;
-  rusage usage{};
-  wait4(pid, &status, 0, &usage);
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  const double peak_mb = usage.ru_maxrss / 1024.0;
-  std::printf("20-minute song: dancegraph beats peaked at %.0f MB\n", peak_mb);
+  auto peak_of_beats = [&](const char* hold_chroma_s, const std::string& out) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      execl(DG_BINARY, DG_BINARY, "beats", wav.c_str(), "--backend", "cpu", "--quiet", "--hold-chroma-s", hold_chroma_s, "-o",
+            out.c_str(), nullptr);
+      _exit(127);
+    }
+    int status = 0;
+    rusage usage{};
+    wait4(pid, &status, 0, &usage);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    return usage.ru_maxrss / 1024.0;
+  };
+  // As it runs by default (a second pass for the beat-synchronous features), and holding every
+  // frame's chroma and chord peaks: the same beats, and the second pass peaks lower by most of the
+  // chroma alone (48 B a frame, 9.9 MB here; this song's few chord peaks add little).
+  const double peak_mb = peak_of_beats("600", dir + "/beats.txt");
+  const double held_mb = peak_of_beats("1e6", dir + "/held.txt");
+  std::printf("20-minute song: dancegraph beats peaked at %.0f MB (%.0f MB holding the chroma)\n", peak_mb, held_mb);
   EXPECT_LT(peak_mb, 300);
-  std::ifstream beats(dir + "/beats.txt");
+  const double chroma_mb = 48.0 * compute::spectrogram_frames(20 * 60 * 22050, 2048, 128) / (1024 * 1024);
+  EXPECT_LT(peak_mb, held_mb - 0.75 * chroma_mb);
+  std::ifstream beats(dir + "/beats.txt"), held(dir + "/held.txt");
+  const std::string text((std::istreambuf_iterator<char>(beats)), {}), held_text((std::istreambuf_iterator<char>(held)), {});
+  EXPECT_EQ(text, held_text);
+  std::istringstream lines(text);
   int n = 0;
-  for (double t; beats >> t;) ++n;
+  for (double t; lines >> t;) ++n;
   EXPECT_NEAR(n, 20 * 60 * 2, 20);  // 120 BPM throughout
 }
 
