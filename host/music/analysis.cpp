@@ -96,7 +96,8 @@ std::vector<double> autocorrelation(const std::vector<float>& x, size_t begin, s
   return r;
 }
 
-double parabolic_peak(const std::vector<double>& v, int i) {
+template <class T>
+double parabolic_peak(const std::vector<T>& v, int i) {
   if (i <= 0 || i + 1 >= static_cast<int>(v.size())) return i;
   const double a = v[i - 1], b = v[i], c = v[i + 1];
   const double den = a - 2 * b + c;
@@ -218,7 +219,7 @@ void spectral_stage(MusicContext& c, std::function<void(SpectralBlocks&)> feed) 
   c.feed = std::move(feed);
   c.curves = blocks.finish();
   const int64_t T = c.T;
-  c.mf.onset = c.curves.onset;
+  c.mf.onset = std::move(c.curves.onset);
   const std::vector<float>& onset = c.mf.onset;
   const std::vector<float>& band = c.curves.band;
   double md = 0, mb = 0;
@@ -227,13 +228,14 @@ void spectral_stage(MusicContext& c, std::function<void(SpectralBlocks&)> feed) 
   mb = mb > 0 ? T / mb : 0;
   c.band_novelty.assign(T, 0.0f);
   for (int64_t t = 0; t < T; ++t) c.band_novelty[t] = static_cast<float>(band[t] * mb + onset[t] * md);
+  std::vector<float>().swap(c.curves.band);  // each per-frame curve is let go once read: a long song's memory
 }
 
 // Melody intensity (Eq. 7), floored at intensity-range-db below its maximum and smoothed.
 void intensity_stage(MusicContext& c) {
   const MusicParams& p = c.p;
   std::vector<float>& intensity = c.mf.intensity;
-  intensity = c.curves.melody_db;
+  intensity = std::move(c.curves.melody_db);
   const float top = *std::max_element(intensity.begin(), intensity.end());
   for (float& v : intensity) v = std::max(v, top - static_cast<float>(p.intensity_range_db));
   gaussian_smooth(intensity, p.intensity_smooth * c.mf.frame_rate);
@@ -383,6 +385,7 @@ void tempo_stage(MusicContext& c) {
   c.nov = beat_novelty(c.band_novelty, fr, p);
   c.low_nov = beat_novelty(c.curves.low_band, fr, p);
   c.high_nov = beat_novelty(c.curves.high_band, fr, p);
+  for (std::vector<float>* read : {&c.band_novelty, &c.curves.low_band, &c.curves.high_band}) std::vector<float>().swap(*read);
   const double lo = 60.0 / p.tempo_max * fr, hi = 60.0 / p.tempo_min * fr;
   const double prior = 60.0 / p.tempo_prior * fr;
   const int max_lag = static_cast<int>(std::min<double>(4 * hi + 8, c.T - 1));
@@ -640,12 +643,12 @@ struct BeatPhase {
   int subdivision = 2;
 };
 
-BeatPhase finish_beats(std::vector<int64_t> frames, const MusicContext& c, const std::vector<double>& novd) {
+BeatPhase finish_beats(std::vector<int64_t> frames, const MusicContext& c) {
   BeatPhase b;
   trim_silent_beats(frames, c.nov);
   b.subdivision = beat_subdivision(frames, c.nov, c.p.subdivision_floor);
   for (auto f : frames) {
-    const double ft = parabolic_peak(novd, static_cast<int>(f));
+    const double ft = parabolic_peak(c.nov, static_cast<int>(f));
     const double t = onset_frame_time(ft, c.p);
     if (t >= 0 && t <= c.mf.duration) b.times.push_back(t);
   }
@@ -660,11 +663,10 @@ BeatPhase finish_beats(std::vector<int64_t> frames, const MusicContext& c, const
 void beats_stage(MusicContext& c) {
   const std::vector<int64_t> tracked = track_beat_frames(c.nov, c.local_period, c.p.tightness);
   const PhaseEvidence e = phase_evidence(tracked, c);
-  const std::vector<double> novd(c.nov.begin(), c.nov.end());
-  BeatPhase on = finish_beats(shift_beats(tracked, e.shift, c), c, novd), off;
+  BeatPhase on = finish_beats(shift_beats(tracked, e.shift, c), c), off;
   std::vector<double> at_beat, at_half;
   if (e.straight) {
-    off = finish_beats(shift_beats(tracked, 0.5, c), c, novd);
+    off = finish_beats(shift_beats(tracked, 0.5, c), c);
     for (size_t i = 0; i + 1 < tracked.size(); ++i) {
       at_beat.push_back(onset_frame_time(double(tracked[i]), c.p));
       at_half.push_back(onset_frame_time(0.5 * double(tracked[i] + tracked[i + 1]), c.p));
