@@ -88,6 +88,12 @@ TEST(Streaming, VulkanBlocksAgreeWithTheCpu) {
   ASSERT_EQ(a.beats.size(), b.beats.size());
   for (size_t i = 0; i < a.beats.size(); ++i) EXPECT_NEAR(a.beats[i], b.beats[i], 1e-3);
   EXPECT_EQ(a.downbeats.size(), b.downbeats.size());
+  // A second pass on the device (a long song's chroma and chord peaks) gives what holding them does.
+  small.hold_chroma_s = 0;
+  const MusicFeatures second = analyze_music(song.samples, small, *vkb, "second");
+  EXPECT_EQ(second.beats, b.beats);
+  EXPECT_EQ(second.downbeats, b.downbeats);
+  EXPECT_EQ(second.chord_change, b.chord_change);
 }
 
 // A second decode that yields fewer or more samples than the first pass counted (a damaged
