@@ -513,6 +513,7 @@ void strip_sums(const MusicContext& c, std::vector<StripSums*> sets) {
     }
     return;
   }
+  if (std::all_of(sets.begin(), sets.end(), [](const StripSums* s) { return s->size() == 0; })) return;  // no beats to sum over
   SpectralBlocks second(c.p, c.backend, c.samples, c.peak, false, add);
   c.feed(second);
   second.finish();
