@@ -673,7 +673,8 @@ void beats_stage(MusicContext& c) {
       at_half.push_back(onset_frame_time(0.5 * double(tracked[i] + tracked[i + 1]), c.p));
     }
   }
-  auto bar_strips = [&](const BeatPhase& b) { return beat_strips(c, b.times.size() >= 2 ? b.times : std::vector<double>{}, true); };
+  // The bars need two beats at least; fewer sum nothing.
+  auto bar_strips = [&](const BeatPhase& b) { return b.times.size() >= 2 ? beat_strips(c, b.times, true) : StripSums(); };
   StripSums beat_sums = beat_strips(c, at_beat, false), half_sums = beat_strips(c, at_half, false);
   StripSums on_sums = bar_strips(on), off_sums = bar_strips(off);
   strip_sums(c, {&beat_sums, &half_sums, &on_sums, &off_sums});

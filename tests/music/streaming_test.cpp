@@ -42,6 +42,21 @@ double relative_gap(const V& a, const V& b) {
   return gap / top;
 }
 
+// Two analyses that must agree bit for bit: the beats, the bars and every per-beat and per-frame
+// feature built on them.
+void expect_same_features(const MusicFeatures& a, const MusicFeatures& b, const std::string& what) {
+  EXPECT_EQ(a.beats, b.beats) << what;
+  EXPECT_EQ(a.beat_in_bar, b.beat_in_bar) << what;
+  EXPECT_EQ(a.downbeats, b.downbeats) << what;
+  EXPECT_EQ(a.meter, b.meter) << what;
+  EXPECT_EQ(a.subdivision, b.subdivision) << what;
+  EXPECT_EQ(a.downbeat_confidence, b.downbeat_confidence) << what;
+  EXPECT_EQ(a.chord_change, b.chord_change) << what;
+  EXPECT_EQ(a.asc_beat, b.asc_beat) << what;
+  EXPECT_EQ(a.intensity, b.intensity) << what;
+  EXPECT_EQ(a.onset, b.onset) << what;
+}
+
 TEST(Streaming, BlockSizeChangesNothingOnTheCpu) {
   const auto song = test::metre_song(117, {{4, 2, 6}}, 22050);
   auto cpu = compute::make_cpu_backend();
@@ -63,10 +78,7 @@ TEST(Streaming, BlockSizeChangesNothingOnTheCpu) {
   MusicParams small;
   small.block_frames = 37;
   const MusicFeatures a = analyze_music(song.samples, MusicParams{}, *cpu, "a"), s = analyze_music(song.samples, small, *cpu, "s");
-  EXPECT_EQ(a.beats, s.beats);
-  EXPECT_EQ(a.downbeats, s.downbeats);
-  EXPECT_EQ(a.intensity, s.intensity);
-  EXPECT_EQ(a.chord_change, s.chord_change);
+  expect_same_features(a, s, "block 37");
 }
 
 // Vulkan in small blocks against the CPU in one block: each curve within 1e-4 of its range (the
@@ -151,24 +163,14 @@ TEST(Streaming, TheSecondPassGivesTheBarsAndChordChangesOfTheHeldChroma) {
   auto cpu = compute::make_cpu_backend();
   MusicParams second;
   second.hold_chroma_s = 0;
-  auto expect_same = [](const MusicFeatures& a, const MusicFeatures& b, const std::string& what) {
-    EXPECT_EQ(a.beats, b.beats) << what;
-    EXPECT_EQ(a.beat_in_bar, b.beat_in_bar) << what;
-    EXPECT_EQ(a.downbeats, b.downbeats) << what;
-    EXPECT_EQ(a.meter, b.meter) << what;
-    EXPECT_EQ(a.subdivision, b.subdivision) << what;
-    EXPECT_EQ(a.downbeat_confidence, b.downbeat_confidence) << what;
-    EXPECT_EQ(a.chord_change, b.chord_change) << what;
-    EXPECT_EQ(a.asc_beat, b.asc_beat) << what;
-  };
   const auto song = test::metre_song(104, {{3, 2, 8}}, 22050);
-  expect_same(analyze_music(song.samples, MusicParams{}, *cpu, "held"), analyze_music(song.samples, second, *cpu, "second"), "waltz");
+  expect_same_features(analyze_music(song.samples, MusicParams{}, *cpu, "held"), analyze_music(song.samples, second, *cpu, "second"), "waltz");
   int songs = 0;
   for (const char* name : {"gtzan/blues.00002.wav", "gtzan/jazz.00001.wav", "gtzan/reggae.00001.wav", "ballroom/Media-105901.wav"}) {
     const std::string path = data + "/audio_beats/" + name;
     const MusicFeatures held = analyze_music_file(path, MusicParams{}, *cpu);
     ASSERT_GE(held.beats.size(), 10u) << name;
-    expect_same(held, analyze_music_file(path, second, *cpu), name);
+    expect_same_features(held, analyze_music_file(path, second, *cpu), name);
     ++songs;
   }
   EXPECT_EQ(songs, 4);
@@ -182,11 +184,7 @@ TEST(Streaming, AFileAnalysedInTwoPassesEqualsTheSongInMemory) {
   const Audio a = decode_audio(wav, 22050, 1);
   const MusicFeatures in_memory = analyze_music(a.samples, MusicParams{}, *cpu, wav);
   const MusicFeatures streamed = analyze_music_file(wav, MusicParams{}, *cpu);
-  EXPECT_EQ(in_memory.beats, streamed.beats);
-  EXPECT_EQ(in_memory.downbeats, streamed.downbeats);
-  EXPECT_EQ(in_memory.meter, streamed.meter);
-  EXPECT_EQ(in_memory.intensity, streamed.intensity);
-  EXPECT_EQ(in_memory.onset, streamed.onset);
+  expect_same_features(in_memory, streamed, "in memory against the file");
   EXPECT_EQ(in_memory.loudness.momentary_lufs, streamed.loudness.momentary_lufs);
   EXPECT_EQ(in_memory.loudness.integrated_lufs, streamed.loudness.integrated_lufs);
 }
