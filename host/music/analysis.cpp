@@ -348,23 +348,56 @@ double log_normal_prior(double L, double centre, double width_octaves) {
 
 }  // namespace
 
+// Significant at p < 0.01 (two-sided, the normal quantile 2.58), and deep: the snare's beats carry
+// at least three times the accent of the beats between them, as a backbeat does where the high
+// band holds little else on the beat (the hats sound between the beats, or not at all).
+bool BackbeatAlternation::holds() const { return t >= 2.58 && depth >= 1.0; }
+
 int choose_tempo_level(const std::vector<TempoLevel>& levels) {
   int best = -1;
   for (size_t k = 0; k < levels.size(); ++k)
     if (best < 0 || levels[k].score > levels[best].score) best = static_cast<int>(k);
   if (best < 0) return best;
+  // The tempo stage's relatives lie within 4 % of their ratio, so 8 % covers two such estimates.
+  auto related = [&](size_t k, int to, double ratio) { return std::abs(levels[k].period / levels[to].period * ratio - 1) < 0.08; };
   int faster = -1;
   for (size_t k = 0; k < levels.size(); ++k) {
-    // The tempo stage's relatives lie within 4 % of their ratio, so 8 % covers two such estimates.
-    const bool three_two_faster = std::abs(levels[k].period / levels[best].period * 1.5 - 1) < 0.08;
-    if (three_two_faster && levels[k].comb > levels[best].comb && levels[k].objective > levels[best].objective &&
+    if (related(k, best, 1.5) && levels[k].comb > levels[best].comb && levels[k].objective > levels[best].objective &&
         (faster < 0 || levels[k].comb > levels[faster].comb))
       faster = static_cast<int>(k);
   }
-  return faster >= 0 ? faster : best;
+  const int kept = faster >= 0 ? faster : best;
+  for (size_t k = 0; k < levels.size(); ++k)
+    if (related(k, kept, 0.5) && levels[k].backbeat.holds()) return static_cast<int>(k);
+  return kept;
 }
 
 namespace {
+
+// The backbeat test of a level: the high-band (snare and hat) accent at each beat the tracker
+// found there, away from the song's first and last second as the objective's, split by parity.
+BackbeatAlternation backbeat_alternation(const std::vector<float>& high_nov, const std::vector<int64_t>& beats, double fr,
+                                         int64_t T) {
+  double sum[2] = {}, sq[2] = {};
+  int count[2] = {};
+  const int64_t radius = std::max<int64_t>(1, std::lround(0.04 * fr));
+  for (size_t i = 0; i < beats.size(); ++i) {
+    if (beats[i] <= fr || beats[i] >= T - fr) continue;
+    const double v = peak_near(high_nov, beats[i], radius);
+    sum[i % 2] += v, sq[i % 2] += v * v, ++count[i % 2];
+  }
+  BackbeatAlternation a;
+  if (count[0] < 3 || count[1] < 3) return a;
+  double mean[2], var[2];
+  for (int e = 0; e < 2; ++e) {
+    mean[e] = sum[e] / count[e];
+    var[e] = std::max(0.0, (sq[e] - count[e] * mean[e] * mean[e]) / (count[e] - 1));
+  }
+  const double diff = std::abs(mean[0] - mean[1]), se = std::sqrt(var[0] / count[0] + var[1] / count[1]);
+  a.t = se > 0 ? diff / se : 0.0;
+  a.depth = mean[0] + mean[1] > 0 ? diff / (0.5 * (mean[0] + mean[1])) : 0.0;
+  return a;
+}
 
 // Beat interval (Sec. III-A, Assumption 2) over the metrical hierarchy: the best comb x prior
 // period, then its octave and 3:2 relatives (x 1/2, 2/3, 3/2, 2), each at its own comb peak, are
@@ -378,6 +411,13 @@ namespace {
 // faster level wins the objective only where its added beats land on onsets too. Letting octave
 // levels overrule the prior moved 11 of the 37 evaluation songs to half tempo, 9 of them wrongly;
 // with slower 3:2 levels too, a song in four at 175 BPM went from half its tempo to a third.
+// The one octave evidence that does not lean so is the drum pattern's (Goto 2001, "An audio-based
+// real-time beat tracking system for music with or without drum-sounds": the snare on beats 2 and
+// 4 marks the quarter-note level). A backbeat at the half tempo, its snare beats far above the
+// others in the high band, says that level is the beat: at the half tempo of a song in four the
+// snares fall between the beats, and alternate only in a half-time feel, which is heard at the
+// half tempo too. The faster level's alternation says nothing, as a beat there alternates with its
+// off-beat whichever level is the beat. Only the step to half tempo is taken (choose_tempo_level).
 // Then the local period around it.
 void tempo_stage(MusicContext& c) {
   const MusicParams& p = c.p;
@@ -415,7 +455,8 @@ void tempo_stage(MusicContext& c) {
     for (int64_t b : beats)
       if (b > fr && b < c.T - fr) sum += c.nov[b], ++n;
     const double dp_mean = n ? sum / n : 0;
-    candidates.push_back({double(at), score_of(at) * std::sqrt(std::max(0.0, dp_mean)), comb_at, dp_mean});
+    candidates.push_back({double(at), score_of(at) * std::sqrt(std::max(0.0, dp_mean)), comb_at, dp_mean,
+                          backbeat_alternation(c.high_nov, beats, fr, c.T)});
   }
   const int kept = choose_tempo_level(candidates);
   const int chosen = kept >= 0 ? static_cast<int>(candidates[kept].period) : static_cast<int>(best);
@@ -684,7 +725,14 @@ void beats_stage(MusicContext& c) {
     for (double v : windowed_chroma_changes(beat_chromas(beat_sums), 1)) harm_on += v;
     for (double v : windowed_chroma_changes(beat_chromas(half_sums), 1)) harm_half += v;
     const double share = e.novelty_share + (harm_on + harm_half > 0 ? harm_half / (harm_on + harm_half) : 0.5);
-    shifted = share > 1.5;
+    // A backbeat sounds on the beat (tempo_stage): beats that carry one, between off-beats that
+    // do not, stay where they are.
+    std::vector<int64_t> halves;
+    for (size_t i = 0; i + 1 < tracked.size(); ++i) halves.push_back((tracked[i] + tracked[i + 1]) / 2);
+    const double fr = c.mf.frame_rate;
+    const bool backbeat_on = backbeat_alternation(c.high_nov, tracked, fr, c.T).holds() &&
+                             !backbeat_alternation(c.high_nov, halves, fr, c.T).holds();
+    shifted = share > 1.5 && !backbeat_on;
   }
   BeatPhase& chosen = shifted ? off : on;
   c.beat_frames = std::move(chosen.frames);

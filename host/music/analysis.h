@@ -100,14 +100,21 @@ MusicFeatures analyze_music_file(const std::string& path, const MusicParams& par
 
 // A level of the tempo stage's metrical hierarchy: its beat period (frames); the product that
 // ranks it (the comb, the tempo prior and the square root of the objective); and the evidence
-// alone: its comb (the pulse hierarchy's autocorrelation) and the beat tracker's objective there
-// (the mean novelty at the beats it finds).
+// alone: its comb (the pulse hierarchy's autocorrelation), the beat tracker's objective there
+// (the mean novelty at the beats it finds) and the backbeat at its beats (BackbeatAlternation).
+struct BackbeatAlternation {
+  double t = 0;      // Welch's t of the high-band accent at even against odd beats (its magnitude)
+  double depth = 0;  // |even - odd| over their mean: 1 where one parity's accent is three times the other's
+  bool holds() const;
+};
 struct TempoLevel {
   double period = 0, score = 0, comb = 0, objective = 0;
+  BackbeatAlternation backbeat{};
 };
 // The level the tempo stage keeps (an index into `levels`, -1 for none): the best product, unless
 // a level 3:2 faster beats that one on the comb and on the objective both (then the best such by
-// the comb). Octave levels, and slower ones, never overrule the product (analysis.cpp says why).
+// the comb); then, if the level at twice the kept one's period carries a backbeat, that one.
+// Other octave levels, and slower 3:2 ones, never overrule the product (analysis.cpp says why).
 int choose_tempo_level(const std::vector<TempoLevel>& levels);
 
 }  // namespace dg

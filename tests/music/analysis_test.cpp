@@ -56,6 +56,31 @@ TEST(Music, AFasterThreeToTwoLevelOverrulesThePriorOnlyOnBothEvidences) {
   EXPECT_EQ(choose_tempo_level({}), -1);
 }
 
+// The levels as GTZAN reggae.00001 (annotated at 78 BPM) gave them, the period in frames: the
+// product ranks the double tempo first (156.6 BPM, period 20); the half tempo's beats carry the
+// snare on every other beat, t 21.4 and three times deep and more, so it is kept. Alternation only
+// significant, or only deep, is no backbeat; neither is one at the faster octave or at a 3:2 level.
+TEST(Music, ABackbeatAtHalfTheTempoTakesTheLevel) {
+  const std::vector<TempoLevel> levels = {
+      {20, 3.50, 2.28, 3.19, {1.31, 0.26}}, {40, 3.34, 2.43, 4.10, {21.4, 1.62}}, {30, 1.23, 0.91, 1.98, {3.74, 1.66}}};
+  EXPECT_EQ(choose_tempo_level(levels), 1);
+  auto shallow = levels;
+  shallow[1].backbeat = {3.34, 0.30};  // as be_sharp's half tempo (the truth 109 BPM, the product's)
+  EXPECT_EQ(choose_tempo_level(shallow), 0);
+  auto not_significant = levels;
+  not_significant[1].backbeat = {1.94, 1.40};
+  EXPECT_EQ(choose_tempo_level(not_significant), 0);
+  auto at_double = not_significant;
+  at_double.push_back({10, 0.50, 0.40, 1.00, {9.0, 1.8}});
+  EXPECT_EQ(choose_tempo_level(at_double), 0);
+  // From the level kept: where the 3:2 faster one overrules the product, its own half tempo.
+  auto from_faster = not_significant;
+  from_faster.push_back({13.4, 3.0, 2.5, 3.3, {0.5, 0.1}});
+  from_faster.push_back({26.6, 1.0, 1.0, 1.0, {5.0, 1.2}});
+  EXPECT_EQ(choose_tempo_level(from_faster), 4);
+  EXPECT_EQ(choose_tempo_level({levels[0], levels[2]}), 0);
+}
+
 TEST(Music, FollowsATempoRamp) {
   const auto truth = test::ramp_beats(100, 130, 0.4, 30);
   MusicFeatures mf = analyse(test::click_track(truth, 30, 22050));

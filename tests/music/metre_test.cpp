@@ -77,6 +77,21 @@ TEST(Metre, LoudOffBeatsDoNotPullTheBeatOffTheKick) {
   EXPECT_LE(worst_miss(mf.beats, song.beats), 0.020);
 }
 
+// A slow backbeat under off-beats as loud as the beats: the eighth notes make a pulse at twice the
+// tempo, nearer the tempo prior (120 BPM) than the beat is, and without the backbeat test 72 and
+// 78 BPM come out at double tempo. The snare on 2 and 4 tells the beat level (Goto 2001): the
+// tempo, and the beats on the kick and snare, not on the off-beats between them.
+TEST(Metre, ASlowBackbeatUnderBusyOffBeatsKeepsTheBeatLevel) {
+  for (double bpm : {72.0, 78.0, 84.0}) {
+    SCOPED_TRACE(bpm);
+    const auto song = test::slow_backbeat_song(bpm, 10, 22050);
+    const MusicFeatures mf = analyse(song.samples);
+    EXPECT_NEAR(mf.tempo_bpm, bpm, bpm * 0.02);
+    EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
+    EXPECT_LE(worst_miss(mf.beats, song.beats), 0.020);
+  }
+}
+
 // Three strokes against two beats, as loud as the pulse: the stated pulse, not the hemiola's.
 // With no harmonic change to place the bar lines, the backbeat does: the bars start on the kick's
 // beats (1 or 3), never on the snare's (2 and 4).

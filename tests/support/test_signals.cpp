@@ -189,6 +189,22 @@ MetreSong backbeat_song(double bpm, int bars, int rate) {
   return song;
 }
 
+MetreSong slow_backbeat_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm;
+  MetreSong song;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c, int q) {
+    if (q % 2 == 0) mix.kick(t, 0.7);
+    else mix.snare(t, 0.6);
+    mix.tone(t, beat / 2, kRoots[c], 0.15, 3, 3);
+    const double off = t + beat / 2;
+    mix.tone(off, beat / 2, kRoots[c], 0.15, 3, 3);
+    for (int k = 0; k < 3; ++k) mix.tone(off, 0.12, kChords[c][k] + 12, 0.25, 4, 25);
+    mix.hat(off, 0.2, 40);
+  });
+  song.samples = m.out();
+  return song;
+}
+
 MetreSong passing_chord_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;

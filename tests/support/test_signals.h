@@ -33,6 +33,10 @@ MetreSong offbeat_song(double bpm, int bars, int rate);
 // A vamp on one chord (no harmonic change at all) with a rock backbeat: the kick on beats 1 and 3,
 // the snare on 2 and 4, the bass and the chord on every beat, hats on every eighth.
 MetreSong backbeat_song(double bpm, int bars, int rate);
+// A slow backbeat with busy off-beats, as in reggae or a rock ballad: the kick on beats 1 and 3,
+// the snare on 2 and 4, and on every off-beat a chord stab (the skank), a bass note and a hat, as
+// loud as the beats, so the eighth notes sound a pulse twice the tempo, nearer the tempo prior.
+MetreSong slow_backbeat_song(double bpm, int bars, int rate);
 // A chord per bar with a passing chord on beat 3 (the chord a fourth up: I I IV I), the snare on 2
 // and 4, the kick on 1 and on the off-beat after 3: the harmony changes on beats 1, 3 and 4.
 MetreSong passing_chord_song(double bpm, int bars, int rate);
