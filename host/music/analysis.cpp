@@ -892,8 +892,9 @@ struct BarPath {
 // Bar phase and metre over the song by dynamic programming (a Viterbi decoding over the states
 // (metre, position in bar)): each beat's bar-line evidence is scored against the metre's accent
 // template, positions advance one per beat, and a bar may be followed by one of another metre at
-// meter-change-cost, so a change inside a song is followed rather than averaged.
-BarPath decode_bars(const BarCues& cues, double change_cost) {
+// meter-change-cost, so a change inside a song is followed rather than averaged. `even_only` leaves
+// out the bars of three.
+BarPath decode_bars(const BarCues& cues, double change_cost, bool even_only) {
   const int meters[] = {3, 4};
   std::vector<std::pair<int, int>> states;  // (meter, position)
   for (int m : meters)
@@ -910,7 +911,7 @@ BarPath decode_bars(const BarCues& cues, double change_cost) {
     return templates[m][k] * cues.harmonic[i] + half_bar[m][k] * cues.half_bar[i] + backbeat[m][k] * cues.backbeat[i] +
            (m == 4 ? 0.5 : -0.5) * cues.four_over_three[i];
   };
-  for (int j = 0; j < S; ++j) score[j] = gain(states[j].first, states[j].second, 0);
+  for (int j = 0; j < S; ++j) score[j] = even_only && states[j].first == 3 ? -1e300 : gain(states[j].first, states[j].second, 0);
   for (size_t i = 1; i < n; ++i) {
     for (int j = 0; j < S; ++j) {
       const auto [m, k] = states[j];
@@ -925,7 +926,7 @@ BarPath decode_bars(const BarCues& cues, double change_cost) {
           if (v > best) best = v, from = index(mm, mm - 1);
         }
       }
-      next[j] = best + gain(m, k, i);
+      next[j] = even_only && m == 3 ? -1e300 : best + gain(m, k, i);
       back[i * S + j] = from;
     }
     std::swap(score, next);
@@ -996,7 +997,10 @@ void bars_stage(MusicContext& c) {
   for (double& x : cues.backbeat) x *= -c.p.backbeat_weight;
   cues.four_over_three = bar_repetition(c, mf.beats, chromas);
   for (double& x : cues.four_over_three) x *= c.p.bar_repetition_weight;
-  BarPath path = decode_bars(cues, c.p.meter_change_cost);
+  // A backbeat (tempo_stage) alternates by the beat's parity over the whole song, which a bar of
+  // three cannot keep: its parity turns every bar. So the bars are even.
+  const bool backbeat = backbeat_alternation(c.high_nov, c.beat_frames, mf.frame_rate, c.T).holds();
+  BarPath path = decode_bars(cues, c.p.meter_change_cost, backbeat);
   // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the
   // kick-and-bass accent alike, are bars of two.
   for (size_t a = 0; a < n;) {

@@ -106,6 +106,21 @@ TEST(Metre, TheBackbeatPutsTheBarsOnTheKickNotTheSnare) {
   EXPECT_LE(worst_miss(mf.downbeats, strong), 0.020);
 }
 
+// Chords every three beats over a rock backbeat: the harmony's bars are of three, but a bar of
+// three cannot keep the snare on every other beat, bar after bar. The backbeat makes the bars even,
+// and they start on the kick's beats (1 or 3), never on the snare's.
+TEST(Metre, ABackbeatKeepsBarsOfThreeOut) {
+  const auto song = test::three_beat_chords_backbeat_song(112, 12, 22050);
+  const MusicFeatures mf = analyse(song.samples);
+  EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
+  EXPECT_TRUE(mf.meter == 4 || mf.meter == 2) << mf.meter;
+  for (int b : mf.beat_in_bar) EXPECT_LE(b, 4);
+  ASSERT_GE(mf.downbeats.size(), 6u);
+  std::vector<double> strong;  // beats 1 and 3
+  for (size_t i = 0; i < song.beats.size(); i += 2) strong.push_back(song.beats[i]);
+  EXPECT_LE(worst_miss(mf.downbeats, strong), 0.020);
+}
+
 // A passing chord on beat 3 changes the harmony there and on beat 4 as much as the bar line does on
 // beat 1, and the backbeat scores beats 1 and 3 alike: only the chord that holds for the first half
 // of the bar (the change across two-beat windows) puts the bar lines on beat 1. (Without that cue,

@@ -205,6 +205,22 @@ MetreSong slow_backbeat_song(double bpm, int bars, int rate) {
   return song;
 }
 
+MetreSong three_beat_chords_backbeat_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm;
+  MetreSong song;
+  int i = 0;  // the beat's index in the song: the chord changes every third
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int, int q) {
+    const int c = (i++ / 3) % 4;
+    if (q % 2 == 0) mix.kick(t, 0.7);
+    else mix.snare(t, 0.6);
+    mix.tone(t, beat, kRoots[c], 0.15, 3, 3);
+    for (int k = 0; k < 3; ++k) mix.tone(t, beat, kChords[c][k], 0.06, 1, 2);
+    for (int d = 0; d < 2; ++d) mix.hat(t + d * beat / 2, 0.15, 60);
+  });
+  song.samples = m.out();
+  return song;
+}
+
 MetreSong passing_chord_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;

@@ -37,6 +37,9 @@ MetreSong backbeat_song(double bpm, int bars, int rate);
 // the snare on 2 and 4, and on every off-beat a chord stab (the skank), a bass note and a hat, as
 // loud as the beats, so the eighth notes sound a pulse twice the tempo, nearer the tempo prior.
 MetreSong slow_backbeat_song(double bpm, int bars, int rate);
+// A rock backbeat in four (the kick on beats 1 and 3, the snare on 2 and 4, hats on every eighth)
+// under chords that change every three beats: the harmony alone would make bars of three.
+MetreSong three_beat_chords_backbeat_song(double bpm, int bars, int rate);
 // A chord per bar with a passing chord on beat 3 (the chord a fourth up: I I IV I), the snare on 2
 // and 4, the kick on 1 and on the off-beat after 3: the harmony changes on beats 1, 3 and 4.
 MetreSong passing_chord_song(double bpm, int bars, int rate);
