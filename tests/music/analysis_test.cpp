@@ -246,7 +246,7 @@ TEST(Music, AnnotatedSongsBeatTheEssentiaPeer) {
   const double mean = sum / n;
   std::cout << "mean F-measure over " << n << " annotated songs: " << mean << "\n";
   // The peer measured on these files (essentia.js BeatTrackerMultiFeature) scores 0.77; the
-  // project's target is 0.80 (measured: 0.811).
+  // project's target is 0.80 (measured: 0.846 at the annotated level alone).
   EXPECT_GE(mean, 0.80);
 }
 

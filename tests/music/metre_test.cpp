@@ -1,9 +1,12 @@
 // The metrical level, beat phase, downbeats and metre: synthetic songs with exact answers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <string>
 
 #include "host/io/audio.h"
 #include "host/music/analysis.h"
@@ -224,6 +227,54 @@ TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
   EXPECT_GE(beat_sum / counted, 0.88);
   EXPECT_GE(down_sum / counted, 0.57);
   EXPECT_GE(metre_right, counted - 1);
+}
+
+// The shared annotated songs (GTZAN, Ballroom, the madmom sample), each file's beats and bar
+// positions from its .beats: the beat F target of the metre issue (0.90, at the dance levels as
+// above) is met. The downbeat F (0.605 measured, 0.70 the target) and the metre (19 of 23
+// measured, 21 the target) are not; their floors here keep what has been reached, and every song
+// annotated in three must come out in three.
+TEST(Metre, AnnotatedSongsKeepTheirBeatsBarsAndMetres) {
+  DG_REQUIRE_DATA(data);
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (auto& e : fs::recursive_directory_iterator(data + "/audio_beats"))
+    if (e.path().extension() == ".beats") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  auto cpu = compute::make_cpu_backend();
+  double beat_sum = 0, down_sum = 0;
+  int metre_right = 0;
+  for (const fs::path& ann : files) {
+    const std::string wav = fs::path(ann).replace_extension(".wav").string();
+    const Audio a = decode_audio(wav, 22050, 1);
+    std::vector<double> beats, downbeats;
+    int meter = 0;
+    std::ifstream in(ann);
+    std::string line;
+    while (std::getline(in, line)) {
+      double t;
+      int position;
+      if (line.empty() || line[0] == '#' || std::sscanf(line.c_str(), "%lf %d", &t, &position) != 2) continue;
+      if (t > a.duration()) continue;
+      beats.push_back(t);
+      if (position == 1) downbeats.push_back(t);
+      meter = std::max(meter, position);
+    }
+    ASSERT_GE(beats.size(), 4u) << ann;
+    const MusicFeatures mf = analyze_music(a.samples, MusicParams{}, *cpu, wav);
+    const double bf = beat_f_any_dance_level(beats, mf.beats), df = test::beat_f_measure(downbeats, mf.downbeats);
+    std::printf("%-20s beat F %.3f  downbeat F %.3f  metre %d (%d)\n", ann.stem().c_str(), bf, df, mf.meter, meter);
+    beat_sum += bf, down_sum += df, metre_right += mf.meter == meter;
+    if (meter == 3) {
+      EXPECT_EQ(mf.meter, 3) << ann << ": a song in three missed";
+    }
+  }
+  const int n = static_cast<int>(files.size());
+  ASSERT_GE(n, 20);
+  std::printf("annotated songs: %d, beat F %.3f, downbeat F %.3f, metre right %d\n", n, beat_sum / n, down_sum / n, metre_right);
+  EXPECT_GE(beat_sum / n, 0.90);
+  EXPECT_GE(down_sum / n, 0.58);
+  EXPECT_GE(metre_right, n - 4);
 }
 
 }  // namespace
