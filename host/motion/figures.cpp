@@ -24,15 +24,22 @@ std::vector<double> major_joint_speed(PoseView poses, double fps, double h) {
   return speed;
 }
 
-std::vector<double> root_speed(PoseView poses, double fps, double h) {
-  const size_t n = poses.size();
+glm::dvec3 root_point(const Pose& p) { return 0.5 * (p[kLThigh] + p[kRThigh]); }
+
+std::vector<double> root_speed(const std::vector<glm::dvec3>& roots, double fps, double h) {
+  const size_t n = roots.size();
   std::vector<double> v(n);
   for (size_t f = 0; f < n; ++f) {
     const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-    const glm::dvec3 ra = 0.5 * (poses[a][kLThigh] + poses[a][kRThigh]), rb = 0.5 * (poses[b][kLThigh] + poses[b][kRThigh]);
-    v[f] = a == b ? 0 : glm::length(rb - ra) * fps / double(b - a) / h;
+    v[f] = a == b ? 0 : glm::length(roots[b] - roots[a]) * fps / double(b - a) / h;
   }
   return v;
+}
+
+std::vector<double> root_speed(PoseView poses, double fps, double h) {
+  std::vector<glm::dvec3> roots(poses.size());
+  for (size_t f = 0; f < poses.size(); ++f) roots[f] = root_point(poses[f]);
+  return root_speed(roots, fps, h);
 }
 
 namespace {

@@ -59,6 +59,9 @@ std::vector<double> major_joint_speed(PoseView poses, double fps, double h);
 
 // Per frame: the speed of the root (the hips' midpoint), h/s (central differences).
 std::vector<double> root_speed(PoseView poses, double fps, double h);
+// The same from each frame's root point (root_point: the hips' midpoint).
+glm::dvec3 root_point(const Pose& pose);
+std::vector<double> root_speed(const std::vector<glm::dvec3>& roots, double fps, double h);
 
 // Per ankle (left, right) and frame: its horizontal speed (h/s) where it is on the floor (within
 // p.floor_height of its 2nd-percentile height), else -1: the samples foot_slide averages.

@@ -88,19 +88,23 @@ std::vector<std::string> find_bvh_files(const std::vector<std::string>& inputs) 
   return out;
 }
 
-double body_height(PoseView poses) {
-  if (poses.empty()) return 0;
-  std::vector<double> h;
-  h.reserve(poses.size());
-  for (size_t f = 0; f < poses.size(); ++f) {
-    const Pose& p = poses[f];
-    double lo = p[kHead].y;
-    for (int k : {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle, kLElbow, kRElbow, kLWrist, kRWrist})
-      lo = std::min(lo, p[k].y);
-    h.push_back(p[kHead].y - lo);
-  }
+double standing_height(const Pose& p) {
+  double lo = p[kHead].y;
+  for (int k : {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle, kLElbow, kRElbow, kLWrist, kRWrist}) lo = std::min(lo, p[k].y);
+  return p[kHead].y - lo;
+}
+
+double median_height(std::vector<double> h) {
+  if (h.empty()) return 0;
   std::nth_element(h.begin(), h.begin() + h.size() / 2, h.end());
   return h[h.size() / 2];
+}
+
+double body_height(PoseView poses) {
+  std::vector<double> h;
+  h.reserve(poses.size());
+  for (size_t f = 0; f < poses.size(); ++f) h.push_back(standing_height(poses[f]));
+  return median_height(std::move(h));
 }
 
 namespace {

@@ -101,6 +101,9 @@ void derive_from_poses(MotionClip& clip, const MotionParams& params);
 // The body height h of a motion: the median over frames of the head's height above the lowest
 // of the major joints: the hips (thigh roots), knees, ankles, elbows, wrists and head (metres).
 double body_height(PoseView poses);
+// One frame's part of it (the head above the lowest major joint), and their median.
+double standing_height(const Pose& pose);
+double median_height(std::vector<double> heights);
 // Recomputes hand speeds, keyframes and the two features from clip.poses.
 void compute_motion_features(MotionClip& clip, const MotionParams& params);
 

@@ -46,13 +46,14 @@ void synthesis_stage(DanceRequest& req, DanceResult& res, compute::Backend& back
 
 // The chosen hand stops onto the beats: the poses, their contacts and the motion features along
 // them, warped alike. The random walk, a baseline without beat matching, is left as it walks (a
-// reach of 0: its keyframes are counted, none moved).
+// reach of 0: its keyframes are counted, none moved). The poses are made as the warp reads them,
+// so neither the unwarped dance nor its link directions are ever held.
 void beat_snap_stage(const DanceRequest& req, DanceResult& res) {
   const double reach = req.synth.random_walk ? 0.0 : req.synth.beat_snap;
   const double root_limit = reach > 0 ? library_root_speed_limit(req.graph.library) : 0.0;
-  res.snap = beat_snap(req.graph, res.choreo, res.frames, res.music.beats, res.music.asc_beat, reach, req.synth.beat_snap_rate, root_limit);
+  res.snap = beat_snap(req.graph, res.choreo, res.music.beats, res.music.asc_beat, reach, req.synth.beat_snap_rate, root_limit);
+  res.frames = warp_frames(PoseStream(req.graph, res.choreo), res.snap);
   if (res.snap.identity()) return;
-  warp_frames_in_place(res.frames, res.snap);
   res.contacts = warp_contacts(res.contacts, res.snap);
   Choreography& ch = res.choreo;
   ch.mc_stop = warp_feature(ch.mc_stop, res.snap);
@@ -176,7 +177,6 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
   throw_if_interrupted();
   synthesis_stage(req, res, backend);
   timing["synthesis_s"] = watch.lap();
-  res.frames = pose_sequence(req.graph, res.choreo);
   res.contacts = contacts_along(req.graph, res.choreo);
   beat_snap_stage(req, res);
   // The blends turn an ankle no sharper than the library's feet turn (footplant.h).

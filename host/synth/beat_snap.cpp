@@ -4,6 +4,7 @@
 #include <cmath>
 #include <glm/gtc/quaternion.hpp>
 #include <limits>
+#include <stdexcept>
 
 #include "host/motion/figures.h"
 #include "host/util/signal.h"
@@ -87,9 +88,8 @@ double library_root_speed_limit(const MotionLibrary& lib) {
   return limit;
 }
 
-BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vector<OutputFrame>& frames,
-                   const std::vector<double>& beats, const std::vector<double>& asc_beat, double reach, double rate,
-                   double root_speed_limit) {
+BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vector<double>& beats,
+                   const std::vector<double>& asc_beat, double reach, double rate, double root_speed_limit) {
   BeatSnap snap;
   const size_t n = ch.items.size();
   snap.source.resize(n);
@@ -121,9 +121,16 @@ BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vect
   if (nodes.size() == 2 || rate <= 0) return snap;
   const double far = 2 * reach_frames * (1 + rate) / rate + 1;
   std::vector<Anchor> chain = best_chain(std::move(nodes), rate, far);
-  const PoseView poses(frames, &OutputFrame::joints);
-  const double h = body_height(poses);
-  if (h > 0) keep_root_speed(chain, root_speed(poses, ch.fps, h), root_speed_limit);
+  std::vector<double> heights;
+  std::vector<glm::dvec3> roots;
+  heights.reserve(n), roots.reserve(n);
+  for (PoseStream poses(g, ch); poses.made() < poses.size();) {
+    const Pose& p = poses.next().pose.joints;
+    heights.push_back(standing_height(p));
+    roots.push_back(root_point(p));
+  }
+  const double h = median_height(std::move(heights));
+  if (h > 0) keep_root_speed(chain, root_speed(roots, ch.fps, h), root_speed_limit);
   snap.snapped = static_cast<int>(chain.size()) - 2;
   for (const Anchor& a : chain) snap.anchors.push_back({a.u, a.s});
   for (size_t k = 0; k + 1 < chain.size(); ++k) {
@@ -150,54 +157,66 @@ Blend blend_at(double s, size_t n) {
 }
 
 // The frame a fraction w of the way from A to B.
-OutputFrame warped_between(const OutputFrame& A, const OutputFrame& B, double w) {
+OutputFrame warped_between(const PosedFrame& A, const PosedFrame& B, double w) {
   OutputFrame o;
-  o.body.t = glm::mix(A.body.t, B.body.t, w);
-  o.body.R = glm::mat3_cast(glm::slerp(glm::quat_cast(A.body.R), glm::quat_cast(B.body.R), w));
+  o.body.t = glm::mix(A.pose.body.t, B.pose.body.t, w);
+  o.body.R = glm::mat3_cast(glm::slerp(glm::quat_cast(A.pose.body.R), glm::quat_cast(B.pose.body.R), w));
   o.joints[kHips] = o.body.t;
+  const Pose &a = A.pose.joints, &b = B.pose.joints;
   for (int l = 0; l < kLinks; ++l) {
     const Link& k = kModelLinks[l];
-    o.links[l] = glm::normalize(glm::mix(A.links[l], B.links[l], w));
-    const double len = (1 - w) * glm::length(A.joints[k.to] - A.joints[k.from]) + w * glm::length(B.joints[k.to] - B.joints[k.from]);
-    o.joints[k.to] = o.joints[k.from] + o.body.R * o.links[l] * len;
+    const glm::dvec3 link = glm::normalize(glm::mix(A.links[l], B.links[l], w));
+    const double len = (1 - w) * glm::length(a[k.to] - a[k.from]) + w * glm::length(b[k.to] - b[k.from]);
+    o.joints[k.to] = o.joints[k.from] + o.body.R * link * len;
   }
-  o.mc_stop = static_cast<float>((1 - w) * A.mc_stop + w * B.mc_stop);
-  o.mc_intensity = static_cast<float>((1 - w) * A.mc_intensity + w * B.mc_intensity);
+  o.mc_stop = static_cast<float>((1 - w) * A.pose.mc_stop + w * B.pose.mc_stop);
+  o.mc_intensity = static_cast<float>((1 - w) * A.pose.mc_intensity + w * B.pose.mc_intensity);
   return o;
 }
 
 }  // namespace
 
-std::vector<OutputFrame> warp_frames(const std::vector<OutputFrame>& frames, const BeatSnap& snap) {
-  if (snap.identity()) return frames;
-  std::vector<OutputFrame> out(snap.source.size());
+std::vector<OutputFrame> warp_frames(const std::vector<PosedFrame>& frames, const BeatSnap& snap) {
+  std::vector<OutputFrame> out;
+  if (snap.identity()) {
+    for (const PosedFrame& f : frames) out.push_back(f.pose);
+    return out;
+  }
+  out.resize(snap.source.size());
   const size_t n = frames.size();
   for (size_t i = 0; i < out.size(); ++i) {
     const auto [a, b, w] = blend_at(snap.source[i], n);
-    out[i] = w < 1e-9 || a == b ? frames[a] : warped_between(frames[a], frames[b], w);
+    out[i] = w < 1e-9 || a == b ? frames[a].pose : warped_between(frames[a], frames[b], w);
   }
   return out;
 }
 
-void warp_frames_in_place(std::vector<OutputFrame>& frames, const BeatSnap& snap) {
-  if (snap.identity()) return;
-  const size_t n = frames.size();
-  if (snap.source.size() != n) {  // not a warp of these frames: as warp_frames does it
-    frames = warp_frames(frames, snap);
-    return;
+std::vector<OutputFrame> warp_frames(PoseStream poses, const BeatSnap& snap) {
+  const size_t n = poses.size();
+  std::vector<OutputFrame> out;
+  if (snap.identity()) {
+    out.reserve(n);
+    while (poses.made() < n) out.push_back(poses.next().pose);
+    return out;
   }
-  // Output frame i reads source frames from floor(source[i]) on, never more than `lag` behind i:
-  // the source frames it overwrites are kept that long, in a ring.
-  size_t lag = 0;
-  for (size_t i = 0; i < n; ++i) lag = std::max(lag, i - std::min(i, blend_at(snap.source[i], n).a));
-  std::vector<OutputFrame> kept(lag + 1);
-  auto source = [&](size_t k, size_t i) -> const OutputFrame& { return k < i ? kept[k % kept.size()] : frames[k]; };
-  for (size_t i = 0; i < n; ++i) {
+  out.resize(snap.source.size());
+  // held[k % 2] is frame k of the dance, for the last two frames made.
+  std::array<PosedFrame, 2> held;
+  auto make_through = [&](size_t k) {
+    while (poses.made() <= k) {
+      const size_t at = poses.made();
+      held[at % 2] = poses.next();
+    }
+  };
+  for (size_t i = 0; i < out.size(); ++i) {
     const auto [a, b, w] = blend_at(snap.source[i], n);
-    OutputFrame o = w < 1e-9 || a == b ? source(a, i) : warped_between(source(a, i), source(b, i), w);
-    kept[i % kept.size()] = std::move(frames[i]);
-    frames[i] = std::move(o);
+    // The source never goes back (blend_at's a is non-decreasing in i): frame a is the last or the
+    // one before, since b = a + 1 at most.
+    make_through(b);
+    if (poses.made() > a + 2) throw std::logic_error("beat snap: the warp's source went back");
+    out[i] = w < 1e-9 || a == b ? held[a % 2].pose : warped_between(held[a % 2], held[b % 2], w);
   }
+  return out;
 }
 
 std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap) {

@@ -25,14 +25,14 @@ struct BeatSnap {
   bool identity() const { return snapped == 0; }
 };
 
-// The warp of `frames`, the pose sequence of `choreo` at its fps: the clip keyframes the
-// choreography plays, each within `reach` seconds of a beat, are anchored on it. The anchors are the
-// set of greatest total stop strength x ASC_beat whose consecutive pairs keep the speed within the
-// rate; then an anchor goes wherever a speed-up would drive the root faster than
-// `root_speed_limit` (h/s of the dance's own body height).
-BeatSnap beat_snap(const MotionGraph& graph, const Choreography& choreo, const std::vector<OutputFrame>& frames,
-                   const std::vector<double>& beats, const std::vector<double>& asc_beat, double reach, double rate,
-                   double root_speed_limit);
+// The warp of the pose sequence of `choreo` at its fps: the clip keyframes the choreography plays,
+// each within `reach` seconds of a beat, are anchored on it. The anchors are the set of greatest
+// total stop strength x ASC_beat whose consecutive pairs keep the speed within the rate; then an
+// anchor goes wherever a speed-up would drive the root faster than `root_speed_limit` (h/s of the
+// dance's own body height). The unwarped dance's root and height come from a pass of PoseStream,
+// which holds no frames.
+BeatSnap beat_snap(const MotionGraph& graph, const Choreography& choreo, const std::vector<double>& beats,
+                   const std::vector<double>& asc_beat, double reach, double rate, double root_speed_limit);
 // The root-speed limit of a warp: the fastest the library's root moves (its fastest clip's
 // 99.9th-percentile root speed, h/s), as the transitions keep within the data's angular speeds.
 double library_root_speed_limit(const MotionLibrary& library);
@@ -40,10 +40,11 @@ double library_root_speed_limit(const MotionLibrary& library);
 // The dance as the warp plays it: each output frame interpolated between the two frames of the
 // unwarped dance around its source (root linearly, orientation by slerp, link directions
 // normalised, link lengths linearly, joints rebuilt from them).
-std::vector<OutputFrame> warp_frames(const std::vector<OutputFrame>& frames, const BeatSnap& snap);
-// The same in place, holding only the source frames a later output frame still reads (as far as
-// the warp lags behind the dance, a few frames) instead of a second copy of the dance.
-void warp_frames_in_place(std::vector<OutputFrame>& frames, const BeatSnap& snap);
+std::vector<OutputFrame> warp_frames(const std::vector<PosedFrame>& frames, const BeatSnap& snap);
+// The same, the same bytes, from the frames as `poses` makes them: the warp's source never goes
+// back, and moves on at most one frame between two it blends, so two frames are held, not the
+// unwarped dance with its link directions.
+std::vector<OutputFrame> warp_frames(PoseStream poses, const BeatSnap& snap);
 // A per-frame feature, interpolated; contact labels, from the nearest source frame.
 std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap);
 FootContacts warp_contacts(const FootContacts& contacts, const BeatSnap& snap);

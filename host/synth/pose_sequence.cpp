@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <glm/gtc/quaternion.hpp>
 
 #include "host/motion/figures.h"
@@ -21,14 +22,6 @@ double hermite(double p0, double v0, double p1, double v1, double s, double T) {
   return (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * v0 * T + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * v1 * T;
 }
 
-// A rigid placement on the floor: rotation about Y, then a translation.
-struct Placement {
-  double yaw = 0;
-  glm::dvec3 shift{0.0};
-  glm::dvec3 apply(const glm::dvec3& p) const { return yaw_matrix(yaw) * p + shift; }
-  glm::dmat3 rotate(const glm::dmat3& R) const { return yaw_matrix(yaw) * R; }
-};
-
 Pose rebuild(const BodyFrame& b, const std::array<glm::dvec3, kLinks>& links, const std::array<double, kLinks>& lengths) {
   Pose j;
   j[kHips] = b.t;
@@ -47,80 +40,99 @@ double yaw_rate(const MotionClip& c, int f) {
 
 }  // namespace
 
-std::vector<OutputFrame> pose_sequence(const MotionGraph& g, const Choreography& ch) {
-  std::vector<OutputFrame> out(ch.items.size());
-  if (ch.items.empty()) return out;
-  const auto& lib = g.library;
+// A placement is rigid on the floor: a rotation about Y, then a translation.
+PoseStream::PoseStream(const MotionGraph& g, const Choreography& ch) : g_(g), ch_(ch), n_(ch.items.size()) {
+  if (n_ == 0) return;
   // Start: the first clip frame placed at the origin, facing +Z.
-  Placement place;
-  {
-    auto [c, f] = lib.locate(ch.items[0].frame);
-    const BodyFrame& b = lib.clips[c].frames[f];
-    place.yaw = -yaw_of(b.R);
-    const glm::dvec3 t = yaw_matrix(place.yaw) * b.t;
-    place.shift = glm::dvec3(-t.x, lib.floor_shift(c), -t.z);
+  auto [c, f] = g_.library.locate(ch_.items[0].frame);
+  const BodyFrame& b = g_.library.clips[c].frames[f];
+  place_.yaw = -yaw_of(b.R);
+  const glm::dvec3 t = yaw_matrix(place_.yaw) * b.t;
+  place_.shift = glm::dvec3(-t.x, g_.library.floor_shift(c), -t.z);
+}
+
+// A transition: items i .. i+T-2 are its steps; the destination frame follows.
+void PoseStream::begin_transition() {
+  const auto& lib = g_.library;
+  transition_ = ch_.items[i_].transition;
+  const Transition& t = g_.transitions[transition_];
+  T_ = t.duration;
+  if (T_ < 2) throw std::logic_error("pose sequence: a transition of fewer than two frames has no steps");
+  k_ = 1;
+  auto [ca, fa] = lib.locate(t.from);
+  auto [cb, fb] = lib.locate(t.to);
+  const MotionClip& A = lib.clips[ca];
+  const MotionClip& B = lib.clips[cb];
+  // World state at the source frame, under the current placement.
+  const glm::dmat3 Ra = yaw_matrix(place_.yaw) * A.frames[fa].R;
+  pa_ = yaw_matrix(place_.yaw) * A.frames[fa].t + place_.shift;
+  va_ = yaw_matrix(place_.yaw) * root_velocity(A, fa);
+  ya_ = yaw_of(Ra), wa_ = yaw_rate(A, fa);
+  // The destination is placed so that its frontal direction continues the source's and its
+  // floor position continues the source's motion over the transition.
+  next_place_.yaw = wrap(ya_ - yaw_of(B.frames[fb].R));
+  vb_ = yaw_matrix(next_place_.yaw) * root_velocity(B, fb);
+  wb_ = yaw_rate(B, fb);
+  const glm::dvec3 pb_floor = pa_ + 0.5 * (va_ + vb_) * double(T_);
+  const glm::dvec3 rb = yaw_matrix(next_place_.yaw) * B.frames[fb].t;
+  next_place_.shift = glm::dvec3(pb_floor.x - rb.x, lib.floor_shift(cb), pb_floor.z - rb.z);
+  const glm::dmat3 Rb = yaw_matrix(next_place_.yaw) * B.frames[fb].R;
+  pb_ = yaw_matrix(next_place_.yaw) * B.frames[fb].t + next_place_.shift;
+  // Tilt (yaw removed) of both ends, interpolated on the rotation group; the destination's yaw is
+  // the source's by construction.
+  qa_ = glm::quat_cast(yaw_matrix(-ya_) * Ra);
+  qb_ = glm::quat_cast(yaw_matrix(-ya_) * Rb);
+  links_ = transition_links(lib, t.from, t.to, T_);
+}
+
+const PosedFrame& PoseStream::next() {
+  const auto& lib = g_.library;
+  const PlayItem& it = ch_.items[i_];
+  OutputFrame& o = frame_.pose;
+  o.mc_stop = ch_.mc_stop[i_];
+  o.mc_intensity = ch_.mc_intensity[i_];
+  if (transition_ < 0 && it.frame >= 0) {
+    auto [c, f] = lib.locate(it.frame);
+    const MotionClip& clip = lib.clips[c];
+    o.body.R = yaw_matrix(place_.yaw) * clip.frames[f].R;
+    o.body.t = yaw_matrix(place_.yaw) * clip.frames[f].t + place_.shift;
+    frame_.links = clip.links[f];
+    o.joints = rebuild(o.body, frame_.links, clip.lengths);
+    ++i_;
+    return frame_;
   }
-  size_t i = 0;
-  while (i < ch.items.size()) {
-    const PlayItem& it = ch.items[i];
-    if (it.frame >= 0) {
-      auto [c, f] = lib.locate(it.frame);
-      const MotionClip& clip = lib.clips[c];
-      OutputFrame& o = out[i];
-      o.body.R = place.rotate(clip.frames[f].R);
-      o.body.t = place.apply(clip.frames[f].t);
-      o.links = clip.links[f];
-      o.joints = rebuild(o.body, o.links, clip.lengths);
-      o.mc_stop = ch.mc_stop[i];
-      o.mc_intensity = ch.mc_intensity[i];
-      ++i;
-      continue;
-    }
-    // A transition: items i .. i+T-2 are its steps; the destination frame follows.
-    const Transition& t = g.transitions[it.transition];
-    const int T = t.duration;
-    auto [ca, fa] = lib.locate(t.from);
-    auto [cb, fb] = lib.locate(t.to);
-    const MotionClip& A = lib.clips[ca];
-    const MotionClip& B = lib.clips[cb];
-    // World state at the source frame, under the current placement.
-    const glm::dmat3 Ra = place.rotate(A.frames[fa].R);
-    const glm::dvec3 pa = place.apply(A.frames[fa].t);
-    const glm::dvec3 va = yaw_matrix(place.yaw) * root_velocity(A, fa);
-    const double ya = yaw_of(Ra), wa = yaw_rate(A, fa);
-    // The destination is placed so that its frontal direction continues the source's and its
-    // floor position continues the source's motion over the transition.
-    Placement next;
-    next.yaw = wrap(ya - yaw_of(B.frames[fb].R));
-    const glm::dvec3 vb = yaw_matrix(next.yaw) * root_velocity(B, fb);
-    const double wb = yaw_rate(B, fb);
-    const glm::dvec3 pb_floor = pa + 0.5 * (va + vb) * double(T);
-    const glm::dvec3 rb = yaw_matrix(next.yaw) * B.frames[fb].t;
-    next.shift = glm::dvec3(pb_floor.x - rb.x, lib.floor_shift(cb), pb_floor.z - rb.z);
-    const glm::dmat3 Rb = next.rotate(B.frames[fb].R);
-    const glm::dvec3 pb = next.apply(B.frames[fb].t);
-    const double yb = ya;  // by construction
-    // Tilt (yaw removed) of both ends, interpolated on the rotation group.
-    const glm::dquat qa = glm::quat_cast(yaw_matrix(-ya) * Ra);
-    glm::dquat qb = glm::quat_cast(yaw_matrix(-yb) * Rb);
-    auto links = transition_links(lib, t.from, t.to, T);
-    std::array<double, kLinks> len;
-    for (int k = 1; k < T && i < ch.items.size(); ++k, ++i) {
-      const double s = double(k) / T;
-      const double w = s * s * (3 - 2 * s);
-      OutputFrame& o = out[i];
-      const double yaw = hermite(ya, wa, yb, wb, s, T);
-      const glm::dquat q = glm::slerp(qa, qb, w);
-      o.body.R = yaw_matrix(yaw) * glm::mat3_cast(q);
-      for (int a = 0; a < 3; ++a) o.body.t[a] = hermite(pa[a], va[a], pb[a], vb[a], s, T);
-      o.links = links[k];
-      for (int l = 0; l < kLinks; ++l) len[l] = (1 - s) * A.lengths[l] + s * B.lengths[l];
-      o.joints = rebuild(o.body, o.links, len);
-      o.mc_stop = ch.mc_stop[i];
-      o.mc_intensity = ch.mc_intensity[i];
-    }
-    place = next;
-  }
+  if (transition_ < 0) begin_transition();
+  const Transition& t = g_.transitions[transition_];
+  const MotionClip& A = lib.clips[lib.locate(t.from).first];
+  const MotionClip& B = lib.clips[lib.locate(t.to).first];
+  const double s = double(k_) / T_;
+  const double w = s * s * (3 - 2 * s);
+  const double yaw = hermite(ya_, wa_, ya_, wb_, s, T_);
+  const glm::dquat q = glm::slerp(qa_, qb_, w);
+  o.body.R = yaw_matrix(yaw) * glm::mat3_cast(q);
+  for (int a = 0; a < 3; ++a) o.body.t[a] = hermite(pa_[a], va_[a], pb_[a], vb_[a], s, T_);
+  frame_.links = links_[k_];
+  std::array<double, kLinks> len;
+  for (int l = 0; l < kLinks; ++l) len[l] = (1 - s) * A.lengths[l] + s * B.lengths[l];
+  o.joints = rebuild(o.body, frame_.links, len);
+  ++k_, ++i_;
+  if (k_ >= T_ || i_ >= n_) place_ = next_place_, transition_ = -1;
+  return frame_;
+}
+
+std::vector<OutputFrame> pose_sequence(const MotionGraph& g, const Choreography& ch) {
+  PoseStream poses(g, ch);
+  std::vector<OutputFrame> out;
+  out.reserve(poses.size());
+  while (poses.made() < poses.size()) out.push_back(poses.next().pose);
+  return out;
+}
+
+std::vector<PosedFrame> posed_sequence(const MotionGraph& g, const Choreography& ch) {
+  PoseStream poses(g, ch);
+  std::vector<PosedFrame> out;
+  out.reserve(poses.size());
+  while (poses.made() < poses.size()) out.push_back(poses.next());
   return out;
 }
 

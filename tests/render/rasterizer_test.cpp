@@ -29,7 +29,6 @@ OutputFrame demo_pose(int clip, int frame) {
   OutputFrame o;
   o.joints = c.poses[frame];
   o.body = c.frames[frame];
-  o.links = c.links[frame];
   return o;
 }
 

@@ -28,6 +28,7 @@ struct DemoDance {
   MusicFeatures music;
   Choreography choreo;
   std::vector<OutputFrame> frames;
+  std::vector<PosedFrame> posed;  // the same frames with their link directions
 };
 
 DemoDance demo_dance() {
@@ -42,6 +43,7 @@ DemoDance demo_dance() {
   d.music = analyze_music_file(wav, MusicParams{}, *cpu);
   d.choreo = synthesize(d.graph, d.music, SynthParams{}, *cpu);
   d.frames = pose_sequence(d.graph, d.choreo);
+  d.posed = posed_sequence(d.graph, d.choreo);
   return d;
 }
 
@@ -76,7 +78,7 @@ TEST(BeatSnap, TheChosenHandStopsLandOnTheBeats) {
   // put on a beat is now 3 frames off one, within the snap's reach, and must be carried onto it.
   std::vector<double> beats = d.music.beats;
   for (double& b : beats) b += 0.1;
-  const BeatSnap snap = beat_snap(d.graph, d.choreo, d.frames, beats, d.music.asc_beat, 0.15, 0.2, library_root_speed_limit(d.graph.library));
+  const BeatSnap snap = beat_snap(d.graph, d.choreo, beats, d.music.asc_beat, 0.15, 0.2, library_root_speed_limit(d.graph.library));
   ASSERT_GT(snap.keyframes, 10);
   EXPECT_GT(snap.snapped, snap.keyframes / 3) << snap.snapped << " of " << snap.keyframes;
   // Each anchor: a keyframe frame of the unwarped dance shown at its beat's output frame.
@@ -84,7 +86,7 @@ TEST(BeatSnap, TheChosenHandStopsLandOnTheBeats) {
     EXPECT_LE(distance_to_beats(snap.anchors[k][0] / 30.0, beats), 1e-9);
     EXPECT_LE(std::abs(snap.anchors[k][0] - snap.anchors[k][1]), 0.15 * 30 + 1e-9);
   }
-  const std::vector<OutputFrame> warped = warp_frames(d.frames, snap);
+  const std::vector<OutputFrame> warped = warp_frames(d.posed, snap);
   ASSERT_EQ(warped.size(), d.frames.size());
   // Measured on the poses: the hand stops found afresh sit on the beats more often (within 1.5
   // frames), and by much more than the unwarped dance's do.
@@ -93,30 +95,34 @@ TEST(BeatSnap, TheChosenHandStopsLandOnTheBeats) {
   EXPECT_GT(after, before + 0.15) << "before " << before << ", after " << after;
 }
 
-// The pipeline warps in place, holding only the frames the warp still reads: the same frames, bit
-// for bit, as the copy, on a warp that lags behind the dance (beats 0.1 s later than chosen for)
-// and on one that runs ahead (0.1 s earlier).
-TEST(BeatSnap, TheWarpInPlaceGivesTheCopysFrames) {
+// The pipeline warps the frames as PoseStream makes them, holding two: the same frames, bit for
+// bit, as the warp of the whole dance held with its link directions, on a warp that lags behind
+// the dance (beats 0.1 s later than chosen for) and on one that runs ahead (0.1 s earlier). The
+// held poses are those of the stream too.
+TEST(BeatSnap, TheStreamedWarpGivesTheHeldDancesFrames) {
   DemoDance d = demo_dance();
+  ASSERT_EQ(d.posed.size(), d.frames.size());
+  for (size_t i = 0; i < d.frames.size(); ++i) {
+    ASSERT_EQ(std::memcmp(d.posed[i].pose.joints.data(), d.frames[i].joints.data(), sizeof(Pose)), 0) << i;
+    ASSERT_EQ(std::memcmp(&d.posed[i].pose.body, &d.frames[i].body, sizeof(BodyFrame)), 0) << i;
+  }
   for (const double shift : {0.1, -0.1}) {
     std::vector<double> beats = d.music.beats;
     for (double& b : beats) b += shift;
-    const BeatSnap snap = beat_snap(d.graph, d.choreo, d.frames, beats, d.music.asc_beat, 0.15, 0.2, library_root_speed_limit(d.graph.library));
+    const BeatSnap snap = beat_snap(d.graph, d.choreo, beats, d.music.asc_beat, 0.15, 0.2, library_root_speed_limit(d.graph.library));
     ASSERT_GT(snap.snapped, 0);
     double furthest = 0;  // behind the dance (> 0) or ahead of it (< 0)
     for (size_t i = 0; i < snap.source.size(); ++i)
       if (std::abs(double(i) - snap.source[i]) > std::abs(furthest)) furthest = double(i) - snap.source[i];
     EXPECT_GT(shift > 0 ? furthest : -furthest, 1.5) << "shift " << shift << ": furthest " << furthest;
-    const std::vector<OutputFrame> copy = warp_frames(d.frames, snap);
-    std::vector<OutputFrame> in_place = d.frames;
-    warp_frames_in_place(in_place, snap);
-    ASSERT_EQ(in_place.size(), copy.size());
-    for (size_t i = 0; i < copy.size(); ++i) {
-      ASSERT_EQ(std::memcmp(in_place[i].joints.data(), copy[i].joints.data(), sizeof(Pose)), 0) << i;
-      ASSERT_EQ(std::memcmp(&in_place[i].body, &copy[i].body, sizeof(BodyFrame)), 0) << i;
-      ASSERT_EQ(std::memcmp(in_place[i].links.data(), copy[i].links.data(), sizeof(copy[i].links)), 0) << i;
-      ASSERT_EQ(in_place[i].mc_stop, copy[i].mc_stop) << i;
-      ASSERT_EQ(in_place[i].mc_intensity, copy[i].mc_intensity) << i;
+    const std::vector<OutputFrame> held = warp_frames(d.posed, snap);
+    const std::vector<OutputFrame> streamed = warp_frames(PoseStream(d.graph, d.choreo), snap);
+    ASSERT_EQ(streamed.size(), held.size());
+    for (size_t i = 0; i < held.size(); ++i) {
+      ASSERT_EQ(std::memcmp(streamed[i].joints.data(), held[i].joints.data(), sizeof(Pose)), 0) << i;
+      ASSERT_EQ(std::memcmp(&streamed[i].body, &held[i].body, sizeof(BodyFrame)), 0) << i;
+      ASSERT_EQ(streamed[i].mc_stop, held[i].mc_stop) << i;
+      ASSERT_EQ(streamed[i].mc_intensity, held[i].mc_intensity) << i;
     }
   }
 }
@@ -124,7 +130,7 @@ TEST(BeatSnap, TheWarpInPlaceGivesTheCopysFrames) {
 TEST(BeatSnap, TheWarpKeepsItsSpeedBoundTheEndsAndTheBones) {
   DemoDance d = demo_dance();
   const double rate = 0.2;
-  const BeatSnap snap = beat_snap(d.graph, d.choreo, d.frames, d.music.beats, d.music.asc_beat, 0.15, rate, library_root_speed_limit(d.graph.library));
+  const BeatSnap snap = beat_snap(d.graph, d.choreo, d.music.beats, d.music.asc_beat, 0.15, rate, library_root_speed_limit(d.graph.library));
   ASSERT_GT(snap.snapped, 0);
   const auto& s = snap.source;
   ASSERT_EQ(s.size(), d.frames.size());
@@ -135,7 +141,7 @@ TEST(BeatSnap, TheWarpKeepsItsSpeedBoundTheEndsAndTheBones) {
     EXPECT_GE(s[i] - s[i - 1], 1 / (1 + rate) - 1e-9) << i;
   }
   EXPECT_LE(snap.max_rate, 1 + rate + 1e-9);
-  const std::vector<OutputFrame> warped = warp_frames(d.frames, snap);
+  const std::vector<OutputFrame> warped = warp_frames(d.posed, snap);
   // Each bone of a warped frame is as long as in the frames it lies between (lengths blend
   // linearly; a joint-position blend would shorten a turning limb).
   for (size_t i = 0; i < warped.size(); ++i) {
@@ -161,11 +167,11 @@ TEST(BeatSnap, ASpeedUpKeepsTheRootWithinTheLimit) {
   const std::vector<double> v0 = root_speed(before, 30, h);
   // A limit at the 90th percentile of the dance's root speed: some speed-ups of the unlimited warp break it.
   const double limit = percentile(v0, 0.9);
-  const BeatSnap free = beat_snap(d.graph, d.choreo, d.frames, d.music.beats, d.music.asc_beat, 0.15, 0.2, 1e9);
-  const BeatSnap held = beat_snap(d.graph, d.choreo, d.frames, d.music.beats, d.music.asc_beat, 0.15, 0.2, limit);
+  const BeatSnap free = beat_snap(d.graph, d.choreo, d.music.beats, d.music.asc_beat, 0.15, 0.2, 1e9);
+  const BeatSnap held = beat_snap(d.graph, d.choreo, d.music.beats, d.music.asc_beat, 0.15, 0.2, limit);
   ASSERT_GT(free.snapped, held.snapped);
   ASSERT_GT(held.snapped, 0);
-  const std::vector<double> v1 = root_speed(joint_positions(warp_frames(d.frames, held)), 30, h);
+  const std::vector<double> v1 = root_speed(joint_positions(warp_frames(d.posed, held)), 30, h);
   // Sped up, the root stays within the limit; elsewhere within the unwarped dance's speed around
   // the frame it shows (2% for the interpolation across an anchor). A root at rest jitters at
   // rounding level, where central differences of a zigzag cancel and those of frames interpolated
@@ -182,14 +188,14 @@ TEST(BeatSnap, ASpeedUpKeepsTheRootWithinTheLimit) {
 
 TEST(BeatSnap, OffItChangesNothing) {
   DemoDance d = demo_dance();
-  const BeatSnap snap = beat_snap(d.graph, d.choreo, d.frames, d.music.beats, d.music.asc_beat, 0.0, 0.2, 10.0);
+  const BeatSnap snap = beat_snap(d.graph, d.choreo, d.music.beats, d.music.asc_beat, 0.0, 0.2, 10.0);
   EXPECT_TRUE(snap.identity());
-  const std::vector<OutputFrame> same = warp_frames(d.frames, snap);
+  const std::vector<OutputFrame> same = warp_frames(d.posed, snap);
   ASSERT_EQ(same.size(), d.frames.size());
   for (size_t i = 0; i < same.size(); ++i)
     for (int j = 0; j < kModelJoints; ++j) EXPECT_EQ(same[i].joints[j], d.frames[i].joints[j]);
   // No beats: nothing to snap to.
-  EXPECT_TRUE(beat_snap(d.graph, d.choreo, d.frames, {}, {}, 0.15, 0.2, 10.0).identity());
+  EXPECT_TRUE(beat_snap(d.graph, d.choreo, {}, {}, 0.15, 0.2, 10.0).identity());
 }
 
 }  // namespace

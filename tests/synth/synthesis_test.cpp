@@ -238,7 +238,7 @@ TEST(Synth, PosesAreContinuousAcrossTransitions) {
   auto cpu = compute::make_cpu_backend();
   MotionGraph g = demo_graph(*cpu);
   Choreography ch = synthesize(g, demo_music(*cpu), SynthParams{}, *cpu);
-  auto frames = pose_sequence(g, ch);
+  auto frames = posed_sequence(g, ch);
   // Transitions are built so that no link turns faster (in the body frame) than the data's
   // maximum; across every output frame, clip or transition, no link turns faster than it ever
   // does in the library, and the root moves no faster than it ever does there (with a margin
@@ -254,7 +254,7 @@ TEST(Synth, PosesAreContinuousAcrossTransitions) {
   for (size_t i = 1; i < frames.size(); ++i) {
     for (int l = 0; l < kLinks; ++l)
       ASSERT_LE(angle(frames[i].links[l], frames[i - 1].links[l]), fastest[l] * 1.01 + 1e-9) << "frame " << i << " link " << l;
-    ASSERT_LE(glm::length(frames[i].body.t - frames[i - 1].body.t), 1.25 * root_fastest + 0.01) << "frame " << i;
+    ASSERT_LE(glm::length(frames[i].pose.body.t - frames[i - 1].pose.body.t), 1.25 * root_fastest + 0.01) << "frame " << i;
   }
 }
 
