@@ -516,6 +516,7 @@ void bench_mpi(const std::string& clips_dir, int64_t frames) {
 // One dancegraph run in a child process: its wall time and its own peak RSS (wait4).
 std::pair<double, double> run_child(const std::vector<std::string>& args) {
   const auto t0 = Clock::now();
+  std::fflush(stdout);  // else the child's freopen writes the parent's buffered lines a second time
   const pid_t pid = fork();
   if (pid == 0) {
     std::vector<char*> argv{const_cast<char*>(DG_BINARY)};
