@@ -220,7 +220,7 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     timing["render_only_s"] = render_only;
   }
   if (req.report_timing) res.report["timing"] = timing;
-  if (!req.out.report.empty()) write_file_atomic(req.out.report, res.report.dump(1) + "\n");
+  if (!req.out.report.empty()) write_report(req.out.report, res.report);
   return res;
 }
 

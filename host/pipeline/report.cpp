@@ -1,5 +1,13 @@
 #include "host/pipeline/report.h"
 
+#include <cstdio>
+#include <iomanip>
+#include <ostream>
+#include <streambuf>
+
+#include "host/util/atomic_file.h"
+#include "host/util/error.h"
+
 #include "host/music/music_json.h"
 #include "host/util/params.h"
 
@@ -123,6 +131,45 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
   r["warnings"] = ch.warnings;
   for (auto& [k, v] : req.extra_report.items()) r[k] = v;
   return r;
+}
+
+namespace {
+
+// An output stream buffer over a stdio file, 64 kB at a time.
+class FileStreamBuf : public std::streambuf {
+ public:
+  explicit FileStreamBuf(FILE* file) : file_(file) { setp(buf_, buf_ + sizeof buf_); }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (sync() != 0) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) *pptr() = traits_type::to_char_type(c), pbump(1);
+    return traits_type::not_eof(c);
+  }
+  int sync() override {
+    const size_t n = static_cast<size_t>(pptr() - pbase());
+    if (n > 0 && std::fwrite(pbase(), 1, n, file_) != n) return -1;
+    setp(buf_, buf_ + sizeof buf_);
+    return 0;
+  }
+
+ private:
+  FILE* file_;
+  char buf_[1 << 16];
+};
+
+}  // namespace
+
+void write_report(const std::string& path, const nlohmann::json& report) {
+  AtomicFile file(path);
+  FileStreamBuf buf(file.stream());
+  std::ostream out(&buf);
+  // nlohmann's stream output is dump() with the stream's width as the indent and its fill (a
+  // space) as the indent character: the same text.
+  out << std::setw(1) << report << '\n';
+  out.flush();
+  if (!out) throw output_error(path + ": write failed (disk full?)");
+  file.commit();
 }
 
 }  // namespace dg

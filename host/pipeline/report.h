@@ -15,4 +15,9 @@ nlohmann::json segments_json(const MotionGraph& g, const Choreography& ch);
 nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, const DanceQuality& q,
                             const compute::Backend& backend);
 
+// `report` written to `path` as report.dump(1) and a newline, atomically (AtomicFile), its text
+// streamed out as it is made: a three-hour dance's is about 50 MB, which dump() held whole, twice
+// with the newline added. Throws dg::Error(Output) naming the path (a full disk).
+void write_report(const std::string& path, const nlohmann::json& report);
+
 }  // namespace dg

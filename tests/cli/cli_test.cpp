@@ -122,6 +122,15 @@ TEST_F(Cli, UnwritableOutputsExitFourAndLeaveNothing) {
   std::string msg((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(msg.find("write failed"), std::string::npos) << msg;
   EXPECT_FALSE(fs::exists(target));
+  // The dance's report, streamed out, the same way.
+  const std::string report = d() + "/full-report.json";
+  const std::string dance = "bash -c 'trap \"\" XFSZ; ulimit -f 1; " + std::string(DG_BINARY) + " dance --music " + d() +
+                            "/short.wav --motion " + d() + "/clips --quiet --report " + report + "' > " + d() + "/full.txt 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(dance.c_str())), 4);
+  std::ifstream in2(d() + "/full.txt");
+  msg.assign((std::istreambuf_iterator<char>(in2)), {});
+  EXPECT_NE(msg.find("full-report.json: write failed"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists(report));
   for (auto& e : fs::directory_iterator(d())) EXPECT_EQ(e.path().string().find(".partial-"), std::string::npos) << e.path();
 }
 
