@@ -707,11 +707,13 @@ void beats_stage(MusicContext& c) {
   const PhaseEvidence e = phase_evidence(tracked, c);
   BeatPhase on = finish_beats(shift_beats(tracked, e.shift, c), c), off;
   std::vector<double> at_beat, at_half;
+  std::vector<int64_t> halves;  // the frames half-way between the tracked beats
   if (e.straight) {
     off = finish_beats(shift_beats(tracked, 0.5, c), c);
     for (size_t i = 0; i + 1 < tracked.size(); ++i) {
       at_beat.push_back(onset_frame_time(double(tracked[i]), c.p));
       at_half.push_back(onset_frame_time(0.5 * double(tracked[i] + tracked[i + 1]), c.p));
+      halves.push_back((tracked[i] + tracked[i + 1]) / 2);
     }
   }
   // The bars need two beats at least; fewer sum nothing.
@@ -727,8 +729,6 @@ void beats_stage(MusicContext& c) {
     const double share = e.novelty_share + (harm_on + harm_half > 0 ? harm_half / (harm_on + harm_half) : 0.5);
     // A backbeat sounds on the beat (tempo_stage): beats that carry one, between off-beats that
     // do not, stay where they are.
-    std::vector<int64_t> halves;
-    for (size_t i = 0; i + 1 < tracked.size(); ++i) halves.push_back((tracked[i] + tracked[i + 1]) / 2);
     const double fr = c.mf.frame_rate;
     const bool backbeat_on = backbeat_alternation(c.high_nov, tracked, fr, c.T).holds() &&
                              !backbeat_alternation(c.high_nov, halves, fr, c.T).holds();

@@ -40,7 +40,6 @@ double yaw_rate(const MotionClip& c, int f) {
 
 }  // namespace
 
-// A placement is rigid on the floor: a rotation about Y, then a translation.
 PoseStream::PoseStream(const MotionGraph& g, const Choreography& ch) : g_(g), ch_(ch), n_(ch.items.size()) {
   if (n_ == 0) return;
   // Start: the first clip frame placed at the origin, facing +Z.
@@ -61,11 +60,11 @@ void PoseStream::begin_transition() {
   k_ = 1;
   auto [ca, fa] = lib.locate(t.from);
   auto [cb, fb] = lib.locate(t.to);
-  const MotionClip& A = lib.clips[ca];
-  const MotionClip& B = lib.clips[cb];
+  from_ = &lib.clips[ca], to_ = &lib.clips[cb];
+  const MotionClip &A = *from_, &B = *to_;
   // World state at the source frame, under the current placement.
-  const glm::dmat3 Ra = yaw_matrix(place_.yaw) * A.frames[fa].R;
-  pa_ = yaw_matrix(place_.yaw) * A.frames[fa].t + place_.shift;
+  const glm::dmat3 Ra = place_.rotate(A.frames[fa].R);
+  pa_ = place_.apply(A.frames[fa].t);
   va_ = yaw_matrix(place_.yaw) * root_velocity(A, fa);
   ya_ = yaw_of(Ra), wa_ = yaw_rate(A, fa);
   // The destination is placed so that its frontal direction continues the source's and its
@@ -76,8 +75,8 @@ void PoseStream::begin_transition() {
   const glm::dvec3 pb_floor = pa_ + 0.5 * (va_ + vb_) * double(T_);
   const glm::dvec3 rb = yaw_matrix(next_place_.yaw) * B.frames[fb].t;
   next_place_.shift = glm::dvec3(pb_floor.x - rb.x, lib.floor_shift(cb), pb_floor.z - rb.z);
-  const glm::dmat3 Rb = yaw_matrix(next_place_.yaw) * B.frames[fb].R;
-  pb_ = yaw_matrix(next_place_.yaw) * B.frames[fb].t + next_place_.shift;
+  const glm::dmat3 Rb = next_place_.rotate(B.frames[fb].R);
+  pb_ = next_place_.apply(B.frames[fb].t);
   // Tilt (yaw removed) of both ends, interpolated on the rotation group; the destination's yaw is
   // the source's by construction.
   qa_ = glm::quat_cast(yaw_matrix(-ya_) * Ra);
@@ -94,17 +93,14 @@ const PosedFrame& PoseStream::next() {
   if (transition_ < 0 && it.frame >= 0) {
     auto [c, f] = lib.locate(it.frame);
     const MotionClip& clip = lib.clips[c];
-    o.body.R = yaw_matrix(place_.yaw) * clip.frames[f].R;
-    o.body.t = yaw_matrix(place_.yaw) * clip.frames[f].t + place_.shift;
+    o.body.R = place_.rotate(clip.frames[f].R);
+    o.body.t = place_.apply(clip.frames[f].t);
     frame_.links = clip.links[f];
     o.joints = rebuild(o.body, frame_.links, clip.lengths);
     ++i_;
     return frame_;
   }
   if (transition_ < 0) begin_transition();
-  const Transition& t = g_.transitions[transition_];
-  const MotionClip& A = lib.clips[lib.locate(t.from).first];
-  const MotionClip& B = lib.clips[lib.locate(t.to).first];
   const double s = double(k_) / T_;
   const double w = s * s * (3 - 2 * s);
   const double yaw = hermite(ya_, wa_, ya_, wb_, s, T_);
@@ -113,7 +109,7 @@ const PosedFrame& PoseStream::next() {
   for (int a = 0; a < 3; ++a) o.body.t[a] = hermite(pa_[a], va_[a], pb_[a], vb_[a], s, T_);
   frame_.links = links_[k_];
   std::array<double, kLinks> len;
-  for (int l = 0; l < kLinks; ++l) len[l] = (1 - s) * A.lengths[l] + s * B.lengths[l];
+  for (int l = 0; l < kLinks; ++l) len[l] = (1 - s) * from_->lengths[l] + s * to_->lengths[l];
   o.joints = rebuild(o.body, frame_.links, len);
   ++k_, ++i_;
   if (k_ >= T_ || i_ >= n_) place_ = next_place_, transition_ = -1;

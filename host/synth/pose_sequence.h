@@ -35,9 +35,12 @@ class PoseStream {
   const PosedFrame& next();           // the frame made()-1 once it returns; only while made() < size()
 
  private:
+  // A rigid placement on the floor: rotation about Y, then a translation.
   struct Placement {
     double yaw = 0;
     glm::dvec3 shift{0.0};
+    glm::dvec3 apply(const glm::dvec3& p) const { return yaw_matrix(yaw) * p + shift; }
+    glm::dmat3 rotate(const glm::dmat3& R) const { return yaw_matrix(yaw) * R; }
   };
   void begin_transition();
   const MotionGraph& g_;
@@ -46,6 +49,7 @@ class PoseStream {
   Placement place_, next_place_;
   // The transition under way: its steps 1..T-1, the k-th next, and what they are made from.
   int transition_ = -1, T_ = 0, k_ = 0;
+  const MotionClip *from_ = nullptr, *to_ = nullptr;
   std::vector<std::array<glm::dvec3, kLinks>> links_;
   glm::dvec3 pa_{0.0}, va_{0.0}, pb_{0.0}, vb_{0.0};
   double ya_ = 0, wa_ = 0, wb_ = 0;
