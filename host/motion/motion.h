@@ -38,8 +38,20 @@ struct MotionParams {
 
 using Pose = std::array<glm::dvec3, kModelJoints>;  // world positions, metres, Y up
 
-// Records read in place, without a copy: a vector of them, or one member of each record of a
-// vector (the dance's frames: a three-hour dance's poses alone are 140 MB).
+// Records that live in blocks rather than in one array (FrameStore: a long dance's frames, most of
+// them in a temporary file): a view asks the source for each record's address.
+class RecordSource {
+ public:
+  virtual const unsigned char* record(size_t i) const = 0;
+  virtual size_t records() const = 0;
+
+ protected:
+  ~RecordSource() = default;
+};
+
+// Records read in place, without a copy: a vector of them, one member of each record of a vector,
+// or one member of each record of a RecordSource (the dance's frames: a three-hour dance's poses
+// alone are 140 MB).
 template <class T>
 class StridedView {
  public:
@@ -49,13 +61,26 @@ class StridedView {
   StridedView(const std::vector<Record>& v, T Record::*member)
       : base_(v.empty() ? nullptr : reinterpret_cast<const unsigned char*>(&(v.data()->*member))),
         stride_(sizeof(Record)), n_(v.size()) {}
-  const T& operator[](size_t i) const { return *reinterpret_cast<const T*>(base_ + i * stride_); }
+  // The source's records must be Records; the view holds the source, which must outlive it.
+  template <class Record>
+  StridedView(const RecordSource& source, T Record::*member)
+      : source_(&source), offset_(member_offset(member)), n_(source.records()) {}
+  const T& operator[](size_t i) const {
+    return *reinterpret_cast<const T*>(source_ ? source_->record(i) + offset_ : base_ + i * stride_);
+  }
   size_t size() const { return n_; }
   bool empty() const { return n_ == 0; }
 
  private:
-  const unsigned char* base_;
-  size_t stride_, n_;
+  template <class Record>
+  static size_t member_offset(T Record::*member) {
+    const Record r{};
+    return static_cast<size_t>(reinterpret_cast<const unsigned char*>(&(r.*member)) - reinterpret_cast<const unsigned char*>(&r));
+  }
+  const unsigned char* base_ = nullptr;
+  size_t stride_ = 0;
+  const RecordSource* source_ = nullptr;
+  size_t offset_ = 0, n_ = 0;
 };
 using PoseView = StridedView<Pose>;
 

@@ -52,7 +52,7 @@ void beat_snap_stage(const DanceRequest& req, DanceResult& res) {
   const double reach = req.synth.random_walk ? 0.0 : req.synth.beat_snap;
   const double root_limit = reach > 0 ? library_root_speed_limit(req.graph.library) : 0.0;
   res.snap = beat_snap(req.graph, res.choreo, res.music.beats, res.music.asc_beat, reach, req.synth.beat_snap_rate, root_limit);
-  res.frames = warp_frames(PoseStream(req.graph, res.choreo), res.snap);
+  res.frames = warp_frames(PoseStream(req.graph, res.choreo), res.snap, FrameStore::for_seconds(req.synth.hold_frames_s, res.choreo.fps));
   if (res.snap.identity()) return;
   res.contacts = warp_contacts(res.contacts, res.snap);
   Choreography& ch = res.choreo;
@@ -86,7 +86,7 @@ double render_stage(DanceRequest& req, DanceResult& res) {
 
 // The BVH and glTF files of frames already on `skeleton`. The BVH alone streams its frames; the
 // glTF's accessors need the whole motion.
-void write_skeleton_outputs(const DanceRequest& req, const MotionClip& skeleton, const std::vector<OutputFrame>& frames,
+void write_skeleton_outputs(const DanceRequest& req, const MotionClip& skeleton, const FrameStore& frames,
                             double fps) {
   if (req.out.gltf.empty()) return write_retargeted_bvh(req.out.bvh, skeleton, frames, fps);
   const BvhClip dance = retarget_to_bvh(skeleton, frames, fps);
@@ -116,14 +116,14 @@ void export_skeleton_stage(const DanceRequest& req, const DanceResult& res) {
   const MotionClip& skeleton = req.rig ? *req.rig : req.graph.library.clips[0];
   // On the library's skeleton the dance already stands as the cleanup left it (run_dance).
   if (!req.rig) return write_skeleton_outputs(req, skeleton, res.frames, res.choreo.fps);
-  std::vector<OutputFrame> frames = res.frames;
+  FrameStore frames = res.frames;
   const MotionClip& own = req.graph.library.clips[0];
   const double s = req.rig->body_height / rest_body_height(own.skeleton, own.mapping);
-  for (auto& f : frames)
-    for (auto& p : f.joints) p *= s;
+  for (size_t i = 0; i < frames.size(); ++i)
+    for (auto& p : frames[i].joints) p *= s;
   // A rig's proportions are its own, so its feet land elsewhere: the cleanup runs again on the
-  // dance as the rig plays it. (This copy of the poses, about 1 KB a frame, is what a rig's BVH
-  // or glTF costs on top of the dance.)
+  // dance as the rig plays it. (This copy of the poses, 536 B a frame, is what a rig's BVH
+  // or glTF costs on top of the dance, in memory or in its own temporary file as the dance's are.)
   if (!req.foot.no_foot_cleanup) {
     play_on_skeleton(skeleton, frames);
     FootplantParams foot = req.foot;
@@ -210,7 +210,6 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     for (const PlayItem& it : res.choreo.items) played.push_back(it.frame);
     res.played_frames_slide = played_frames_foot_slide(req.graph.library, played);
   }
-  res.report = dance_report(req, res, res.quality, backend);
   if (!req.out.plot.empty()) plot_stage(req, res);
   throw_if_interrupted();
   if (!req.out.mp4.empty() || !req.out.frames_dir.empty()) {
@@ -219,6 +218,9 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     timing["render_encode_s"] = watch.lap();
     timing["render_only_s"] = render_only;
   }
+  // After the video: the report's per-frame arrays (about 160 B a frame as JSON values) and the
+  // muxer's index and the camera path (about 160 B a frame) are never held together.
+  res.report = dance_report(req, res, res.quality, backend);
   if (req.report_timing) res.report["timing"] = timing;
   if (!req.out.report.empty()) write_report(req.out.report, res.report);
   return res;

@@ -14,6 +14,7 @@
 #include "host/motion/figures.h"
 #include "host/synth/beat_snap.h"
 #include "host/synth/footplant.h"
+#include "host/synth/frame_store.h"
 #include "host/synth/quality.h"
 #include "host/music/analysis.h"
 #include "host/synth/pose_sequence.h"
@@ -57,7 +58,7 @@ struct DanceRequest {
 struct DanceResult {
   MusicFeatures music;
   Choreography choreo;
-  std::vector<OutputFrame> frames;
+  FrameStore frames;
   FootContacts contacts;  // along the frames
   BeatSnap snap;          // the time warp that put the chosen hand stops on the beats
   FootplantReport footplant;

@@ -191,15 +191,13 @@ std::vector<OutputFrame> warp_frames(const std::vector<PosedFrame>& frames, cons
   return out;
 }
 
-std::vector<OutputFrame> warp_frames(PoseStream poses, const BeatSnap& snap) {
+FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore::Limits limits) {
   const size_t n = poses.size();
-  std::vector<OutputFrame> out;
+  FrameStore out(limits);
   if (snap.identity()) {
-    out.reserve(n);
     while (poses.made() < n) out.push_back(poses.next().pose);
     return out;
   }
-  out.resize(snap.source.size());
   // held[k % 2] is frame k of the dance, for the last two frames made.
   std::array<PosedFrame, 2> held;
   auto make_through = [&](size_t k) {
@@ -208,13 +206,13 @@ std::vector<OutputFrame> warp_frames(PoseStream poses, const BeatSnap& snap) {
       held[at % 2] = poses.next();
     }
   };
-  for (size_t i = 0; i < out.size(); ++i) {
+  for (size_t i = 0; i < snap.source.size(); ++i) {
     const auto [a, b, w] = blend_at(snap.source[i], n);
     // The source never goes back (blend_at's a is non-decreasing in i): frame a is the last or the
     // one before, since b = a + 1 at most.
     make_through(b);
     if (poses.made() > a + 2) throw std::logic_error("beat snap: the warp's source went back");
-    out[i] = w < 1e-9 || a == b ? held[a % 2].pose : warped_between(held[a % 2], held[b % 2], w);
+    out.push_back(w < 1e-9 || a == b ? held[a % 2].pose : warped_between(held[a % 2], held[b % 2], w));
   }
   return out;
 }

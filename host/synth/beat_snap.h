@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "host/motion/foot_contacts.h"
+#include "host/synth/frame_store.h"
 #include "host/synth/pose_sequence.h"
 
 namespace dg {
@@ -43,8 +44,8 @@ double library_root_speed_limit(const MotionLibrary& library);
 std::vector<OutputFrame> warp_frames(const std::vector<PosedFrame>& frames, const BeatSnap& snap);
 // The same, the same bytes, from the frames as `poses` makes them: the warp's source never goes
 // back, and moves on at most one frame between two it blends, so two frames are held, not the
-// unwarped dance with its link directions.
-std::vector<OutputFrame> warp_frames(PoseStream poses, const BeatSnap& snap);
+// unwarped dance with its link directions; into a store with `limits`.
+FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore::Limits limits = {});
 // A per-frame feature, interpolated; contact labels, from the nearest source frame.
 std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap);
 FootContacts warp_contacts(const FootContacts& contacts, const BeatSnap& snap);

@@ -206,7 +206,7 @@ void write_dance_bvh(const std::string& path, const BvhClip& dance) {
   });
 }
 
-BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
+BvhClip retarget_to_bvh(const MotionClip& src, const FrameStore& frames, double fps) {
   const Rig rig = make_rig(src);
   BvhClip out = dance_header(src, frames.size(), fps);
   out.motion.assign(out.frames * out.channels, 0.0);
@@ -216,19 +216,20 @@ BvhClip retarget_to_bvh(const MotionClip& src, const std::vector<OutputFrame>& f
   return out;
 }
 
-void play_on_skeleton(const MotionClip& src, std::vector<OutputFrame>& frames) {
+void play_on_skeleton(const MotionClip& src, FrameStore& frames) {
   const Rig rig = make_rig(src);
   std::vector<glm::dmat3> wr(src.skeleton.joints.size());
   std::vector<glm::dvec3> wp(src.skeleton.joints.size());
   std::vector<double> values(src.skeleton.channels);
-  for (OutputFrame& f : frames) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    OutputFrame& f = frames[i];
     retarget_frame(rig, f.joints, wr, wp, values.data());
     for (int k = 0; k < kModelJoints; ++k) f.joints[k] = to_world(src.mapping, wp[src.mapping.joint[k]]);
     f.body = body_frame(f.joints.data());
   }
 }
 
-void write_retargeted_bvh(const std::string& path, const MotionClip& src, const std::vector<OutputFrame>& frames, double fps) {
+void write_retargeted_bvh(const std::string& path, const MotionClip& src, const FrameStore& frames, double fps) {
   const Rig rig = make_rig(src);
   const BvhClip header = file_header(dance_header(src, frames.size(), fps));
   std::vector<glm::dmat3> wr(header.joints.size());

@@ -80,7 +80,7 @@ namespace {
 // Splits a contact where its foot wanders more than `max_shift` (m, horizontally) from where the
 // piece began: across a transition the two ends' feet need not stand in one place, and holding
 // one spot would stretch the leg. Each piece is held at the mean of its horizontal positions.
-std::vector<ContactRun> held_pieces(const std::vector<OutputFrame>& frames, const ContactRun& r, double max_shift) {
+std::vector<ContactRun> held_pieces(const FrameStore& frames, const ContactRun& r, double max_shift) {
   std::vector<ContactRun> pieces;
   const int ankle = ankle_of(r.foot);
   int64_t begin = r.begin;
@@ -140,7 +140,7 @@ struct FootLock {
 // L frames, the pull's second difference is at most about (pi x)^2 / 2 times the distance d from
 // the spot to the foot's own path plus pi x times the foot's own speed v, x = 1 / (L + 1); the
 // least L that keeps that within the limit. At most four times foot-blend.
-int blend_length(const std::vector<OutputFrame>& frames, int ankle, const glm::dvec3& at, int64_t end, int dir, int blend,
+int blend_length(const FrameStore& frames, int ankle, const glm::dvec3& at, int64_t end, int dir, int blend,
                  double accel_limit) {
   if (accel_limit <= 0 || blend <= 0) return blend;
   const int64_t n = static_cast<int64_t>(frames.size());
@@ -154,7 +154,7 @@ int blend_length(const std::vector<OutputFrame>& frames, int ankle, const glm::d
   return std::clamp(static_cast<int>(std::ceil(1 / x)) - 1, blend, 4 * blend);
 }
 
-std::vector<std::array<FootLock, 2>> foot_locks(const std::vector<OutputFrame>& frames, const FootContacts& contacts,
+std::vector<std::array<FootLock, 2>> foot_locks(const FrameStore& frames, const FootContacts& contacts,
                                                 int blend, double max_shift, double accel_limit, const std::array<double, 2>& ground,
                                                 int& held) {
   const int64_t n = static_cast<int64_t>(frames.size());
@@ -223,7 +223,7 @@ std::array<double, 2> foot_ground(PoseView poses, const FootContacts& contacts, 
 
 // The least drop of the pelvis that lets each leg reach its target, eased in and out over twice
 // the blend (a raised-cosine dilation: the pelvis must not add speed of its own).
-std::vector<double> root_drops(const std::vector<OutputFrame>& frames, const std::vector<std::array<glm::dvec3, 2>>& targets,
+std::vector<double> root_drops(const FrameStore& frames, const std::vector<std::array<glm::dvec3, 2>>& targets,
                                int blend) {
   const int64_t n = static_cast<int64_t>(frames.size());
   std::vector<double> need(n, 0.0);
@@ -255,7 +255,7 @@ std::vector<double> root_drops(const std::vector<OutputFrame>& frames, const std
 // spline, and without this the planted foot skates by the difference. The shift accumulates (the
 // camera follows the root). The corrected root moves at most `cap` metres a frame, or as far as it
 // did before where that is more, so a transition that swings a labelled leg fast cannot throw it.
-void carry_root_with_stance(std::vector<OutputFrame>& frames, const FootContacts& held, double cap) {
+void carry_root_with_stance(FrameStore& frames, const FootContacts& held, double cap) {
   const size_t n = frames.size();
   glm::dvec3 offset(0.0);
   std::vector<glm::dvec3> shift(n, glm::dvec3(0.0));
@@ -289,7 +289,7 @@ void carry_root_with_stance(std::vector<OutputFrame>& frames, const FootContacts
 
 }  // namespace
 
-FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootContacts& contacts, double fps,
+FootplantReport clean_footplants(FrameStore& frames, const FootContacts& contacts, double fps,
                                  const FootplantParams& p) {
   FootplantReport rep;
   validate_params("foot cleanup", p);

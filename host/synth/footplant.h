@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "host/motion/foot_contacts.h"
+#include "host/synth/frame_store.h"
 #include "host/synth/pose_sequence.h"
 #include "host/util/params.h"
 
@@ -47,7 +48,7 @@ struct FootplantReport {
 // 0.20 to 0.32) and the ankles' 99.9th-percentile acceleration from 115 to 121 h/s^2.
 FootContacts contacts_along(const MotionGraph& graph, const Choreography& choreo);
 
-FootplantReport clean_footplants(std::vector<OutputFrame>& frames, const FootContacts& contacts, double fps,
+FootplantReport clean_footplants(FrameStore& frames, const FootContacts& contacts, double fps,
                                  const FootplantParams& params);
 
 // Two-bone IK on one leg of `pose`: the knee and ankle (and the toe, moved with the ankle) so that

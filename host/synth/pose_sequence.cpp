@@ -166,11 +166,4 @@ std::vector<float> transition_skate(const MotionGraph& g, int32_t index) {
   return skate;
 }
 
-std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames) {
-  std::vector<Pose> out;
-  out.reserve(frames.size());
-  for (auto& f : frames) out.push_back(f.joints);
-  return out;
-}
-
 }  // namespace dg

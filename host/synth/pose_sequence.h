@@ -64,7 +64,5 @@ std::vector<PosedFrame> posed_sequence(const MotionGraph& graph, const Choreogra
 // Eq. 10 gives it, the floor and body height blended from its two clips. A foot labelled in
 // contact at either end (contacts_along) is held by the cleanup and not counted.
 std::vector<float> transition_skate(const MotionGraph& graph, int32_t index);
-// The world joint positions of each frame (what the renderer draws).
-std::vector<Pose> joint_positions(const std::vector<OutputFrame>& frames);
 
 }  // namespace dg

@@ -35,7 +35,7 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 // The figures a viewer would see, from the joint positions (figures.h).
-void viewer_figures(DanceQuality& q, const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& beats,
+void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const std::vector<double>& beats,
                     const std::vector<float>& asc_intensity) {
   q.figures = motion_figures(PoseView(frames, &OutputFrame::joints), fps);
   const double end = (frames.size() - 1) / fps;
@@ -71,7 +71,7 @@ void viewer_figures(DanceQuality& q, const std::vector<OutputFrame>& frames, dou
 
 }  // namespace
 
-DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& beats,
+DanceQuality evaluate_dance(const FrameStore& frames, double fps, const std::vector<double>& beats,
                             const std::vector<float>& asc_intensity, double window, double sigma) {
   DanceQuality q;
   if (frames.size() < 3) return q;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "host/motion/figures.h"
+#include "host/synth/frame_store.h"
 #include "host/synth/pose_sequence.h"
 
 namespace dg {
@@ -22,7 +23,7 @@ struct DanceQuality {
   double energy_loud = 0, energy_quiet = 0;  // h/s over the song's upper and lower thirds by ASC_intensity
 };
 
-DanceQuality evaluate_dance(const std::vector<OutputFrame>& frames, double fps, const std::vector<double>& music_beats,
+DanceQuality evaluate_dance(const FrameStore& frames, double fps, const std::vector<double>& music_beats,
                             const std::vector<float>& asc_intensity, double window = 0.05, double sigma = 0.05);
 
 }  // namespace dg

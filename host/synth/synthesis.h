@@ -55,6 +55,9 @@ struct SynthParams {
   // moved onto it by a time warp whose playback speed stays within 1/(1+r) .. 1+r.
   double beat_snap = 0.2;          // s (0: off)
   double beat_snap_rate = 0.2;
+  // The dance's frames (536 B each) stay in memory up to this many seconds of them; a longer
+  // dance keeps them in a temporary file with that many in memory (frame_store.h).
+  double hold_frames_s = 1200;
   static const std::vector<ParamDecl<SynthParams>>& params();
   static const std::vector<ParamRule>& param_rules();
 };

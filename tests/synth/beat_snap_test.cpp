@@ -116,7 +116,9 @@ TEST(BeatSnap, TheStreamedWarpGivesTheHeldDancesFrames) {
       if (std::abs(double(i) - snap.source[i]) > std::abs(furthest)) furthest = double(i) - snap.source[i];
     EXPECT_GT(shift > 0 ? furthest : -furthest, 1.5) << "shift " << shift << ": furthest " << furthest;
     const std::vector<OutputFrame> held = warp_frames(d.posed, snap);
-    const std::vector<OutputFrame> streamed = warp_frames(PoseStream(d.graph, d.choreo), snap);
+    // Into a store that keeps 3 blocks of 16 frames in memory and the rest in its file.
+    const FrameStore streamed = warp_frames(PoseStream(d.graph, d.choreo), snap, FrameStore::Limits{16, 3});
+    ASSERT_TRUE(streamed.spilled());
     ASSERT_EQ(streamed.size(), held.size());
     for (size_t i = 0; i < held.size(); ++i) {
       ASSERT_EQ(std::memcmp(streamed[i].joints.data(), held[i].joints.data(), sizeof(Pose)), 0) << i;

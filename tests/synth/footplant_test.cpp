@@ -112,7 +112,7 @@ TEST(FootContacts, AFootThatNeverTouchesItsFloorHasNoContacts) {
 
 TEST(Footplant, ADriftingPlantedFootIsHeldAndTheLegsKeepTheirLengths) {
   std::vector<Pose> poses = drifting_stance();
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   const FootContacts c = left_foot_planted(poses.size(), 20, 60);
   FootplantParams p;
   p.foot_carry_root = 0;  // the hold and the IK alone (the carried root has its own test)
@@ -154,7 +154,7 @@ TEST(Footplant, ASettlingFootIsHeldWhereItComesToRest) {
     for (int j : {kLKnee, kLAnkle, kLToe}) p[j].y += above;
     poses.push_back(p);
   }
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   const FootContacts c = left_foot_planted(poses.size(), 20, 60);
   FootplantParams p;
   p.foot_carry_root = 0;
@@ -174,7 +174,7 @@ TEST(Footplant, ATransitionsDipThroughTheFloorIsNotWhereTheFootStands) {
     for (int j : {kLKnee, kLAnkle, kLToe}) p[j].y -= dip;
     poses.push_back(p);
   }
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   FootplantParams p;
   p.foot_carry_root = 0;
   clean_footplants(frames, left_foot_planted(poses.size(), 10, 70), 30, p);
@@ -194,7 +194,7 @@ TEST(Footplant, AHoldOutOfReachLowersThePelvisInsteadOfStretchingTheLeg) {
     for (auto& j : p) j.y += rise;
     poses.push_back(p);
   }
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   const FootContacts c = left_foot_planted(poses.size());
   const FootplantReport r = clean_footplants(frames, c, 30, FootplantParams{});
   EXPECT_GT(r.max_root_drop_m, 0.01);
@@ -209,7 +209,7 @@ TEST(Footplant, AHoldOutOfReachLowersThePelvisInsteadOfStretchingTheLeg) {
 
 TEST(Footplant, OffLeavesThePosesAlone) {
   std::vector<Pose> poses = drifting_stance();
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   FootplantParams p;
   p.no_foot_cleanup = true;
   const FootplantReport r = clean_footplants(frames, detect_foot_contacts(poses, 30), 30, p);
@@ -228,7 +228,7 @@ TEST(Footplant, TheBodyTravelsOverAPlantedFoot) {
     for (int j : {kLKnee, kLAnkle, kLToe}) p[j].z -= back;
     poses.push_back(p);
   }
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   const FootContacts c = left_foot_planted(poses.size());
   const FootplantReport r = clean_footplants(frames, c, 30, FootplantParams{});
   EXPECT_EQ(r.contacts, 1);
@@ -255,7 +255,7 @@ TEST(Footplant, ASweepingLabelledFootCannotThrowTheRoot) {
     for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += 0.2 * std::sin(0.9 * f);
     poses.push_back(p);
   }
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   const FootContacts c = left_foot_planted(poses.size());
   const FootplantParams p;
   clean_footplants(frames, c, 30, p);
@@ -271,7 +271,7 @@ TEST(Footplant, ASweepingLabelledFootCannotThrowTheRoot) {
 // from one hold to the other without a jump.
 TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
   const std::vector<Pose> poses = left_foot_steps(30, 40);
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   clean_footplants(frames, left_foot_planted_apart(poses.size(), 28, 42), 30, FootplantParams{});
   double worst = 0;
   for (size_t f = 1; f < frames.size(); ++f)
@@ -289,7 +289,7 @@ TEST(Footplant, TwoContactsAtDifferentPlacesBlendWithoutAJump) {
 // the other in a single sweep, no step of it longer than the cosine's peak, pi / 2 x the mean.
 TEST(Footplant, ABlendStaysWithinTheGapToTheFootsNextContact) {
   const std::vector<Pose> poses = left_foot_steps(30, 36);
-  std::vector<OutputFrame> frames = frames_of(poses);
+  FrameStore frames = frames_of(poses);
   const FootContacts c = left_foot_planted_apart(poses.size(), 30, 36);
   FootplantParams p;
   p.foot_carry_root = 0;  // the foot's own path, not the body's
@@ -318,7 +318,7 @@ TEST(Footplant, AFootHeldWhileItsSourceSlidesCatchesUpWithinTheAccelerationLimit
     for (int j : {kLKnee, kLAnkle, kLToe}) p[j].z += 0.01 * f;  // the leg slides forward under the body
     poses.push_back(p);
   }
-  auto sharpest = [](const std::vector<OutputFrame>& frames) {
+  auto sharpest = [](const FrameStore& frames) {
     double a = 0;
     for (size_t f = 1; f + 1 < frames.size(); ++f)
       a = std::max(a, glm::length(frames[f + 1].joints[kLAnkle] - 2.0 * frames[f].joints[kLAnkle] + frames[f - 1].joints[kLAnkle]));
@@ -329,7 +329,7 @@ TEST(Footplant, AFootHeldWhileItsSourceSlidesCatchesUpWithinTheAccelerationLimit
   fixed.foot_carry_root = 0;  // the foot's own catch-up, not the body's
   FootplantParams limited = fixed;
   limited.ankle_accel_limit = 0.003;  // 3 mm a frame^2
-  std::vector<OutputFrame> a = frames_of(poses), b = frames_of(poses);
+  FrameStore a = frames_of(poses), b = frames_of(poses);
   clean_footplants(a, left_foot_planted(poses.size(), 20, 45), 30, fixed);
   clean_footplants(b, left_foot_planted(poses.size(), 20, 45), 30, limited);
   std::cout << "sharpest ankle turn: foot-blend " << 1000 * sharpest(a) << " mm a frame^2, limited " << 1000 * sharpest(b) << "\n";
@@ -351,7 +351,7 @@ TEST(Footplant, GoldenImagesOfAPlantedFootBeforeAndAfter) {
     for (int j : {kLKnee, kLAnkle, kLToe}) p[j].x += drift;
     poses.push_back(p);
   }
-  std::vector<OutputFrame> after = frames_of(poses);
+  FrameStore after = frames_of(poses);
   FootContacts c;
   c[kLeftFoot].assign(poses.size(), 1);
   c[kRightFoot].assign(poses.size(), 1);
@@ -397,7 +397,7 @@ TEST(Footplant, ARealDanceSlidesLessAndKeepsItsLegs) {
   const MusicFeatures m = analyze_music_file(data + "/audio_beats/gtzan/disco.00002.wav", MusicParams{}, *cpu);
   const Choreography ch = synthesize(g, m, SynthParams{}, *cpu);
   const std::vector<OutputFrame> before = pose_sequence(g, ch);
-  std::vector<OutputFrame> after = before;
+  FrameStore after = before;
   const FootplantReport r = clean_footplants(after, contacts_along(g, ch), 30, FootplantParams{});
   const double h = g.library.clips[0].body_height;
   const double slide_before = motion_figures(joint_positions(before), 30, h).foot_slide;

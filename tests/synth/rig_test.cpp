@@ -84,8 +84,9 @@ DemoDance demo_dance(const std::string& dir) {
   auto song = assets::make_demo_song();
   write_wav(dir + "/song.wav", song.samples, song.sample_rate, song.channels);
   d.choreo = synthesize(d.graph, analyze_music_file(dir + "/song.wav", MusicParams{}, *cpu), SynthParams{}, *cpu);
-  d.frames = pose_sequence(d.graph, d.choreo);
-  clean_footplants(d.frames, contacts_along(d.graph, d.choreo), d.choreo.fps, FootplantParams{});
+  FrameStore frames = pose_sequence(d.graph, d.choreo);
+  clean_footplants(frames, contacts_along(d.graph, d.choreo), d.choreo.fps, FootplantParams{});
+  d.frames = frames.to_vector();
   return d;
 }
 

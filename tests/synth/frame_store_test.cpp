@@ -1,0 +1,179 @@
+// The dance's frames in blocks (frame_store.h): what goes to the temporary file comes back, the
+// stages give the same frames from a store that keeps three blocks in memory as from one that
+// holds them all, and a full disk or a missing temporary folder is an output error.
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "assets/demo_motion.h"
+#include "host/graph/motion_graph.h"
+#include "host/io/audio.h"
+#include "host/pipeline/dance_pipeline.h"
+#include "host/synth/frame_store.h"
+#include "host/util/error.h"
+#include "tests/support/test_signals.h"
+#include "tests/support/test_support.h"
+
+namespace dg {
+namespace {
+
+OutputFrame random_frame(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-2, 2);
+  OutputFrame f;
+  for (auto& p : f.joints) p = glm::dvec3(u(rng), u(rng), u(rng));
+  f.body.t = glm::dvec3(u(rng), u(rng), u(rng));
+  f.body.R[1] = glm::dvec3(u(rng), 0, u(rng));
+  f.mc_stop = static_cast<float>(u(rng));
+  f.mc_intensity = static_cast<float>(u(rng));
+  return f;
+}
+
+bool same(const OutputFrame& a, const OutputFrame& b) { return std::memcmp(&a, &b, sizeof(OutputFrame)) == 0; }
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+TEST(FrameStore, EveryFrameComesBackFromItsFileInAnyOrderWithItsChanges) {
+  std::mt19937 rng(7);
+  std::vector<OutputFrame> truth;
+  FrameStore store(FrameStore::Limits{8, 3});  // 3 blocks of 8 frames in memory
+  for (int i = 0; i < 203; ++i) {
+    truth.push_back(random_frame(rng));
+    store.push_back(truth.back());
+  }
+  ASSERT_EQ(store.size(), truth.size());
+  ASSERT_TRUE(store.spilled());
+  const FrameStore& read = store;
+  for (size_t i = 0; i < truth.size(); ++i) ASSERT_TRUE(same(read[i], truth[i])) << "forward " << i;
+  for (size_t i = truth.size(); i-- > 0;) ASSERT_TRUE(same(read[i], truth[i])) << "backward " << i;
+  std::uniform_int_distribution<size_t> pick(0, truth.size() - 1);
+  for (int k = 0; k < 2000; ++k) {
+    const size_t i = pick(rng);
+    if (k % 3 == 0) {  // a change through the mutable access must survive the block's eviction
+      truth[i] = random_frame(rng);
+      store[i] = truth[i];
+    }
+    ASSERT_TRUE(same(read[i], truth[i])) << "random " << i;
+  }
+  // A frame read, then another frame of its block changed: the read does not lose the change.
+  const OutputFrame keep = random_frame(rng);
+  (void)read[40];
+  store[41] = keep;
+  for (size_t i = 0; i < truth.size(); i += 8) (void)read[i];  // every block, so block 5 leaves
+  ASSERT_TRUE(same(read[41], keep));
+  truth[41] = keep;
+
+  FrameStore copy = store;  // its own file
+  copy[0] = random_frame(rng);
+  ASSERT_TRUE(same(store[0], truth[0]));
+  FrameStore moved = std::move(store);
+  const std::vector<OutputFrame> back = moved.to_vector();
+  ASSERT_EQ(back.size(), truth.size());
+  for (size_t i = 0; i < truth.size(); ++i) ASSERT_TRUE(same(back[i], truth[i])) << "moved " << i;
+  for (size_t i = 1; i < truth.size(); ++i) ASSERT_TRUE(same(copy[i], truth[i])) << "copy " << i;
+
+  FrameStore held(FrameStore::Limits{8, 0});  // no limit: never a file
+  for (const OutputFrame& f : truth) held.push_back(f);
+  EXPECT_FALSE(held.spilled());
+  // The view of one member reads through the store.
+  const PoseView poses(moved, &OutputFrame::joints);
+  ASSERT_EQ(poses.size(), truth.size());
+  for (size_t i = 0; i < truth.size(); ++i) ASSERT_EQ(std::memcmp(poses[i].data(), truth[i].joints.data(), sizeof(Pose)), 0);
+  const FrameStore::Limits l = FrameStore::for_seconds(0, 30);
+  EXPECT_EQ(l.resident_blocks, 4u);
+  EXPECT_EQ(FrameStore::for_seconds(1200, 30).resident_blocks * l.block_frames, 36096u);
+}
+
+// In a child process: `body` must throw an output error whose message holds `expect`.
+void expect_output_error_in_child(const std::function<void()>& body, const std::string& expect) {
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    try {
+      body();
+    } catch (const Error& e) {
+      _exit(e.kind() == ErrorKind::Output && std::string(e.what()).find(expect) != std::string::npos ? 0 : 2);
+    } catch (...) {
+      _exit(3);
+    }
+    _exit(4);  // nothing thrown
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "expected an output error naming \"" << expect << "\" (2: another message, 3: another error, 4: none)";
+}
+
+TEST(FrameStore, AFullDiskOrNoTemporaryFolderIsAnOutputError) {
+  auto fill = [] {
+    std::mt19937 rng(1);
+    FrameStore store(FrameStore::Limits{8, 3});
+    for (int i = 0; i < 400; ++i) store.push_back(random_frame(rng));
+  };
+  expect_output_error_in_child(
+      [&] {
+        std::signal(SIGXFSZ, SIG_IGN);  // a full disk: writes past the limit fail with EFBIG
+        rlimit r{16384, 16384};
+        setrlimit(RLIMIT_FSIZE, &r);
+        fill();
+      },
+      "writing the dance's frames to a temporary file failed");
+  expect_output_error_in_child(
+      [&] {
+        setenv("TMPDIR", "/nonexistent-dancegraph-folder", 1);
+        fill();
+      },
+      "/nonexistent-dancegraph-folder: cannot make a temporary file for the dance's frames");
+}
+
+// A 45-second dance (1350 frames) through the whole pipeline, its frames held, and again with
+// 4 blocks of 256 in memory and the rest in the file: the same BVH, video and report.
+TEST(FrameStore, ADanceWhoseFramesGoToTheFileGivesTheSameOutputs) {
+  const std::string dir = test::temp_dir("frame_store");
+  auto cpu = compute::make_cpu_backend();
+  MotionLibrary lib;
+  for (auto& c : assets::make_demo_motion_library()) lib.clips.push_back(make_motion_clip(c.bvh, c.name, 0, MotionParams{}));
+  const MotionGraph graph = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
+  write_wav(dir + "/song.wav", test::chord_song(120, 4, 23, 22050, nullptr, nullptr), 22050, 1);
+  auto run = [&](double hold_s, const std::string& name, bool& spilled) {
+    DanceRequest req;
+    req.graph = graph;
+    req.song_path = req.audio_track_path = dir + "/song.wav";
+    req.quiet = true;
+    req.report_timing = false;
+    req.synth.hold_frames_s = hold_s;
+    req.render.width = 160, req.render.height = 90;
+    req.out.mp4 = dir + "/" + name + ".mp4";
+    req.out.bvh = dir + "/" + name + ".bvh";
+    req.out.report = dir + "/" + name + ".json";
+    DanceResult res = run_dance(req, *cpu);
+    EXPECT_GT(res.frames.size(), 1300u);
+    spilled = res.frames.spilled();
+  };
+  bool held_spilled = true, file_spilled = false;
+  run(1200, "held", held_spilled);
+  run(0, "file", file_spilled);
+  EXPECT_FALSE(held_spilled);
+  ASSERT_TRUE(file_spilled);
+  EXPECT_EQ(file_bytes(dir + "/held.bvh"), file_bytes(dir + "/file.bvh"));
+  EXPECT_EQ(file_bytes(dir + "/held.mp4"), file_bytes(dir + "/file.mp4"));
+  nlohmann::json held = nlohmann::json::parse(file_bytes(dir + "/held.json"));
+  nlohmann::json file = nlohmann::json::parse(file_bytes(dir + "/file.json"));
+  EXPECT_EQ(held["parameters"]["synthesis"]["hold-frames-s"]["value"], 1200);
+  held["parameters"]["synthesis"].erase("hold-frames-s");
+  file["parameters"]["synthesis"].erase("hold-frames-s");
+  EXPECT_EQ(held, file);
+}
+
+}  // namespace
+}  // namespace dg
