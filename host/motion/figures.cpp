@@ -62,19 +62,30 @@ double repeat_fraction(PoseView poses, double fps, double h, const FigureParams&
   const size_t n = poses.size();
   const size_t gap = static_cast<size_t>(std::ceil(p.repeat_min_gap * fps));
   if (n <= gap) return 0;
-  std::vector<std::array<glm::dvec3, kMajorJoints>> c(n);
-  for (size_t f = 0; f < n; ++f) c[f] = canonical_pose(poses[f]);
+  using Descriptor = std::array<glm::dvec3, kMajorJoints>;
+  // A long dance's descriptors go to a file as its frames do, and the history is scanned a block
+  // at a time.
+  BlockStore<Descriptor> c(p.descriptor_limits, "the dance's pose descriptors");
+  for (size_t f = 0; f < n; ++f) c.push_back(canonical_pose(poses[f]));
   const double limit = p.repeat_distance * h * kMajorJoints;  // on the sum of distances
+  const size_t block = c.limits().block_records;
   size_t repeats = 0;
   for (size_t f = gap; f < n; ++f) {
-    for (size_t g = 0; g + gap <= f; ++g) {
-      double d = 0;
-      for (int i = 0; i < kMajorJoints && d <= limit; ++i) d += glm::length(c[f][i] - c[g][i]);
-      if (d <= limit) {
-        ++repeats;
-        break;
+    const Descriptor at = c[f];
+    bool repeated = false;
+    for (size_t first = 0; first + gap <= f && !repeated; first += block) {
+      const Descriptor* earlier = c.block(first / block);
+      const size_t count = std::min(block, f - gap - first + 1);
+      for (size_t k = 0; k < count; ++k) {
+        double d = 0;
+        for (int i = 0; i < kMajorJoints && d <= limit; ++i) d += glm::length(at[i] - earlier[k][i]);
+        if (d <= limit) {
+          repeated = true;
+          break;
+        }
       }
     }
+    repeats += repeated;
   }
   return double(repeats) / n;
 }

@@ -52,6 +52,9 @@ struct FigureParams {
   double beat_rise = 0.1;          // h/s
   double beat_window = 0.5;        // s
   double floor_height = 0.03;      // h
+  // The repeat fraction's pose descriptors (264 B a frame): all in memory by default; a dance's
+  // are held as its frames are (block_store.h).
+  BlockLimits descriptor_limits;
 };
 
 // Per frame: the mean speed of the major joints, h/s (central differences, unsmoothed).

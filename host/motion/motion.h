@@ -10,6 +10,7 @@
 
 #include "host/io/bvh.h"
 #include "host/motion/body_model.h"
+#include "host/util/block_store.h"
 #include "host/util/params.h"
 
 namespace dg {
@@ -38,19 +39,8 @@ struct MotionParams {
 
 using Pose = std::array<glm::dvec3, kModelJoints>;  // world positions, metres, Y up
 
-// Records that live in blocks rather than in one array (FrameStore: a long dance's frames, most of
-// them in a temporary file): a view asks the source for each record's address.
-class RecordSource {
- public:
-  virtual const unsigned char* record(size_t i) const = 0;
-  virtual size_t records() const = 0;
-
- protected:
-  ~RecordSource() = default;
-};
-
 // Records read in place, without a copy: a vector of them, one member of each record of a vector,
-// or one member of each record of a RecordSource (the dance's frames: a three-hour dance's poses
+// or one member of each record of a RecordSource (a BlockStore: the dance's frames: a three-hour dance's poses
 // alone are 140 MB).
 template <class T>
 class StridedView {

@@ -52,7 +52,7 @@ void beat_snap_stage(const DanceRequest& req, DanceResult& res) {
   const double reach = req.synth.random_walk ? 0.0 : req.synth.beat_snap;
   const double root_limit = reach > 0 ? library_root_speed_limit(req.graph.library) : 0.0;
   res.snap = beat_snap(req.graph, res.choreo, res.music.beats, res.music.asc_beat, reach, req.synth.beat_snap_rate, root_limit);
-  res.frames = warp_frames(PoseStream(req.graph, res.choreo), res.snap, FrameStore::for_seconds(req.synth.hold_frames_s, res.choreo.fps));
+  res.frames = warp_frames(PoseStream(req.graph, res.choreo), res.snap, dance_frame_store(req.synth.hold_frames_s, res.choreo.fps));
   if (res.snap.identity()) return;
   res.contacts = warp_contacts(res.contacts, res.snap);
   Choreography& ch = res.choreo;

@@ -191,9 +191,8 @@ std::vector<OutputFrame> warp_frames(const std::vector<PosedFrame>& frames, cons
   return out;
 }
 
-FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore::Limits limits) {
+FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore out) {
   const size_t n = poses.size();
-  FrameStore out(limits);
   if (snap.identity()) {
     while (poses.made() < n) out.push_back(poses.next().pose);
     return out;

@@ -44,8 +44,8 @@ double library_root_speed_limit(const MotionLibrary& library);
 std::vector<OutputFrame> warp_frames(const std::vector<PosedFrame>& frames, const BeatSnap& snap);
 // The same, the same bytes, from the frames as `poses` makes them: the warp's source never goes
 // back, and moves on at most one frame between two it blends, so two frames are held, not the
-// unwarped dance with its link directions; into a store with `limits`.
-FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore::Limits limits = {});
+// unwarped dance with its link directions; appended to `out`.
+FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore out = FrameStore());
 // A per-frame feature, interpolated; contact labels, from the nearest source frame.
 std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap);
 FootContacts warp_contacts(const FootContacts& contacts, const BeatSnap& snap);

@@ -37,7 +37,9 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
 // The figures a viewer would see, from the joint positions (figures.h).
 void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const std::vector<double>& beats,
                     const std::vector<float>& asc_intensity) {
-  q.figures = motion_figures(PoseView(frames, &OutputFrame::joints), fps);
+  FigureParams p;
+  p.descriptor_limits = frames.limits();
+  q.figures = motion_figures(PoseView(frames, &OutputFrame::joints), fps, 0, p);
   const double end = (frames.size() - 1) / fps;
   std::vector<double> in_range;
   for (double b : beats)

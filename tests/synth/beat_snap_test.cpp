@@ -117,7 +117,7 @@ TEST(BeatSnap, TheStreamedWarpGivesTheHeldDancesFrames) {
     EXPECT_GT(shift > 0 ? furthest : -furthest, 1.5) << "shift " << shift << ": furthest " << furthest;
     const std::vector<OutputFrame> held = warp_frames(d.posed, snap);
     // Into a store that keeps 3 blocks of 16 frames in memory and the rest in its file.
-    const FrameStore streamed = warp_frames(PoseStream(d.graph, d.choreo), snap, FrameStore::Limits{16, 3});
+    const FrameStore streamed = warp_frames(PoseStream(d.graph, d.choreo), snap, FrameStore(BlockLimits{16, 3}));
     ASSERT_TRUE(streamed.spilled());
     ASSERT_EQ(streamed.size(), held.size());
     for (size_t i = 0; i < held.size(); ++i) {

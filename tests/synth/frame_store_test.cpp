@@ -15,6 +15,7 @@
 
 #include "assets/demo_motion.h"
 #include "host/graph/motion_graph.h"
+#include "host/motion/figures.h"
 #include "host/io/audio.h"
 #include "host/pipeline/dance_pipeline.h"
 #include "host/synth/frame_store.h"
@@ -46,7 +47,7 @@ std::string file_bytes(const std::string& path) {
 TEST(FrameStore, EveryFrameComesBackFromItsFileInAnyOrderWithItsChanges) {
   std::mt19937 rng(7);
   std::vector<OutputFrame> truth;
-  FrameStore store(FrameStore::Limits{8, 3});  // 3 blocks of 8 frames in memory
+  FrameStore store(BlockLimits{8, 3});  // 3 blocks of 8 frames in memory
   for (int i = 0; i < 203; ++i) {
     truth.push_back(random_frame(rng));
     store.push_back(truth.back());
@@ -82,16 +83,37 @@ TEST(FrameStore, EveryFrameComesBackFromItsFileInAnyOrderWithItsChanges) {
   for (size_t i = 0; i < truth.size(); ++i) ASSERT_TRUE(same(back[i], truth[i])) << "moved " << i;
   for (size_t i = 1; i < truth.size(); ++i) ASSERT_TRUE(same(copy[i], truth[i])) << "copy " << i;
 
-  FrameStore held(FrameStore::Limits{8, 0});  // no limit: never a file
+  FrameStore held(BlockLimits{8, 0});  // no limit: never a file
   for (const OutputFrame& f : truth) held.push_back(f);
   EXPECT_FALSE(held.spilled());
   // The view of one member reads through the store.
   const PoseView poses(moved, &OutputFrame::joints);
   ASSERT_EQ(poses.size(), truth.size());
   for (size_t i = 0; i < truth.size(); ++i) ASSERT_EQ(std::memcmp(poses[i].data(), truth[i].joints.data(), sizeof(Pose)), 0);
-  const FrameStore::Limits l = FrameStore::for_seconds(0, 30);
-  EXPECT_EQ(l.resident_blocks, 4u);
-  EXPECT_EQ(FrameStore::for_seconds(1200, 30).resident_blocks * l.block_frames, 36096u);
+  EXPECT_EQ(dance_frame_store(0, 30).limits().resident_blocks, 4u);
+  EXPECT_EQ(dance_frame_store(1200, 30).limits().resident_blocks * 256, 36096u);
+}
+
+// The repeat fraction scans every earlier frame's descriptor: with them in a file, three blocks
+// of 16 in memory, it is the held figure exactly, on the demo clips one after another (which
+// repeat) and on one clip alone.
+TEST(FrameStore, TheRepeatFractionWithItsDescriptorsInAFileIsTheHeldOne) {
+  std::vector<Pose> poses;
+  for (auto& c : assets::make_demo_motion_library()) {
+    const MotionClip clip = make_motion_clip(c.bvh, c.name, 0, MotionParams{});
+    poses.insert(poses.end(), clip.poses.begin(), clip.poses.end());
+    if (poses.size() > 600) break;
+  }
+  ASSERT_GT(poses.size(), 200u);
+  FigureParams spilled;
+  spilled.descriptor_limits = BlockLimits{16, 3};
+  for (size_t n : {poses.size(), size_t{200}}) {
+    const std::vector<Pose> part(poses.begin(), poses.begin() + static_cast<std::ptrdiff_t>(n));
+    const MotionFigures held = motion_figures(part, 30);
+    const MotionFigures file = motion_figures(part, 30, 0, spilled);
+    EXPECT_GT(held.repeat_fraction, 0.0) << n;
+    EXPECT_EQ(held.repeat_fraction, file.repeat_fraction) << n;
+  }
 }
 
 // In a child process: `body` must throw an output error whose message holds `expect`.
@@ -117,7 +139,7 @@ void expect_output_error_in_child(const std::function<void()>& body, const std::
 TEST(FrameStore, AFullDiskOrNoTemporaryFolderIsAnOutputError) {
   auto fill = [] {
     std::mt19937 rng(1);
-    FrameStore store(FrameStore::Limits{8, 3});
+    FrameStore store(BlockLimits{8, 3}, "the dance's frames");
     for (int i = 0; i < 400; ++i) store.push_back(random_frame(rng));
   };
   expect_output_error_in_child(
