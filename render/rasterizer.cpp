@@ -44,7 +44,7 @@ CameraPath plan_camera(const PoseView& frames, const RenderOptions& o) {
   const size_t n = frames.size();
   if (n == 0) return cam;
   const double floor_y = floor_height(frames);
-  std::vector<double> tx(n), tz(n), ty(n), radius(n);
+  std::vector<double> tx(n), tz(n), ty(n);
   for (size_t i = 0; i < n; ++i) {
     const auto& j = frames[i];
     double lo = 1e30, hi = -1e30;
@@ -52,9 +52,6 @@ CameraPath plan_camera(const PoseView& frames, const RenderOptions& o) {
     tx[i] = j[kHips].x;
     tz[i] = j[kHips].z;
     ty[i] = 0.5 * (std::min(lo, floor_y) + hi);
-    double r = 0;
-    for (auto& p : j) r = std::max(r, glm::length(glm::dvec2(p.x - j[kHips].x, p.z - j[kHips].z)));
-    radius[i] = std::max(r, 0.5 * (hi - std::min(lo, floor_y)));
   }
   const double sigma = o.camera_smooth * o.fps;
   gaussian_smooth(tx, sigma);

@@ -257,14 +257,22 @@ std::vector<double> root_drops(const FrameStore& frames, const std::vector<std::
 // did before where that is more, so a transition that swings a labelled leg fast cannot throw it.
 void carry_root_with_stance(FrameStore& frames, const FootContacts& held, double cap) {
   const size_t n = frames.size();
+  if (n == 0) return;
   glm::dvec3 offset(0.0);
-  std::vector<glm::dvec3> shift(n, glm::dvec3(0.0));
+  // Each frame is shifted as soon as its step is known; the steps are between the frames as they
+  // came in, so the previous frame's ankles and root are kept as they were.
+  std::array<glm::dvec3, 2> last_ankle{frames[0].joints[ankle_of(0)], frames[0].joints[ankle_of(1)]};
+  glm::dvec3 last_root = frames[0].body.t;
+  for (auto& j : frames[0].joints) j += offset;  // + 0: a -0 becomes +0, as every frame's coordinates do
+  frames[0].body.t += offset;
   for (size_t f = 1; f < n; ++f) {
+    const std::array<glm::dvec3, 2> ankle{frames[f].joints[ankle_of(0)], frames[f].joints[ankle_of(1)]};
+    const glm::dvec3 root = frames[f].body.t;
     glm::dvec3 step(0.0);
     int feet = 0;
     for (int foot = 0; foot < 2; ++foot) {
       if (f >= held[foot].size() || !held[foot][f] || !held[foot][f - 1]) continue;
-      glm::dvec3 d = frames[f].joints[ankle_of(foot)] - frames[f - 1].joints[ankle_of(foot)];
+      glm::dvec3 d = ankle[foot] - last_ankle[foot];
       d.y = 0;
       step += d;
       ++feet;
@@ -272,18 +280,17 @@ void carry_root_with_stance(FrameStore& frames, const FootContacts& held, double
     if (feet > 0) {
       glm::dvec3 corr = -step / double(feet);
       // The corrected root step stays within max(its own length, cap).
-      glm::dvec3 r = frames[f].body.t - frames[f - 1].body.t;
+      glm::dvec3 r = root - last_root;
       r.y = 0;
       const double limit = std::max(glm::length(r), cap);
       const double a = glm::dot(corr, corr), b = glm::dot(r, corr), c = glm::dot(r, r) - limit * limit;
       if (a > 0 && a + 2 * b + c > 0) corr *= std::clamp((-b + std::sqrt(std::max(0.0, b * b - a * c))) / a, 0.0, 1.0);
       offset += corr;
     }
-    shift[f] = offset;
-  }
-  for (size_t f = 0; f < n; ++f) {
-    for (auto& j : frames[f].joints) j += shift[f];
-    frames[f].body.t += shift[f];
+    last_ankle = ankle;
+    last_root = root;
+    for (auto& j : frames[f].joints) j += offset;
+    frames[f].body.t += offset;
   }
 }
 
