@@ -40,8 +40,8 @@ struct MotionParams {
 using Pose = std::array<glm::dvec3, kModelJoints>;  // world positions, metres, Y up
 
 // Records read in place, without a copy: a vector of them, one member of each record of a vector,
-// or one member of each record of a RecordSource (a BlockStore: the dance's frames: a three-hour dance's poses
-// alone are 140 MB).
+// or one member of each record of a RecordSource (a BlockStore, which holds a long dance's frames,
+// 174 MB for three hours, mostly in its file).
 template <class T>
 class StridedView {
  public:
