@@ -182,7 +182,10 @@ VideoWriter::VideoWriter(const std::string& path, const VideoOptions& o, AudioSo
   }
   if ((r = avio_open(&m.fmt->pb, m.temp.c_str(), AVIO_FLAG_WRITE)) < 0) m.fail("cannot write", r);
   AVDictionary* opts = nullptr;
-  av_dict_set(&opts, "movflags", "+faststart", 0);
+  // delay_moov writes the moov after the first fragment, when the streams' first timestamps are
+  // known: without it movenc writes no edit lists, and the video then starts at x264's B-frame
+  // delay and the audio with its priming frame.
+  av_dict_set(&opts, "movflags", o.fragmented ? "+frag_keyframe+empty_moov+delay_moov+default_base_moof" : "+faststart", 0);
   r = avformat_write_header(m.fmt, &opts);
   av_dict_free(&opts);
   if (r < 0) m.fail("cannot write the MP4 header", r);

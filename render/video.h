@@ -1,6 +1,7 @@
 // MP4 output: frames to H.264 (libx264 through libavcodec, yuv420p, BT.709), the song's audio to
-// AAC, muxed by libavformat with faststart. Both streams start at 0. Written to a temporary file
-// beside the target and renamed when complete; destroyed unfinished, it removes the temporary.
+// AAC, muxed by libavformat with faststart, or in fragments for a long video. Both streams start
+// at 0. Written to a temporary file beside the target and renamed when complete; destroyed
+// unfinished, it removes the temporary.
 #pragma once
 #include <memory>
 #include <string>
@@ -16,6 +17,11 @@ struct VideoOptions {
   int crf = 20;
   std::string preset = "veryfast";
   int audio_bitrate = 160000;
+  // Fragmented MP4: a moof and its samples per GOP (2 s), so the muxer holds one GOP's index, not
+  // every packet's until the trailer (about 230 B of memory a frame with faststart, 75 MB for
+  // three hours). Edit lists start both streams at 0 as faststart's do; a browser trims the AAC
+  // priming as it does there. Set by the dance for a video past its hold bound.
+  bool fragmented = false;
   static const std::vector<ParamDecl<VideoOptions>>& params();
 };
 

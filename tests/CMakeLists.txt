@@ -16,7 +16,7 @@ target_link_libraries(dancegraph_tests PRIVATE TinyGLTF::TinyGLTF assimp::assimp
 find_program(DG_NPM npm)
 if(DG_NPM)
   set(DG_WEB ${CMAKE_BINARY_DIR}/web)
-  foreach(f package.json package-lock.json validate_gltf.mjs play_gltf.mjs read_bvh.mjs)
+  foreach(f package.json package-lock.json validate_gltf.mjs play_gltf.mjs play_video.mjs read_bvh.mjs)
     configure_file(${CMAKE_CURRENT_SOURCE_DIR}/web/${f} ${DG_WEB}/${f} COPYONLY)
   endforeach()
   add_custom_command(OUTPUT ${DG_WEB}/node_modules/.dancegraph-installed

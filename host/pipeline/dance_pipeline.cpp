@@ -73,6 +73,8 @@ double render_stage(DanceRequest& req, DanceResult& res) {
   job.video.width = req.render.width;
   job.video.height = req.render.height;
   job.video.fps = fps;
+  // Past the hold bound the video's index is not held either (video.h).
+  job.video.fragmented = res.frames.spilled();
   std::unique_ptr<AudioFileReader> track;
   if (!req.out.mp4.empty() && !req.audio_track_path.empty()) {
     track = std::make_unique<AudioFileReader>(req.audio_track_path, 0, 0);

@@ -54,7 +54,7 @@ const std::vector<ParamDecl<SynthParams>>& SynthParams::params() {
       {"beat-snap-rate", "", 0.01, 1.0, &SynthParams::beat_snap_rate,
        "the warp's playback speed stays within 1/(1+r) .. 1+r of the capture's (a dancer's rubato, within the angular speeds the transitions keep)"},
       {"hold-frames-s", "s", 0.0, 1e6, &SynthParams::hold_frames_s,
-       "dances up to this long keep their frames in memory (536 B a frame); a longer one keeps them in an unnamed temporary file in TMPDIR with this many in memory: its memory, never its results"},
+       "dances up to this long keep their frames in memory (536 B a frame); a longer one keeps them in an unnamed temporary file in TMPDIR with this many in memory, and writes its MP4 in fragments (no index held): its memory, never its results"},
       {"rhythm-only", "", 0, 0, &SynthParams::rhythm_only, "ignore intensity: choose by the beat score alone (the paper's Fig. 8 comparison)"},
       {"random-walk", "", 0, 0, &SynthParams::random_walk, "walk the same graph at random (baseline)"},
   };

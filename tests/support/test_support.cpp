@@ -74,6 +74,20 @@ std::string temp_dir(const std::string& name) {
   return p.string();
 }
 
+std::vector<std::string> decoded_frame_hashes(const std::string& mp4) {
+  std::vector<std::string> out;
+  FILE* f = popen(("ffmpeg -loglevel error -i " + mp4 + " -map 0:v -f framemd5 - 2>&1").c_str(), "r");
+  if (!f) return out;
+  char line[512];
+  while (std::fgets(line, sizeof line, f))
+    if (line[0] != '#') {
+      const std::string s = line;
+      out.push_back(s.substr(s.rfind(',') + 1));
+    }
+  pclose(f);
+  return out;
+}
+
 int run_cli(const std::string& args, std::string* output) {
   std::string cmd = std::string(DG_BINARY) + " " + args + " 2>&1";
   FILE* f = ::popen(cmd.c_str(), "r");

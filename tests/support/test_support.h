@@ -26,6 +26,8 @@ std::unique_ptr<compute::Backend> vulkan_backend_or_skip(uint64_t max_buffer_byt
 // (DANCEGRAPH_KEEP_TEST_FILES=1 keeps it, to look at).
 std::string temp_dir(const std::string& name);
 int run_cli(const std::string& args, std::string* output = nullptr);  // runs the dancegraph binary
+// A video's frames as ffmpeg decodes them: each frame's MD5 (framemd5), in order.
+std::vector<std::string> decoded_frame_hashes(const std::string& mp4);
 
 // The npm clients of tests/web (the Khronos glTF Validator, three.js in headless Chromium),
 // installed in the build tree: whether they are, and one script's JSON answer (the last JSON

@@ -159,7 +159,8 @@ TEST(FrameStore, AFullDiskOrNoTemporaryFolderIsAnOutputError) {
 }
 
 // A 45-second dance (1350 frames) through the whole pipeline, its frames held, and again with
-// 4 blocks of 256 in memory and the rest in the file: the same BVH, video and report.
+// 4 blocks of 256 in memory and the rest in the file: the same BVH, video and report. The video
+// past the bound is written in fragments (its muxer's index is not held either): the same frames.
 TEST(FrameStore, ADanceWhoseFramesGoToTheFileGivesTheSameOutputs) {
   const std::string dir = test::temp_dir("frame_store");
   auto cpu = compute::make_cpu_backend();
@@ -167,6 +168,7 @@ TEST(FrameStore, ADanceWhoseFramesGoToTheFileGivesTheSameOutputs) {
   for (auto& c : assets::make_demo_motion_library()) lib.clips.push_back(make_motion_clip(c.bvh, c.name, 0, MotionParams{}));
   const MotionGraph graph = build_motion_graph(std::move(lib), GraphParams{}, MotionParams{}, *cpu);
   write_wav(dir + "/song.wav", test::chord_song(120, 4, 23, 22050, nullptr, nullptr), 22050, 1);
+  size_t res_frames = 0;
   auto run = [&](double hold_s, const std::string& name, bool& spilled) {
     DanceRequest req;
     req.graph = graph;
@@ -180,6 +182,7 @@ TEST(FrameStore, ADanceWhoseFramesGoToTheFileGivesTheSameOutputs) {
     req.out.report = dir + "/" + name + ".json";
     DanceResult res = run_dance(req, *cpu);
     EXPECT_GT(res.frames.size(), 1300u);
+    res_frames = res.frames.size();
     spilled = res.frames.spilled();
   };
   bool held_spilled = true, file_spilled = false;
@@ -188,7 +191,13 @@ TEST(FrameStore, ADanceWhoseFramesGoToTheFileGivesTheSameOutputs) {
   EXPECT_FALSE(held_spilled);
   ASSERT_TRUE(file_spilled);
   EXPECT_EQ(file_bytes(dir + "/held.bvh"), file_bytes(dir + "/file.bvh"));
-  EXPECT_EQ(file_bytes(dir + "/held.mp4"), file_bytes(dir + "/file.mp4"));
+  const std::string held_mp4 = file_bytes(dir + "/held.mp4"), file_mp4 = file_bytes(dir + "/file.mp4");
+  EXPECT_EQ(held_mp4.find("moof"), std::string::npos) << "a dance within the bound is written with faststart";
+  EXPECT_LT(held_mp4.find("moov"), held_mp4.find("mdat"));
+  EXPECT_NE(file_mp4.find("moof"), std::string::npos) << "a dance past the bound is written in fragments";
+  const auto held_frames = test::decoded_frame_hashes(dir + "/held.mp4");
+  EXPECT_EQ(held_frames.size(), res_frames);
+  EXPECT_EQ(held_frames, test::decoded_frame_hashes(dir + "/file.mp4"));
   nlohmann::json held = nlohmann::json::parse(file_bytes(dir + "/held.json"));
   nlohmann::json file = nlohmann::json::parse(file_bytes(dir + "/file.json"));
   EXPECT_EQ(held["parameters"]["synthesis"]["hold-frames-s"]["value"], 1200);
