@@ -39,55 +39,82 @@ double floor_height(const PoseView& frames) {
   return frames.empty() ? 0.0 : lo - 0.03;  // the foot joints sit a little above the sole
 }
 
-CameraPath plan_camera(const PoseView& frames, const RenderOptions& o) {
-  CameraPath cam;
-  const size_t n = frames.size();
-  if (n == 0) return cam;
-  const double floor_y = floor_height(frames);
-  std::vector<double> tx(n), tz(n), ty(n);
-  for (size_t i = 0; i < n; ++i) {
+CameraPlan::CameraPlan(const PoseView& frames, const RenderOptions& o, size_t block)
+    : frames_(frames), opt_(o), block_(std::max<size_t>(1, block)), floor_y_(floor_height(frames)) {}
+
+const CameraView& CameraPlan::operator()(size_t i) {
+  const size_t b = i / block_;
+  if (static_cast<int64_t>(b) != planned_) plan_block(b);
+  return views_[i - b * block_];
+}
+
+void CameraPlan::plan_block(size_t b) {
+  const PoseView& frames = frames_;
+  const auto n = static_cast<int64_t>(frames.size());
+  const int64_t a = static_cast<int64_t>(b * block_), e = std::min(n, a + static_cast<int64_t>(block_));
+  const double sigma = opt_.camera_smooth * opt_.fps;
+  const int r = gaussian_radius(sigma);
+  const int win = static_cast<int>(2 * sigma) + 1;
+  // What each stage needs for frames [a, e): the smoothed distance [a, e) reads the max filter's
+  // [d0, d1), which reads each frame's need [t0, t1), which reads the smoothed target there, which
+  // reads the raw target [x0, x1).
+  const int64_t d0 = std::max<int64_t>(0, a - r), d1 = std::min(n, e + r);
+  const int64_t t0 = std::max<int64_t>(0, d0 - win), t1 = std::min(n, d1 + win);
+  const int64_t x0 = std::max<int64_t>(0, t0 - r), x1 = std::min(n, t1 + r);
+  std::vector<double> tx(x1 - x0), tz(x1 - x0), ty(x1 - x0);
+  for (int64_t i = x0; i < x1; ++i) {
     const auto& j = frames[i];
     double lo = 1e30, hi = -1e30;
     for (auto& p : j) lo = std::min(lo, p.y), hi = std::max(hi, p.y);
-    tx[i] = j[kHips].x;
-    tz[i] = j[kHips].z;
-    ty[i] = 0.5 * (std::min(lo, floor_y) + hi);
+    tx[i - x0] = j[kHips].x;
+    tz[i - x0] = j[kHips].z;
+    ty[i - x0] = 0.5 * (std::min(lo, floor_y_) + hi);
   }
-  const double sigma = o.camera_smooth * o.fps;
-  gaussian_smooth(tx, sigma);
-  gaussian_smooth(tz, sigma);
-  gaussian_smooth(ty, sigma);
-  const double aspect = double(o.width) / o.height;
-  const double tan_v = std::tan(cam.vertical_fov / 2), tan_h = tan_v * aspect;
-  std::vector<double> need(n);
-  for (size_t i = 0; i < n; ++i) {
+  const std::vector<double> sx = gaussian_smooth_window(tx, x0, n, t0, t1, sigma);
+  const std::vector<double> sz = gaussian_smooth_window(tz, x0, n, t0, t1, sigma);
+  const std::vector<double> sy = gaussian_smooth_window(ty, x0, n, t0, t1, sigma);
+  const double aspect = double(opt_.width) / opt_.height;
+  const double tan_v = std::tan(vertical_fov() / 2), tan_h = tan_v * aspect;
+  std::vector<double> need(t1 - t0);
+  for (int64_t i = t0; i < t1; ++i) {
     // The dancer's farthest joint from the smoothed target must stay inside the frustum.
-    double r = 0;
+    const glm::dvec3 c(sx[i - t0], sy[i - t0], sz[i - t0]);
+    double dr = 0;
     for (auto& p : frames[i]) {
-      const glm::dvec3 d = p - glm::dvec3(tx[i], ty[i], tz[i]);
-      r = std::max({r, std::abs(d.x) / tan_h, std::abs(d.y) / tan_v});
+      const glm::dvec3 d = p - c;
+      dr = std::max({dr, std::abs(d.x) / tan_h, std::abs(d.y) / tan_v});
     }
-    r = std::max(r, (ty[i] - floor_y) / tan_v);
-    need[i] = 1.1 * r + 0.4;
+    dr = std::max(dr, (c.y - floor_y_) / tan_v);
+    need[i - t0] = 1.1 * dr + 0.4;
   }
   // Max filter then smoothing keeps the distance above what each frame needs without jitter.
-  std::vector<double> dist(n);
-  const int win = static_cast<int>(2 * sigma) + 1;
-  for (size_t i = 0; i < n; ++i) {
+  std::vector<double> dist(d1 - d0);
+  for (int64_t i = d0; i < d1; ++i) {
     double m = 0;
     for (int k = -win; k <= win; ++k) {
-      const long u = static_cast<long>(i) + k;
-      if (u >= 0 && u < static_cast<long>(n)) m = std::max(m, need[u]);
+      const int64_t u = i + k;
+      if (u >= 0 && u < n) m = std::max(m, need[u - t0]);
     }
-    dist[i] = m;
+    dist[i - d0] = m;
   }
-  gaussian_smooth(dist, sigma);
-  cam.eye.resize(n);
-  cam.target.resize(n);
-  for (size_t i = 0; i < n; ++i) {
-    const double d = std::max(dist[i], need[i]);
-    cam.target[i] = {tx[i], ty[i], tz[i]};
-    cam.eye[i] = cam.target[i] + glm::dvec3(0.25 * d, 0.35 * d, 0.95 * d) * (1.0 / std::sqrt(0.25 * 0.25 + 0.35 * 0.35 + 0.95 * 0.95));
+  const std::vector<double> sd = gaussian_smooth_window(dist, d0, n, a, e, sigma);
+  views_.resize(e - a);
+  for (int64_t i = a; i < e; ++i) {
+    const double d = std::max(sd[i - a], need[i - t0]);
+    CameraView& v = views_[i - a];
+    v.target = {sx[i - t0], sy[i - t0], sz[i - t0]};
+    v.eye = v.target + glm::dvec3(0.25 * d, 0.35 * d, 0.95 * d) * (1.0 / std::sqrt(0.25 * 0.25 + 0.35 * 0.35 + 0.95 * 0.95));
+  }
+  planned_ = static_cast<int64_t>(b);
+}
+
+CameraPath plan_camera(const PoseView& frames, const RenderOptions& o) {
+  CameraPath cam;
+  CameraPlan plan(frames, o);
+  cam.vertical_fov = plan.vertical_fov();
+  for (size_t i = 0; i < frames.size(); ++i) {
+    cam.eye.push_back(plan(i).eye);
+    cam.target.push_back(plan(i).target);
   }
   return cam;
 }

@@ -29,11 +29,39 @@ struct RenderOptions {
 // "R,G,B" in 0..1 or "#rrggbb"; throws dg::Error(Usage).
 glm::vec3 parse_color(const std::string& s, const std::string& option);
 
+struct CameraView {
+  glm::dvec3 eye, target;
+};
+
+// The camera for each frame, so that the dancer is always inside the image: it looks at the
+// root's smoothed path from a distance that keeps the farthest joint inside the frustum (a max
+// filter over 2 sigma, then smoothed, so it never jitters). Planned a block of frames at a time as
+// they are asked for, from the poses within the smoothings' reach of the block (2 r + w frames
+// either side: two Gaussians of r = 3 sigma, one max filter of w = 2 sigma + 1), so a dance of any
+// length holds one block's plan, and each frame's camera is, bit for bit, the one a plan of the
+// whole dance gives it. The frames are read from the caller's thread.
+class CameraPlan {
+ public:
+  CameraPlan(const PoseView& frames, const RenderOptions& options, size_t block = 256);
+  const CameraView& operator()(size_t i);  // frame i's; fastest asked in order
+  double vertical_fov() const { return 0.7; }  // radians
+  double floor_y() const { return floor_y_; }
+
+ private:
+  void plan_block(size_t b);
+  PoseView frames_;
+  RenderOptions opt_;
+  size_t block_;
+  double floor_y_;
+  int64_t planned_ = -1;  // the block in views_
+  std::vector<CameraView> views_;
+};
+
+// Every frame's camera at once (a short dance, tests and benchmarks).
 struct CameraPath {
   std::vector<glm::dvec3> eye, target;
   double vertical_fov = 0.7;  // radians
 };
-// Positions the camera for every frame so that the dancer is always inside the image.
 CameraPath plan_camera(const PoseView& frames, const RenderOptions& options);
 
 class Rasterizer {

@@ -96,8 +96,9 @@ RenderStats render_dance(const PoseView& frames, const RenderJob& job) {
   const Stopwatch total;
   FrameSinks sinks(job);
   const Rasterizer raster(job.render);
-  const CameraPath cam = plan_camera(frames, job.render);
-  const double floor_y = floor_height(frames);
+  // Planned as the render thread reaches each block of frames, on that thread (the frames' store
+  // serves one thread).
+  CameraPlan cam(frames, job.render);
   const int64_t n = static_cast<int64_t>(frames.size());
   FrameRing ring(static_cast<size_t>(job.render.width) * job.render.height * 3, 4);
   double render_seconds = 0;
@@ -107,7 +108,8 @@ RenderStats render_dance(const PoseView& frames, const RenderJob& job) {
         unsigned char* px = ring.slot_for(i);
         if (!px) return;
         const Stopwatch watch;
-        raster.render(frames[i], cam.eye[i], cam.target[i], cam.vertical_fov, floor_y, px);
+        const CameraView& view = cam(static_cast<size_t>(i));
+        raster.render(frames[i], view.eye, view.target, cam.vertical_fov(), cam.floor_y(), px);
         render_seconds += watch.seconds();
         ring.filled();
       }

@@ -6,25 +6,46 @@
 
 namespace dg {
 
+int gaussian_radius(double sigma) { return sigma < 0.3 ? 0 : static_cast<int>(std::ceil(3 * sigma)); }
+
+namespace {
+
+// y[t - y0] for t in [y0, y1): the kernel renormalised over the samples inside [0, n), which the
+// caller's x holds from x0 on.
 template <class T>
-static void smooth_impl(std::vector<T>& x, double sigma) {
-  if (sigma < 0.3 || x.empty()) return;
-  const int r = static_cast<int>(std::ceil(3 * sigma));
+void smooth_range(const T* x, int64_t x0, int64_t n, int64_t y0, int64_t y1, double sigma, T* y) {
+  const int r = gaussian_radius(sigma);
   std::vector<double> k(2 * r + 1);
   for (int i = -r; i <= r; ++i) k[i + r] = std::exp(-0.5 * i * i / (sigma * sigma));
-  std::vector<T> y(x.size());
-  const int n = static_cast<int>(x.size());
-  for (int t = 0; t < n; ++t) {
+  for (int64_t t = y0; t < y1; ++t) {
     double s = 0, w = 0;
     for (int i = -r; i <= r; ++i) {
-      const int u = t + i;
+      const int64_t u = t + i;
       if (u < 0 || u >= n) continue;
-      s += k[i + r] * x[u];
+      s += k[i + r] * x[u - x0];
       w += k[i + r];
     }
-    y[t] = static_cast<T>(s / w);
+    y[t - y0] = static_cast<T>(s / w);
   }
+}
+
+template <class T>
+void smooth_impl(std::vector<T>& x, double sigma) {
+  if (gaussian_radius(sigma) == 0 || x.empty()) return;
+  std::vector<T> y(x.size());
+  const auto n = static_cast<int64_t>(x.size());
+  smooth_range(x.data(), 0, n, 0, n, sigma, y.data());
   x.swap(y);
+}
+
+}  // namespace
+
+std::vector<double> gaussian_smooth_window(const std::vector<double>& x, int64_t x0, int64_t n, int64_t y0, int64_t y1,
+                                           double sigma) {
+  if (gaussian_radius(sigma) == 0) return std::vector<double>(x.begin() + (y0 - x0), x.begin() + (y1 - x0));
+  std::vector<double> y(static_cast<size_t>(y1 - y0));
+  smooth_range(x.data(), x0, n, y0, y1, sigma, y.data());
+  return y;
 }
 
 void gaussian_smooth(std::vector<float>& x, double sigma) { smooth_impl(x, sigma); }

@@ -142,6 +142,36 @@ TEST(Render, DemoVideoPassesFfprobeAndShowsTheDancer) {
   EXPECT_LT(y1, 355);
 }
 
+// Planned a block at a time, each frame's camera is the one a plan of the whole dance gives it, bit
+// for bit, with any block size (one frame, blocks shorter and longer than the smoothings' reach),
+// for a smoothing that reaches past both ends and for none at all.
+TEST(Render, TheCameraPlannedInBlocksIsTheWholeDancesPlan) {
+  auto lib = assets::make_demo_motion_library();
+  std::vector<Pose> frames;
+  for (auto& dc : lib) {
+    MotionClip c = make_motion_clip(dc.bvh, dc.name, 0, MotionParams{});
+    frames.insert(frames.end(), c.poses.begin(), c.poses.end());
+  }
+  ASSERT_GT(frames.size(), 600u);
+  for (double smooth : {0.6, 0.0, 30.0}) {
+    RenderOptions ro;
+    ro.camera_smooth = smooth;
+    CameraPlan whole(frames, ro, frames.size());
+    // (A block of one frame plans its whole reach for each frame: 30 s of smoothing reaches 8,000
+    // frames, too slow for a test, and no different from a block of 7.)
+    for (size_t block : {size_t(1), size_t(7), size_t(100), size_t(256)}) {
+      if (block == 1 && smooth > 1) continue;
+      CameraPlan plan(frames, ro, block);
+      for (size_t i = 0; i < frames.size(); ++i) {
+        ASSERT_EQ(plan(i).eye, whole(i).eye) << "smoothing " << smooth << " s, block " << block << ", frame " << i;
+        ASSERT_EQ(plan(i).target, whole(i).target) << "smoothing " << smooth << " s, block " << block << ", frame " << i;
+      }
+      // Asked out of order, a block is planned again: the same views.
+      for (size_t i : {frames.size() - 1, size_t(0), frames.size() / 2, size_t(1)}) ASSERT_EQ(plan(i).eye, whole(i).eye) << i;
+    }
+  }
+}
+
 TEST(Render, CameraKeepsEveryJointInFrame) {
   auto lib = assets::make_demo_motion_library();
   std::vector<Pose> frames;
