@@ -154,11 +154,13 @@ int blend_length(const FrameStore& frames, int ankle, const glm::dvec3& at, int6
   return std::clamp(static_cast<int>(std::ceil(1 / x)) - 1, blend, 4 * blend);
 }
 
-std::vector<std::array<FootLock, 2>> foot_locks(const FrameStore& frames, const FootContacts& contacts,
-                                                int blend, double max_shift, double accel_limit, const std::array<double, 2>& ground,
-                                                int& held) {
+using FootLocks = BlockStore<std::array<FootLock, 2>>;
+
+FootLocks foot_locks(const FrameStore& frames, const FootContacts& contacts, int blend, double max_shift,
+                     double accel_limit, const std::array<double, 2>& ground, int& held) {
   const int64_t n = static_cast<int64_t>(frames.size());
-  std::vector<std::array<FootLock, 2>> locks(n);
+  FootLocks locks(frames.limits(), "foot locks");
+  locks.append(static_cast<size_t>(n), {});
   std::vector<ContactRun> pieces;
   for (const ContactRun& run : contact_runs(contacts))
     for (const ContactRun& r : held_pieces(frames, run, max_shift)) pieces.push_back(r);
@@ -194,10 +196,11 @@ std::vector<std::array<FootLock, 2>> foot_locks(const FrameStore& frames, const 
       const int64_t dist = f < r.begin ? r.begin - f : (f > r.end ? f - r.end : 0);
       const int len = f < r.begin ? before : after;
       const double w = dist == 0 ? 1.0 : 0.5 * (1 + std::cos(M_PI * double(dist) / (len + 1)));
-      locks[f][r.foot].weight += w;
-      locks[f][r.foot].inside |= dist == 0;
-      locks[f][r.foot].weighted_at += w * at;
-      locks[f][r.foot].weighted_lift += w * (at.y - frames[std::clamp(f, r.begin, r.end)].joints[ankle].y);
+      FootLock& lock = locks[f][r.foot];
+      lock.weight += w;
+      lock.inside |= dist == 0;
+      lock.weighted_at += w * at;
+      lock.weighted_lift += w * (at.y - frames[std::clamp(f, r.begin, r.end)].joints[ankle].y);
     }
   }
   return locks;
@@ -223,10 +226,12 @@ std::array<double, 2> foot_ground(PoseView poses, const FootContacts& contacts, 
 
 // The least drop of the pelvis that lets each leg reach its target, eased in and out over twice
 // the blend (a raised-cosine dilation: the pelvis must not add speed of its own).
-std::vector<double> root_drops(const FrameStore& frames, const std::vector<std::array<glm::dvec3, 2>>& targets,
-                               int blend) {
+using FootTargets = BlockStore<std::array<glm::dvec3, 2>>;
+
+BlockStore<double> root_drops(const FrameStore& frames, const FootTargets& targets, int blend) {
   const int64_t n = static_cast<int64_t>(frames.size());
-  std::vector<double> need(n, 0.0);
+  BlockStore<double> need(frames.limits(), "the pelvis's drops");
+  need.append(static_cast<size_t>(n), 0.0);
   for (int64_t f = 0; f < n; ++f)
     for (int foot = 0; foot < 2; ++foot) {
       const Pose& p = frames[f].joints;
@@ -238,7 +243,8 @@ std::vector<double> root_drops(const FrameStore& frames, const std::vector<std::
       const double delta = disc >= 0 ? -d.y - std::sqrt(disc) : -d.y;
       need[f] = std::max(need[f], std::max(0.0, delta));
     }
-  std::vector<double> drop(n, 0.0);
+  BlockStore<double> drop(frames.limits(), "the pelvis's drops");
+  drop.append(static_cast<size_t>(n), 0.0);
   const int ease = 2 * blend;
   for (int64_t f = 0; f < n; ++f) {
     if (need[f] <= 0) continue;
@@ -319,8 +325,11 @@ FootplantReport clean_footplants(FrameStore& frames, const FootContacts& contact
   if (p.foot_carry_root > 0) carry_root_with_stance(frames, held, p.foot_carry_root * h / fps);
   const auto locks = foot_locks(frames, held, blend, p.foot_max_shift * h, p.ankle_accel_limit, ground, rep.contacts);
   const int64_t n = static_cast<int64_t>(frames.size());
-  std::vector<std::array<glm::dvec3, 2>> targets(n);
-  std::vector<uint8_t> below(n, 0);
+  // Per frame, in stores with the frames' limits: a long dance's are in a file as its frames are.
+  FootTargets targets(frames.limits(), "foot targets");
+  targets.append(static_cast<size_t>(n), {});
+  BlockStore<uint8_t> below(frames.limits(), "foot targets");
+  below.append(static_cast<size_t>(n), 0);
   for (int foot = 0; foot < 2; ++foot) rep.planted[foot].assign(n, 0);
   for (int64_t f = 0; f < n; ++f)
     for (int foot = 0; foot < 2; ++foot) {
@@ -329,7 +338,7 @@ FootplantReport clean_footplants(FrameStore& frames, const FootContacts& contact
       rep.planted[foot][f] = locks[f][foot].planted(frames[f].joints[ankle_of(foot)], p.foot_max_correction * h);
       if (t.y < ground[foot]) t.y = ground[foot], below[f] = 1;
     }
-  const std::vector<double> drop = root_drops(frames, targets, blend);
+  const BlockStore<double> drop = root_drops(frames, targets, blend);
   for (int64_t f = 0; f < n; ++f) {
     const bool locked = locks[f][0].weight > 0 || locks[f][1].weight > 0;
     if (!locked && !below[f] && drop[f] <= 0) continue;

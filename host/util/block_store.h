@@ -107,6 +107,9 @@ class BlockStore final : public RecordSource {
     ++n_;
     (*this)[n_ - 1] = r;
   }
+  void append(size_t count, const T& r) {
+    for (size_t i = 0; i < count; ++i) push_back(r);
+  }
   // Record i, read from the file if its block is not in memory. The mutable one marks the block
   // to be written back when it leaves memory.
   T& operator[](size_t i) { return slot_of(i, true)[i % limits_.block_records]; }
