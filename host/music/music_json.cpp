@@ -4,7 +4,20 @@
 
 namespace dg {
 
-nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_frame) {
+namespace {
+
+std::vector<float> momentary_on_grid(const MusicFeatures& mf, double grid_fps, size_t frames) {
+  std::vector<float> momentary(frames);
+  for (size_t i = 0; i < frames; ++i) momentary[i] = static_cast<float>(mf.loudness.momentary_at(i / grid_fps));
+  return momentary;
+}
+
+std::vector<double> widened(const std::vector<float>& v) { return std::vector<double>(v.begin(), v.end()); }
+
+}  // namespace
+
+nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_frame, DeferredArrays* deferred,
+                             const std::string& at) {
   nlohmann::json j;
   j["duration_s"] = mf.duration;
   j["silent"] = mf.silent;
@@ -21,12 +34,15 @@ nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_
   const size_t frames = static_cast<size_t>(std::ceil(mf.duration * grid_fps));
   j["grid"] = {{"fps", grid_fps}, {"frames", frames}, {"time_of_frame_i", "i / fps seconds"}};
   j["loudness"] = {{"integrated_lufs", mf.loudness.integrated_lufs}, {"range_lu", mf.loudness.range_lu}};
-  if (per_frame) {
+  if (per_frame && deferred) {
+    j["asc_beat"] = j["asc_intensity"] = j["loudness"]["momentary_lufs"] = nullptr;
+    (*deferred)[at + "/asc_beat"] = [&mf, grid_fps, frames] { return widened(mf.beat_on_grid(grid_fps, frames)); };
+    (*deferred)[at + "/asc_intensity"] = [&mf, grid_fps, frames] { return widened(mf.intensity_on_grid(grid_fps, frames)); };
+    (*deferred)[at + "/loudness/momentary_lufs"] = [&mf, grid_fps, frames] { return widened(momentary_on_grid(mf, grid_fps, frames)); };
+  } else if (per_frame) {
     j["asc_beat"] = mf.beat_on_grid(grid_fps, frames);
     j["asc_intensity"] = mf.intensity_on_grid(grid_fps, frames);
-    std::vector<float> momentary(frames);
-    for (size_t i = 0; i < frames; ++i) momentary[i] = static_cast<float>(mf.loudness.momentary_at(i / grid_fps));
-    j["loudness"]["momentary_lufs"] = momentary;
+    j["loudness"]["momentary_lufs"] = momentary_on_grid(mf, grid_fps, frames);
   } else {
     j["grid"]["arrays"] = "left out (--no-report-frames)";
   }

@@ -220,11 +220,12 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     timing["render_encode_s"] = watch.lap();
     timing["render_only_s"] = render_only;
   }
-  // After the video: the report's per-frame arrays (about 160 B a frame as JSON values) and the
-  // muxer's index and the camera path (about 160 B a frame) are never held together.
-  res.report = dance_report(req, res, res.quality, backend);
+  // The report's per-frame arrays are made from their curves as the writer reaches each one, never
+  // held as JSON values (160 B a frame); in res.report they are null.
+  DeferredArrays per_frame;
+  res.report = dance_report(req, res, res.quality, backend, &per_frame);
   if (req.report_timing) res.report["timing"] = timing;
-  if (!req.out.report.empty()) write_report(req.out.report, res.report);
+  if (!req.out.report.empty()) write_report(req.out.report, res.report, per_frame);
   return res;
 }
 

@@ -65,7 +65,7 @@ struct DanceResult {
   DanceQuality quality;
   MotionFigures library_figures;  // the library's own clips, measured as the dance is
   double played_frames_slide = 0;  // the library's own foot slide over the clip frames the dance plays, h/s
-  nlohmann::json report;
+  nlohmann::json report;  // as written, but its per-frame arrays null (written from their curves)
   nlohmann::json timing;  // seconds per stage
 };
 

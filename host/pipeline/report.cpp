@@ -1,12 +1,12 @@
 #include "host/pipeline/report.h"
 
 #include <cstdio>
-#include <iomanip>
 #include <ostream>
 #include <streambuf>
 
 #include "host/util/atomic_file.h"
 #include "host/util/error.h"
+#include "host/util/json_stream.h"
 
 #include "host/music/music_json.h"
 #include "host/util/params.h"
@@ -68,7 +68,7 @@ nlohmann::json parameters_json(const DanceRequest& req) {
 }  // namespace
 
 nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, const DanceQuality& q,
-                            const compute::Backend& backend) {
+                            const compute::Backend& backend, DeferredArrays* deferred) {
   const Choreography& ch = res.choreo;
   nlohmann::json r;
   r["song"] = req.song_name;
@@ -77,17 +77,23 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
   r["frames"] = res.frames.size();
   r["backend"] = backend.name();
   r["device"] = backend.device_name();
-  r["music"] = music_to_json(res.music, ch.fps, req.report_frames);
+  r["music"] = music_to_json(res.music, ch.fps, req.report_frames, deferred, "/music");
   r["segments"] = segments_json(req.graph, ch);
-  if (req.report_frames)
-    r["features"] = {{"mc_stop", ch.mc_stop},
-                     {"asc_beat", ch.asc_beat},
-                     {"mc_intensity", ch.mc_intensity},
-                     {"asc_intensity", ch.asc_intensity},
-                     {"mc_intensity_scaled", ch.mc_intensity_scaled},
-                     {"energy_target", ch.energy_target},
-                     {"energy_h_per_s", q.figures.speed}};
-  else
+  const std::pair<const char*, const std::vector<float>*> features[] = {
+      {"mc_stop", &ch.mc_stop},         {"asc_beat", &ch.asc_beat},
+      {"mc_intensity", &ch.mc_intensity}, {"asc_intensity", &ch.asc_intensity},
+      {"mc_intensity_scaled", &ch.mc_intensity_scaled}, {"energy_target", &ch.energy_target}};
+  if (req.report_frames && deferred) {
+    for (const auto& [name, curve] : features) {
+      r["features"][name] = nullptr;
+      (*deferred)[std::string("/features/") + name] = [curve] { return std::vector<double>(curve->begin(), curve->end()); };
+    }
+    r["features"]["energy_h_per_s"] = nullptr;
+    (*deferred)["/features/energy_h_per_s"] = [&q] { return q.figures.speed; };
+  } else if (req.report_frames) {
+    for (const auto& [name, curve] : features) r["features"][name] = *curve;
+    r["features"]["energy_h_per_s"] = q.figures.speed;
+  } else
     r["features"] = {{"left_out", "--no-report-frames"}};
   r["steps"] = steps_json(ch);
   r["path_bound_cut_paths"] = ch.any_truncated;
@@ -160,13 +166,12 @@ class FileStreamBuf : public std::streambuf {
 
 }  // namespace
 
-void write_report(const std::string& path, const nlohmann::json& report) {
+void write_report(const std::string& path, const nlohmann::json& report, const DeferredArrays& deferred) {
   AtomicFile file(path);
   FileStreamBuf buf(file.stream());
   std::ostream out(&buf);
-  // nlohmann's stream output is dump() with the stream's width as the indent and its fill (a
-  // space) as the indent character: the same text.
-  out << std::setw(1) << report << '\n';
+  write_json(out, report, 1, deferred);  // report.dump(1)'s text
+  out << '\n';
   out.flush();
   if (!out) throw output_error(path + ": write failed (disk full?)");
   file.commit();

@@ -1,0 +1,21 @@
+// A JSON document written out as nlohmann's dump(indent) writes it, the same bytes, with some of
+// its arrays of numbers not held as JSON values (16 B an element, plus their vector) but made
+// only when the writer reaches them: a long dance's per-frame arrays, one at a time.
+#pragma once
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace dg {
+
+// JSON pointer (RFC 6901, "/music/grid") -> the array's numbers, made when it is written. The
+// document holds any value at that place (null, say); a pointer to no place in it is never written.
+using DeferredArrays = std::map<std::string, std::function<std::vector<double>()>>;
+
+// `doc` as doc.dump(indent) gives it, with each deferred array's numbers at its place.
+void write_json(std::ostream& out, const nlohmann::json& doc, int indent, const DeferredArrays& arrays = {});
+
+}  // namespace dg
