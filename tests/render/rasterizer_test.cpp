@@ -142,16 +142,21 @@ TEST(Render, DemoVideoPassesFfprobeAndShowsTheDancer) {
   EXPECT_LT(y1, 355);
 }
 
+// The demo clips' poses, one after another.
+std::vector<Pose> demo_poses() {
+  std::vector<Pose> frames;
+  for (auto& dc : assets::make_demo_motion_library()) {
+    MotionClip c = make_motion_clip(dc.bvh, dc.name, 0, MotionParams{});
+    frames.insert(frames.end(), c.poses.begin(), c.poses.end());
+  }
+  return frames;
+}
+
 // Planned a block at a time, each frame's camera is the one a plan of the whole dance gives it, bit
 // for bit, with any block size (one frame, blocks shorter and longer than the smoothings' reach),
 // for a smoothing that reaches past both ends and for none at all.
 TEST(Render, TheCameraPlannedInBlocksIsTheWholeDancesPlan) {
-  auto lib = assets::make_demo_motion_library();
-  std::vector<Pose> frames;
-  for (auto& dc : lib) {
-    MotionClip c = make_motion_clip(dc.bvh, dc.name, 0, MotionParams{});
-    frames.insert(frames.end(), c.poses.begin(), c.poses.end());
-  }
+  const std::vector<Pose> frames = demo_poses();
   ASSERT_GT(frames.size(), 600u);
   for (double smooth : {0.6, 0.0, 30.0}) {
     RenderOptions ro;
@@ -173,12 +178,7 @@ TEST(Render, TheCameraPlannedInBlocksIsTheWholeDancesPlan) {
 }
 
 TEST(Render, CameraKeepsEveryJointInFrame) {
-  auto lib = assets::make_demo_motion_library();
-  std::vector<Pose> frames;
-  for (auto& dc : lib) {
-    MotionClip c = make_motion_clip(dc.bvh, dc.name, 0, MotionParams{});
-    frames.insert(frames.end(), c.poses.begin(), c.poses.end());
-  }
+  const std::vector<Pose> frames = demo_poses();
   RenderOptions ro;
   CameraPath cam = plan_camera(frames, ro);
   const double tv = std::tan(cam.vertical_fov / 2), th = tv * 16.0 / 9.0;
