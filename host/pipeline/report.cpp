@@ -86,7 +86,8 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
   if (req.report_frames && deferred) {
     for (const auto& [name, curve] : features) {
       r["features"][name] = nullptr;
-      (*deferred)[std::string("/features/") + name] = [curve] { return std::vector<double>(curve->begin(), curve->end()); };
+      // (An init-capture: clang 14 cannot capture a structured binding.)
+      (*deferred)[std::string("/features/") + name] = [c = curve] { return std::vector<double>(c->begin(), c->end()); };
     }
     r["features"]["energy_h_per_s"] = nullptr;
     (*deferred)["/features/energy_h_per_s"] = [&q] { return q.figures.speed; };
