@@ -34,15 +34,12 @@ nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_
   const size_t frames = static_cast<size_t>(std::ceil(mf.duration * grid_fps));
   j["grid"] = {{"fps", grid_fps}, {"frames", frames}, {"time_of_frame_i", "i / fps seconds"}};
   j["loudness"] = {{"integrated_lufs", mf.loudness.integrated_lufs}, {"range_lu", mf.loudness.range_lu}};
-  if (per_frame && deferred) {
-    j["asc_beat"] = j["asc_intensity"] = j["loudness"]["momentary_lufs"] = nullptr;
-    (*deferred)[at + "/asc_beat"] = [&mf, grid_fps, frames] { return widened(mf.beat_on_grid(grid_fps, frames)); };
-    (*deferred)[at + "/asc_intensity"] = [&mf, grid_fps, frames] { return widened(mf.intensity_on_grid(grid_fps, frames)); };
-    (*deferred)[at + "/loudness/momentary_lufs"] = [&mf, grid_fps, frames] { return widened(momentary_on_grid(mf, grid_fps, frames)); };
-  } else if (per_frame) {
-    j["asc_beat"] = mf.beat_on_grid(grid_fps, frames);
-    j["asc_intensity"] = mf.intensity_on_grid(grid_fps, frames);
-    j["loudness"]["momentary_lufs"] = momentary_on_grid(mf, grid_fps, frames);
+  if (per_frame) {
+    place_array(j, "/asc_beat", [&mf, grid_fps, frames] { return widened(mf.beat_on_grid(grid_fps, frames)); }, deferred, at);
+    place_array(j, "/asc_intensity", [&mf, grid_fps, frames] { return widened(mf.intensity_on_grid(grid_fps, frames)); },
+                deferred, at);
+    place_array(j, "/loudness/momentary_lufs", [&mf, grid_fps, frames] { return widened(momentary_on_grid(mf, grid_fps, frames)); },
+                deferred, at);
   } else {
     j["grid"]["arrays"] = "left out (--no-report-frames)";
   }

@@ -83,17 +83,11 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
       {"mc_stop", &ch.mc_stop},         {"asc_beat", &ch.asc_beat},
       {"mc_intensity", &ch.mc_intensity}, {"asc_intensity", &ch.asc_intensity},
       {"mc_intensity_scaled", &ch.mc_intensity_scaled}, {"energy_target", &ch.energy_target}};
-  if (req.report_frames && deferred) {
-    for (const auto& [name, curve] : features) {
-      r["features"][name] = nullptr;
-      // (An init-capture: clang 14 cannot capture a structured binding.)
-      (*deferred)[std::string("/features/") + name] = [c = curve] { return std::vector<double>(c->begin(), c->end()); };
-    }
-    r["features"]["energy_h_per_s"] = nullptr;
-    (*deferred)["/features/energy_h_per_s"] = [&q] { return q.figures.speed; };
-  } else if (req.report_frames) {
-    for (const auto& [name, curve] : features) r["features"][name] = *curve;
-    r["features"]["energy_h_per_s"] = q.figures.speed;
+  if (req.report_frames) {
+    // (An init-capture: clang 14 cannot capture a structured binding.)
+    for (const auto& [name, curve] : features)
+      place_array(r, std::string("/features/") + name, [c = curve] { return std::vector<double>(c->begin(), c->end()); }, deferred);
+    place_array(r, "/features/energy_h_per_s", [&q] { return q.figures.speed; }, deferred);
   } else
     r["features"] = {{"left_out", "--no-report-frames"}};
   r["steps"] = steps_json(ch);

@@ -42,12 +42,7 @@ class Writer {
       for (auto it = v.begin(); it != v.end(); ++it, ++i) {
         pad(depth + 1);
         out_ << nlohmann::json(it.key()).dump() << ": ";
-        if (pointer) {
-          const std::string child = *pointer + "/" + pointer_token(it.key());
-          value(it.value(), depth + 1, &child);
-        } else {
-          value(it.value(), depth + 1, nullptr);
-        }
+        element(it.value(), depth + 1, pointer, [&] { return pointer_token(it.key()); });
         out_ << (i + 1 < v.size() ? ",\n" : "\n");
       }
       pad(depth);
@@ -57,12 +52,7 @@ class Writer {
       out_ << "[\n";
       for (size_t i = 0; i < v.size(); ++i) {
         pad(depth + 1);
-        if (pointer) {
-          const std::string child = *pointer + "/" + std::to_string(i);
-          value(v[i], depth + 1, &child);
-        } else {
-          value(v[i], depth + 1, nullptr);
-        }
+        element(v[i], depth + 1, pointer, [i] { return std::to_string(i); });
         out_ << (i + 1 < v.size() ? ",\n" : "\n");
       }
       pad(depth);
@@ -73,6 +63,13 @@ class Writer {
   }
 
  private:
+  // A member or element, its pointer (the container's and its `token`) made only where it matters.
+  template <class Token>
+  void element(const nlohmann::json& v, int depth, const std::string* container, Token token) {
+    if (!container) return value(v, depth, nullptr);
+    const std::string pointer = *container + "/" + token();
+    value(v, depth, &pointer);
+  }
   void numbers(const std::vector<double>& x, int depth) {
     if (x.empty()) return void(out_ << "[]");
     out_ << "[\n";
@@ -93,6 +90,17 @@ class Writer {
 };
 
 }  // namespace
+
+void place_array(nlohmann::json& doc, const std::string& pointer, std::function<std::vector<double>()> make,
+                 DeferredArrays* deferred, const std::string& doc_at) {
+  const nlohmann::json::json_pointer at(pointer);
+  if (!deferred) {
+    doc[at] = make();
+    return;
+  }
+  doc[at] = nullptr;
+  (*deferred)[doc_at + pointer] = std::move(make);
+}
 
 void write_json(std::ostream& out, const nlohmann::json& doc, int indent, const DeferredArrays& arrays) {
   const std::string root;

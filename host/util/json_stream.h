@@ -15,6 +15,11 @@ namespace dg {
 // document holds any value at that place (null, say); a pointer to no place in it is never written.
 using DeferredArrays = std::map<std::string, std::function<std::vector<double>()>>;
 
+// The numbers `make` gives, at `pointer` in `doc`: made now, or, with `deferred`, null there and
+// `make` kept under `doc_at` + `pointer` (`doc_at`: where `doc` will sit in the written document).
+void place_array(nlohmann::json& doc, const std::string& pointer, std::function<std::vector<double>()> make,
+                 DeferredArrays* deferred, const std::string& doc_at = "");
+
 // `doc` as doc.dump(indent) gives it, with each deferred array's numbers at its place.
 void write_json(std::ostream& out, const nlohmann::json& doc, int indent, const DeferredArrays& arrays = {});
 
