@@ -51,6 +51,9 @@ class StridedView {
   StridedView(const std::vector<Record>& v, T Record::*member)
       : base_(v.empty() ? nullptr : reinterpret_cast<const unsigned char*>(&(v.data()->*member))),
         stride_(sizeof(Record)), n_(v.size()) {}
+  StridedView() = default;  // no records
+  StridedView(const BlockStore<T>& store)  // NOLINT: so is a store of them
+      : source_(&store), n_(store.size()) {}
   // The source's records must be Records; the view holds the source, which must outlive it.
   template <class Record>
   StridedView(const RecordSource& source, T Record::*member)

@@ -60,7 +60,7 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"block-frames", "frames", 16, 1 << 20, &MusicParams::block_frames,
        "the spectral stages run over blocks of this many frames: their memory, never their results"},
       {"hold-chroma-s", "s", 0.0, 1e6, &MusicParams::hold_chroma_s,
-       "songs up to this long keep each frame's chroma and chord peaks (about 150 B a frame); longer ones decode again for the beat-synchronous features: their memory and time, never their results"},
+       "songs up to this long keep each frame's chroma and chord peaks (about 150 B a frame), and hold their onset and intensity curves after the analysis; longer ones decode again for the beat-synchronous features, and keep this long of those curves in memory and the rest in a temporary file: their memory and time, never their results"},
       {"chroma-reference-db", "dB", -120.0, 0.0, &MusicParams::chroma_reference_db,
        "the chroma's log compression is relative to the bin power of a sine this far below the song's peak"},
   };
@@ -219,8 +219,7 @@ void spectral_stage(MusicContext& c, std::function<void(SpectralBlocks&)> feed) 
   c.feed = std::move(feed);
   c.curves = blocks.finish();
   const int64_t T = c.T;
-  c.mf.onset = std::move(c.curves.onset);
-  const std::vector<float>& onset = c.mf.onset;
+  const std::vector<float>& onset = c.curves.onset;
   const std::vector<float>& band = c.curves.band;
   double md = 0, mb = 0;
   for (int64_t t = 0; t < T; ++t) md += onset[t], mb += band[t];
@@ -234,8 +233,7 @@ void spectral_stage(MusicContext& c, std::function<void(SpectralBlocks&)> feed) 
 // Melody intensity (Eq. 7), floored at intensity-range-db below its maximum and smoothed.
 void intensity_stage(MusicContext& c) {
   const MusicParams& p = c.p;
-  std::vector<float>& intensity = c.mf.intensity;
-  intensity = std::move(c.curves.melody_db);
+  std::vector<float>& intensity = c.curves.melody_db;
   const float top = *std::max_element(intensity.begin(), intensity.end());
   for (float& v : intensity) v = std::max(v, top - static_cast<float>(p.intensity_range_db));
   gaussian_smooth(intensity, p.intensity_smooth * c.mf.frame_rate);
@@ -246,7 +244,7 @@ void intensity_stage(MusicContext& c) {
 void mood_stage(MusicContext& c, const Loudness& loudness) {
   MusicFeatures& mf = c.mf;
   mf.loudness = loudness;
-  const std::vector<float>& D = mf.onset;
+  const std::vector<float>& D = c.curves.onset;
   if (D.empty()) return;
   const double bar = c.p.onset_threshold * percentile(D, 0.95);
   const int64_t radius = std::max<int64_t>(1, std::lround(0.05 * mf.frame_rate));
@@ -1047,19 +1045,31 @@ void bars_stage(MusicContext& c) {
 
 namespace {
 
+// The result's per-frame curves: a song up to hold-chroma-s holds them, a longer one keeps that
+// many seconds of them in memory and the rest in a temporary file (block_store.h), since a dance
+// reads them long after the analysis (its report's music grid).
+MusicFeatures with_result_curves(MusicContext& c) {
+  const BlockLimits limits = BlockLimits::holding(c.p.hold_chroma_s * c.mf.frame_rate);
+  c.mf.onset = BlockStore<float>(limits, "the song's onset curve");
+  c.mf.onset.assign(c.curves.onset);
+  c.mf.intensity = BlockStore<float>(limits, "the song's intensity curve");
+  c.mf.intensity.assign(c.curves.melody_db);
+  return std::move(c.mf);
+}
+
 // The stages after the spectral ones: they read the per-frame curves only.
 MusicFeatures finish_analysis(MusicContext& c, const Loudness& loudness) {
   throw_if_interrupted();
   intensity_stage(c);
   mood_stage(c, loudness);
-  if (c.mf.silent) return std::move(c.mf);
+  if (c.mf.silent) return with_result_curves(c);
   tempo_stage(c);
   throw_if_interrupted();
   beats_stage(c);
-  if (c.mf.beats.size() < 2) return std::move(c.mf);
+  if (c.mf.beats.size() < 2) return with_result_curves(c);
   throw_if_interrupted();
   bars_stage(c);
-  return std::move(c.mf);
+  return with_result_curves(c);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include "compute/backend.h"
 #include "host/io/loudness.h"
+#include "host/util/block_store.h"
 #include "host/util/params.h"
 
 namespace dg {
@@ -77,8 +78,9 @@ struct MusicFeatures {
   std::vector<double> asc_beat;      // per beat, normalised (mean 1)
   double frame_rate = 0;             // onset / intensity frames per second
   double frame_time0 = 0;            // s: time of frame 0
-  std::vector<float> onset;          // D(t)
-  std::vector<float> intensity;      // ASC_intensity(t) (Eq. 7), log-compressed and smoothed
+  // Per onset frame, with hold-chroma-s's limits (past them in a temporary file):
+  BlockStore<float> onset;           // D(t)
+  BlockStore<float> intensity;       // ASC_intensity(t) (Eq. 7), log-compressed and smoothed
   // The song's mood (Sec. III, "Musical Mood"): how loud (BS.1770) and how dense its onsets.
   Loudness loudness;
   double onset_density = 0;          // onsets per second

@@ -142,10 +142,10 @@ void plot_stage(const DanceRequest& req, const DanceResult& res) {
   plot.title = song + " danced with " + (req.library_name.empty() ? "the library" : req.library_name) + " (" +
                std::to_string(req.graph.library.clips.size()) + " clips)";
   plot.fps = res.choreo.fps;
-  plot.asc_beat = res.choreo.asc_beat;
-  plot.mc_stop = res.choreo.mc_stop;
-  plot.asc_intensity = res.choreo.energy_target;
-  plot.mc_intensity = res.choreo.mc_intensity_scaled;
+  plot.asc_beat = res.choreo.asc_beat.to_vector();
+  plot.mc_stop = res.choreo.mc_stop.to_vector();
+  plot.asc_intensity = res.choreo.energy_target.to_vector();
+  plot.mc_intensity = res.choreo.mc_intensity_scaled.to_vector();
   plot.downbeats_s = res.music.downbeats;
   const DanceQuality& q = res.quality;
   const MotionFigures& lib = res.library_figures;

@@ -79,7 +79,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
   r["device"] = backend.device_name();
   r["music"] = music_to_json(res.music, ch.fps, req.report_frames, deferred, "/music");
   r["segments"] = segments_json(req.graph, ch);
-  const std::pair<const char*, const std::vector<float>*> features[] = {
+  const std::pair<const char*, const FrameCurve*> features[] = {
       {"mc_stop", &ch.mc_stop},         {"asc_beat", &ch.asc_beat},
       {"mc_intensity", &ch.mc_intensity}, {"asc_intensity", &ch.asc_intensity},
       {"mc_intensity_scaled", &ch.mc_intensity_scaled}, {"energy_target", &ch.energy_target}};

@@ -92,6 +92,7 @@ BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vect
                    const std::vector<double>& asc_beat, double reach, double rate, double root_speed_limit) {
   BeatSnap snap;
   const size_t n = ch.items.size();
+  snap.source = BlockStore<double>(ch.items.limits(), "the beat snap's warp");
   snap.source.resize(n);
   for (size_t i = 0; i < n; ++i) snap.source[i] = static_cast<double>(i);
   if (n < 3) return snap;
@@ -216,9 +217,10 @@ FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore out) {
   return out;
 }
 
-std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap) {
+FrameCurve warp_feature(const FrameCurve& feature, const BeatSnap& snap) {
   if (snap.identity() || feature.empty()) return feature;
-  std::vector<float> out(snap.source.size());
+  FrameCurve out(feature.limits(), "the dance's feature curves");
+  out.resize(snap.source.size());
   const size_t n = feature.size();
   for (size_t i = 0; i < out.size(); ++i) {
     const auto [a, b, w] = blend_at(snap.source[i], n);

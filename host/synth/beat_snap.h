@@ -16,7 +16,8 @@ namespace dg {
 
 struct BeatSnap {
   // For each output frame, the frame of the unwarped dance it shows (fractional, non-decreasing).
-  std::vector<double> source;
+  // With the play list's limits (a value per output frame, as FrameCurve).
+  BlockStore<double> source;
   // The warp's anchors in order: {output frame, unwarped frame}; the first and last are the dance's
   // ends, the others a keyframe of the unwarped dance and the beat it lands on.
   std::vector<std::array<double, 2>> anchors;
@@ -47,7 +48,8 @@ std::vector<OutputFrame> warp_frames(const std::vector<PosedFrame>& frames, cons
 // unwarped dance with its link directions; appended to `out`.
 FrameStore warp_frames(PoseStream poses, const BeatSnap& snap, FrameStore out = FrameStore());
 // A per-frame feature, interpolated; contact labels, from the nearest source frame.
-std::vector<float> warp_feature(const std::vector<float>& feature, const BeatSnap& snap);
+// The feature's own limits hold the result.
+FrameCurve warp_feature(const FrameCurve& feature, const BeatSnap& snap);
 FootContacts warp_contacts(const FootContacts& contacts, const BeatSnap& snap);
 
 }  // namespace dg

@@ -145,8 +145,8 @@ std::vector<float> transition_skate(const MotionGraph& g, int32_t index) {
   ch.items.push_back({t.from, -1, 0});
   for (int k = 1; k < T; ++k) ch.items.push_back({-1, index, k});
   ch.items.push_back({t.to, -1, 0});
-  ch.mc_stop.assign(ch.items.size(), 0.0f);
-  ch.mc_intensity.assign(ch.items.size(), 0.0f);
+  ch.mc_stop.resize(ch.items.size());
+  ch.mc_intensity.resize(ch.items.size());
   const std::vector<OutputFrame> poses = pose_sequence(g, ch);
   const FigureParams fig;
   for (int k = 1; k < T; ++k) {

@@ -36,7 +36,7 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
 
 // The figures a viewer would see, from the joint positions (figures.h).
 void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const std::vector<double>& beats,
-                    const std::vector<float>& asc_intensity) {
+                    StridedView<float> asc_intensity) {
   FigureParams p;
   p.descriptor_limits = frames.limits();
   q.figures = motion_figures(PoseView(frames, &OutputFrame::joints), fps, 0, p);
@@ -61,8 +61,9 @@ void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const
   const size_t n = std::min(q.figures.speed.size(), asc_intensity.size());
   if (n >= 3) {
     std::vector<size_t> order(n);
-    for (size_t i = 0; i < n; ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return asc_intensity[a] < asc_intensity[b]; });
+    std::vector<float> key(n);  // held: the sort reads it in no order
+    for (size_t i = 0; i < n; ++i) order[i] = i, key[i] = asc_intensity[i];
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
     double lo = 0, hi = 0;
     const size_t third = n / 3;
     for (size_t i = 0; i < third; ++i) lo += q.figures.speed[order[i]], hi += q.figures.speed[order[n - 1 - i]];
@@ -74,7 +75,7 @@ void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const
 }  // namespace
 
 DanceQuality evaluate_dance(const FrameStore& frames, double fps, const std::vector<double>& beats,
-                            const std::vector<float>& asc_intensity, double window, double sigma) {
+                            StridedView<float> asc_intensity, double window, double sigma) {
   DanceQuality q;
   if (frames.size() < 3) return q;
   // Hand keyframes of the result, with the same analysis as the library's clips, on the frames

@@ -24,6 +24,6 @@ struct DanceQuality {
 };
 
 DanceQuality evaluate_dance(const FrameStore& frames, double fps, const std::vector<double>& music_beats,
-                            const std::vector<float>& asc_intensity, double window = 0.05, double sigma = 0.05);
+                            StridedView<float> asc_intensity, double window = 0.05, double sigma = 0.05);
 
 }  // namespace dg

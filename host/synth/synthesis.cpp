@@ -321,8 +321,13 @@ void initialize_context(SynthContext& c) {
   if (c.music.duration < p.window)
     ch.warnings.push_back("the song (" + format_number(c.music.duration) + " s) is shorter than the window (" +
                           format_number(p.window) + " s): one window covers it");
-  ch.asc_beat = c.music.beat_on_grid(fps, c.total);
-  ch.asc_intensity = c.music.intensity_on_grid(fps, c.total);
+  // Every per-frame curve of the dance with the frames' limits (frame_store.h).
+  const BlockLimits limits = BlockLimits::holding(p.hold_frames_s * fps);
+  ch.items = BlockStore<PlayItem>(limits, "the dance's play list");
+  for (FrameCurve* curve : {&ch.asc_beat, &ch.asc_intensity, &ch.mc_stop, &ch.mc_intensity, &ch.energy_target, &ch.mc_intensity_scaled})
+    *curve = FrameCurve(limits, "the dance's feature curves");
+  ch.asc_beat.assign(c.music.beat_on_grid(fps, c.total));
+  ch.asc_intensity.assign(c.music.intensity_on_grid(fps, c.total));
   if (c.music.beats.empty()) ch.warnings.push_back("the music has no beats: the dance follows intensity alone");
   energy_target(c.music, p, fps, c.total, ch);
 

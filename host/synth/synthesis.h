@@ -9,6 +9,7 @@
 #include "compute/backend.h"
 #include "host/graph/motion_graph.h"
 #include "host/music/analysis.h"
+#include "host/util/block_store.h"
 #include "host/util/params.h"
 
 namespace dg {
@@ -79,15 +80,19 @@ struct SynthStep {
 };
 
 
+// A value per output frame, in a BlockStore with the dance's frames' limits (--hold-frames-s):
+// past them it goes to a file as the frames do, so a long dance's curves are not held whole.
+using FrameCurve = BlockStore<float>;
+
 struct Choreography {
   double fps = 30;
-  std::vector<PlayItem> items;       // one per output frame, exactly as many as the song needs
-  std::vector<SynthStep> steps;
-  std::vector<float> asc_beat, asc_intensity;           // music features on the output grid
-  std::vector<float> mc_stop, mc_intensity;             // motion features along the result
+  BlockStore<PlayItem> items;        // one per output frame, exactly as many as the song needs
+  std::vector<SynthStep> steps;      // one per synthesis step: the segment list's scale
+  FrameCurve asc_beat, asc_intensity;  // music features on the output grid
+  FrameCurve mc_stop, mc_intensity;    // motion features along the result
   // Eq. 12's two sides on its shared scale [-1, 1]: the song's energy target (mood level plus
   // passages) and the library percentile of MC_intensity along the result.
-  std::vector<float> energy_target, mc_intensity_scaled;
+  FrameCurve energy_target, mc_intensity_scaled;
   double mood = 0;                   // the song's mood in [0, 1] (0 calmest)
   std::vector<std::string> warnings;
   bool any_truncated = false;

@@ -12,7 +12,9 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -110,6 +112,19 @@ class BlockStore final : public RecordSource {
   void append(size_t count, const T& r) {
     for (size_t i = 0; i < count; ++i) push_back(r);
   }
+  // Grows with value-initialised records, or forgets the records past n (their blocks stay).
+  void resize(size_t n) {
+    if (n <= n_) n_ = n;
+    else append(n - n_, T{});
+  }
+  // The records of `v` in place of this store's, under this store's limits.
+  void assign(const std::vector<T>& v) {
+    *this = BlockStore(limits_, file_.what());
+    for (const T& r : v) push_back(r);
+  }
+  const T& front() const { return (*this)[0]; }
+  const T& back() const { return (*this)[n_ - 1]; }
+  T& back() { return (*this)[n_ - 1]; }
   // Record i, read from the file if its block is not in memory. The mutable one marks the block
   // to be written back when it leaves memory.
   T& operator[](size_t i) { return slot_of(i, true)[i % limits_.block_records]; }
@@ -118,6 +133,40 @@ class BlockStore final : public RecordSource {
   const T* block(size_t b) const { return slot_of(b * limits_.block_records, false); }
   const Limits& limits() const { return limits_; }
   bool spilled() const { return file_.is_open(); }  // some block has gone to the file
+  // Reads in order, for range-for and the standard algorithms (a copy of each record).
+  class const_iterator {
+   public:
+    using iterator_category = std::random_access_iterator_tag;
+    using value_type = T;
+    using difference_type = std::ptrdiff_t;
+    using pointer = const T*;
+    using reference = const T&;
+    const_iterator(const BlockStore* s, size_t i) : s_(s), i_(i) {}
+    const T& operator*() const { return (*s_)[i_]; }
+    const T& operator[](difference_type k) const { return (*s_)[i_ + k]; }
+    const_iterator& operator++() { return ++i_, *this; }
+    const_iterator& operator--() { return --i_, *this; }
+    const_iterator operator++(int) { return const_iterator(s_, i_++); }
+    const_iterator& operator+=(difference_type k) { return i_ += k, *this; }
+    const_iterator& operator-=(difference_type k) { return i_ -= k, *this; }
+    friend const_iterator operator+(const_iterator a, difference_type k) { return a += k; }
+    friend const_iterator operator-(const_iterator a, difference_type k) { return a -= k; }
+    friend difference_type operator-(const_iterator a, const_iterator b) {
+      return static_cast<difference_type>(a.i_) - static_cast<difference_type>(b.i_);
+    }
+    friend bool operator==(const_iterator a, const_iterator b) { return a.i_ == b.i_; }
+    friend bool operator!=(const_iterator a, const_iterator b) { return a.i_ != b.i_; }
+    friend bool operator<(const_iterator a, const_iterator b) { return a.i_ < b.i_; }
+
+   private:
+    const BlockStore* s_;
+    size_t i_;
+  };
+  const_iterator begin() const { return const_iterator(this, 0); }
+  const_iterator end() const { return const_iterator(this, n_); }
+  // The same records (wherever each store keeps them).
+  friend bool operator==(const BlockStore& a, const BlockStore& b) { return a.n_ == b.n_ && std::equal(a.begin(), a.end(), b.begin()); }
+  friend bool operator!=(const BlockStore& a, const BlockStore& b) { return !(a == b); }
   std::vector<T> to_vector() const {
     std::vector<T> out;
     out.reserve(n_);

@@ -18,7 +18,7 @@ TEST(MusicJson, StatesItsGridAndPlacesBeatsOnIt) {
   mf.asc_beat = {1.5, 0.5, 1.0};
   mf.frame_rate = 10;
   mf.frame_time0 = 0;
-  mf.intensity.assign(20, 0.0f);
+  mf.intensity.resize(20);
   for (int i = 0; i < 20; ++i) mf.intensity[i] = static_cast<float>(i);
   const auto j = music_to_json(mf, 4);
   for (const char* k : {"duration_s", "silent", "tempo_bpm", "meter", "beats_s", "beat_in_bar", "downbeats_s", "chord_change",

@@ -97,6 +97,43 @@ TEST(FrameStore, EveryFrameComesBackFromItsFileInAnyOrderWithItsChanges) {
 // The repeat fraction scans every earlier frame's descriptor: with them in a file, three blocks
 // of 16 in memory, it is the held figure exactly, on the demo clips one after another (which
 // repeat) and on one clip alone.
+// The operations the dance's per-frame curves use in place of a vector's, on a store whose records
+// are mostly in its file: each gives what the vector gives.
+TEST(FrameStore, ACurveInAFileReadsAndResizesAsAVector) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::vector<float> truth(1000);
+  for (float& v : truth) v = u(rng);
+  BlockStore<float> curve(BlockLimits{16, 3}, "a curve");
+  curve.assign(truth);
+  ASSERT_TRUE(curve.spilled());
+  EXPECT_EQ(curve.limits().block_records, 16u) << "assign keeps the store's limits";
+  EXPECT_EQ(curve.to_vector(), truth);
+  EXPECT_EQ(std::vector<float>(curve.begin(), curve.end()), truth);
+  EXPECT_EQ(curve.end() - curve.begin(), 1000);
+  EXPECT_EQ(*std::max_element(curve.begin(), curve.end()), *std::max_element(truth.begin(), truth.end()));
+  EXPECT_EQ(curve.front(), truth.front());
+  EXPECT_EQ(curve.back(), truth.back());
+  double sum = 0, want = 0;
+  for (float v : curve) sum += v;
+  for (float v : truth) want += v;
+  EXPECT_EQ(sum, want);
+  const StridedView<float> view(curve);
+  ASSERT_EQ(view.size(), truth.size());
+  for (size_t i = truth.size(); i-- > 0;) ASSERT_EQ(view[i], truth[i]) << i;
+  BlockStore<float> copy = curve;
+  EXPECT_TRUE(copy == curve);
+  copy[500] += 1;
+  EXPECT_FALSE(copy == curve);
+  copy.resize(400);
+  truth.resize(400);
+  EXPECT_EQ(copy.to_vector(), truth) << "shrinking keeps the first records";
+  copy.resize(700);
+  truth.resize(700);
+  EXPECT_EQ(copy.to_vector(), truth) << "growing adds zeros, also over records forgotten by a shrink";
+  EXPECT_FALSE(copy == curve);
+}
+
 TEST(FrameStore, TheRepeatFractionWithItsDescriptorsInAFileIsTheHeldOne) {
   std::vector<Pose> poses;
   for (auto& c : assets::make_demo_motion_library()) {
@@ -184,6 +221,13 @@ TEST(FrameStore, ADanceWhoseFramesGoToTheFileGivesTheSameOutputs) {
     EXPECT_GT(res.frames.size(), 1300u);
     res_frames = res.frames.size();
     spilled = res.frames.spilled();
+    // The per-frame curves from synthesis to the report keep the frames' limits.
+    const Choreography& ch = res.choreo;
+    for (const FrameCurve* curve : {&ch.asc_beat, &ch.asc_intensity, &ch.mc_stop, &ch.mc_intensity, &ch.energy_target,
+                                    &ch.mc_intensity_scaled})
+      EXPECT_EQ(curve->spilled(), spilled) << name;
+    EXPECT_EQ(ch.items.spilled(), spilled) << name;
+    EXPECT_EQ(res.snap.source.spilled(), spilled) << name;
   };
   bool held_spilled = true, file_spilled = false;
   run(1200, "held", held_spilled);
