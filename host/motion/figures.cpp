@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "host/motion/foot_contacts.h"
+#include "host/util/series.h"
 #include "host/util/signal.h"
 
 namespace dg {
@@ -11,30 +12,45 @@ namespace dg {
 const int kMajorJointIndex[kMajorJoints] = {kLThigh, kRThigh, kLKnee, kRKnee, kLAnkle, kRAnkle,
                                             kLElbow, kRElbow, kLWrist, kRWrist, kHead};
 
+namespace {
+
+// Frame f's major-joint speed (n >= 2).
+double major_joint_speed_at(PoseView poses, size_t f, double fps, double h) {
+  const size_t n = poses.size();
+  const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+  double s = 0;
+  for (int k : kMajorJointIndex) s += glm::length(poses[b][k] - poses[a][k]);
+  return s / kMajorJoints * fps / double(b - a) / h;
+}
+
+}  // namespace
+
 std::vector<double> major_joint_speed(PoseView poses, double fps, double h) {
   const size_t n = poses.size();
   std::vector<double> speed(n, 0.0);
   if (n < 2) return speed;
-  for (size_t f = 0; f < n; ++f) {
-    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-    double s = 0;
-    for (int k : kMajorJointIndex) s += glm::length(poses[b][k] - poses[a][k]);
-    speed[f] = s / kMajorJoints * fps / double(b - a) / h;
-  }
+  for (size_t f = 0; f < n; ++f) speed[f] = major_joint_speed_at(poses, f, fps, h);
   return speed;
 }
 
 glm::dvec3 root_point(const Pose& p) { return 0.5 * (p[kLThigh] + p[kRThigh]); }
 
 std::vector<double> root_speed(const std::vector<glm::dvec3>& roots, double fps, double h) {
-  const size_t n = roots.size();
-  std::vector<double> v(n);
-  for (size_t f = 0; f < n; ++f) {
-    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-    v[f] = a == b ? 0 : glm::length(roots[b] - roots[a]) * fps / double(b - a) / h;
-  }
+  std::vector<double> v(roots.size());
+  for (size_t f = 0; f < roots.size(); ++f) v[f] = root_speed_at(roots, f, fps, h);
   return v;
 }
+
+namespace {
+
+// Frame f's root speed, as root_speed(roots) gives it from the frames' root points.
+double root_speed_at(PoseView poses, size_t f, double fps, double h) {
+  const size_t n = poses.size();
+  const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+  return a == b ? 0 : glm::length(root_point(poses[b]) - root_point(poses[a])) * fps / double(b - a) / h;
+}
+
+}  // namespace
 
 std::vector<double> root_speed(PoseView poses, double fps, double h) {
   std::vector<glm::dvec3> roots(poses.size());
@@ -65,7 +81,7 @@ double repeat_fraction(PoseView poses, double fps, double h, const FigureParams&
   using Descriptor = std::array<glm::dvec3, kMajorJoints>;
   // A long dance's descriptors go to a file as its frames do, and the history is scanned a block
   // at a time.
-  BlockStore<Descriptor> c(p.descriptor_limits, "the dance's pose descriptors");
+  BlockStore<Descriptor> c(p.frame_limits, "the dance's pose descriptors");
   for (size_t f = 0; f < n; ++f) c.push_back(canonical_pose(poses[f]));
   const double limit = p.repeat_distance * h * kMajorJoints;  // on the sum of distances
   const size_t block = c.limits().block_records;
@@ -90,8 +106,9 @@ double repeat_fraction(PoseView poses, double fps, double h, const FigureParams&
   return double(repeats) / n;
 }
 
-std::vector<double> kinematic_beats(const std::vector<double>& speed, double fps, const FigureParams& p) {
-  std::vector<double> s = speed;
+template <class Series>  // a vector, or a BlockStore: the same beats
+std::vector<double> kinematic_beats(const Series& speed, double fps, const FigureParams& p) {
+  Series s = speed;
   gaussian_smooth(s, p.beat_smooth * fps);
   const int n = static_cast<int>(s.size()), w = std::max(1, static_cast<int>(std::lround(p.beat_window * fps)));
   std::vector<double> beats;
@@ -122,12 +139,18 @@ std::array<std::vector<double>, 2> foot_slide_samples(PoseView poses, double fps
 
 namespace {
 
+// The figures below read the poses in passes and hold no per-frame array: a dance's poses may
+// be in a file (frame_store.h). Each sums what foot_slide_samples and the per-frame forms give,
+// in the same order, and takes its percentiles by rank (series.h), so the values are theirs.
 double foot_slide(PoseView poses, double fps, double h, const FigureParams& p) {
   double slide = 0;
   size_t on_floor = 0;
-  for (const auto& samples : foot_slide_samples(poses, fps, h, p))
-    for (double s : samples)
-      if (s >= 0) slide += s, ++on_floor;
+  for (int foot = 0; foot < 2; ++foot) {
+    const int ankle = ankle_of(foot);
+    const double floor = floor_height(poses, ankle);
+    for (size_t f = 0; f < poses.size(); ++f)
+      if (poses[f][ankle].y <= floor + p.floor_height * h) slide += horizontal_speed_at(poses, ankle, fps, f) / h, ++on_floor;
+  }
   return on_floor ? slide / on_floor : 0;
 }
 
@@ -135,40 +158,55 @@ double foot_sink(PoseView poses, double fps, double h) {
   double deepest = 0;
   for (int foot = 0; foot < 2; ++foot) {
     const int ankle = ankle_of(foot);
-    const std::vector<double> speed = horizontal_speed(poses, ankle, fps);
-    std::vector<double> rest;
+    auto at_rest = [&](size_t f) { return horizontal_speed_at(poses, ankle, fps, f) < 0.1 * h; };
+    size_t resting = 0;
     double lowest = 1e300;
     for (size_t f = 0; f < poses.size(); ++f) {
-      if (speed[f] < 0.1 * h) rest.push_back(poses[f][ankle].y);
+      resting += at_rest(f);
       lowest = std::min(lowest, poses[f][ankle].y);
     }
-    if (rest.empty()) continue;  // a foot never at rest has no rest to sink under
-    deepest = std::max(deepest, (percentile(std::move(rest), 0.1) - lowest) / h);
+    if (resting == 0) continue;  // a foot never at rest has no rest to sink under
+    const double rest = percentile_of(
+        [&](const std::function<void(double)>& emit) {
+          for (size_t f = 0; f < poses.size(); ++f)
+            if (at_rest(f)) emit(poses[f][ankle].y);
+        },
+        0.1);
+    deepest = std::max(deepest, (rest - lowest) / h);
   }
   return deepest;
 }
 
-double root_speed_p999(PoseView poses, double fps, double h) { return percentile(root_speed(poses, fps, h), 0.999); }
+double root_speed_p999(PoseView poses, double fps, double h) {
+  return percentile_of(
+      [&](const std::function<void(double)>& emit) {
+        for (size_t f = 0; f < poses.size(); ++f) emit(root_speed_at(poses, f, fps, h));
+      },
+      0.999);
+}
 
 double ankle_accel_p999(PoseView poses, double fps, double h) {
-  std::vector<double> a;
-  for (size_t f = 1; f + 1 < poses.size(); ++f)
-    for (int ankle : {kLAnkle, kRAnkle}) a.push_back(glm::length(poses[f + 1][ankle] - 2.0 * poses[f][ankle] + poses[f - 1][ankle]) * fps * fps / h);
-  return a.empty() ? 0.0 : percentile(std::move(a), 0.999);
+  return percentile_of(
+      [&](const std::function<void(double)>& emit) {
+        for (size_t f = 1; f + 1 < poses.size(); ++f)
+          for (int ankle : {kLAnkle, kRAnkle})
+            emit(glm::length(poses[f + 1][ankle] - 2.0 * poses[f][ankle] + poses[f - 1][ankle]) * fps * fps / h);
+      },
+      0.999);
 }
 
 double physical_foot_contact(PoseView poses, double fps) {
   const size_t n = poses.size();
   if (n < 3) return 0;
   const double dt = 1 / fps;
-  std::vector<double> acc(n - 2);
-  for (size_t f = 0; f + 2 < n; ++f) {
+  auto acc_at = [&](size_t f) {
     const glm::dvec3 v0 = (poses[f + 1][kHips] - poses[f][kHips]) / dt, v1 = (poses[f + 2][kHips] - poses[f + 1][kHips]) / dt;
     glm::dvec3 a = (v1 - v0) / dt;
     a.y = std::max(a.y, 0.0);  // falling is free; only pushing up needs a foot
-    acc[f] = glm::length(a);
-  }
-  const double top = *std::max_element(acc.begin(), acc.end());
+    return glm::length(a);
+  };
+  double top = acc_at(0);
+  for (size_t f = 1; f + 2 < n; ++f) top = std::max(top, acc_at(f));
   if (top <= 0) return 0;
   double loss = 0;
   for (size_t f = 0; f + 2 < n; ++f) {
@@ -181,7 +219,7 @@ double physical_foot_contact(PoseView poses, double fps) {
       }
       leg[side] = least;
     }
-    loss += leg[0] * leg[1] * acc[f] / top;
+    loss += leg[0] * leg[1] * acc_at(f) / top;
   }
   return loss / double(n - 2) * 10000;
 }
@@ -192,7 +230,8 @@ MotionFigures motion_figures(PoseView poses, double fps, double h, const FigureP
   MotionFigures m;
   m.body_height = h > 0 ? h : body_height(poses);
   if (poses.size() < 2 || m.body_height <= 0) return m;
-  m.speed = major_joint_speed(poses, fps, m.body_height);
+  m.speed = BlockStore<double>(p.frame_limits, "the dance's per-frame figures");
+  for (size_t f = 0; f < poses.size(); ++f) m.speed.push_back(major_joint_speed_at(poses, f, fps, m.body_height));
   double sum = 0;
   size_t still = 0;
   for (double v : m.speed) sum += v, still += v < p.still_speed;
@@ -240,11 +279,12 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
   return all;
 }
 
-double played_frames_foot_slide(const MotionLibrary& lib, const std::vector<int64_t>& frames) {
+double played_frames_foot_slide(const MotionLibrary& lib, StridedView<int64_t> frames) {
   std::vector<std::array<std::vector<double>, 2>> samples(lib.clips.size());
   double slide = 0;
   size_t on_floor = 0;
-  for (int64_t g : frames) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const int64_t g = frames[i];
     if (g < 0) continue;
     const auto [c, f] = lib.locate(g);
     const MotionClip& clip = lib.clips[c];

@@ -35,7 +35,7 @@ struct MotionFigures {
   double energy = 0;           // h/s
   double still_fraction = 0;
   double repeat_fraction = 0;
-  std::vector<double> speed;   // per frame: mean major-joint speed, h/s (unsmoothed)
+  BlockStore<double> speed;    // per frame: mean major-joint speed, h/s (unsmoothed)
   std::vector<double> kinematic_beats_s;
   double foot_slide = 0;        // h/s
   double foot_sink = 0;         // h
@@ -52,9 +52,9 @@ struct FigureParams {
   double beat_rise = 0.1;          // h/s
   double beat_window = 0.5;        // s
   double floor_height = 0.03;      // h
-  // The repeat fraction's pose descriptors (264 B a frame): all in memory by default; a dance's
-  // are held as its frames are (block_store.h).
-  BlockLimits descriptor_limits;
+  // The per-frame arrays (the repeat fraction's pose descriptors, 264 B a frame, and the speed):
+  // all in memory by default; a dance's are held as its frames are (block_store.h).
+  BlockLimits frame_limits;
 };
 
 // Per frame: the mean speed of the major joints, h/s (central differences, unsmoothed).
@@ -65,6 +65,13 @@ std::vector<double> root_speed(PoseView poses, double fps, double h);
 // The same from each frame's root point (root_point: the hips' midpoint).
 glm::dvec3 root_point(const Pose& pose);
 std::vector<double> root_speed(const std::vector<glm::dvec3>& roots, double fps, double h);
+// Frame f's, of roots in a vector or a BlockStore.
+template <class Roots>
+double root_speed_at(const Roots& roots, size_t f, double fps, double h) {
+  const size_t n = roots.size();
+  const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+  return a == b ? 0 : glm::length(roots[b] - roots[a]) * fps / double(b - a) / h;
+}
 
 // Per ankle (left, right) and frame: its horizontal speed (h/s) where it is on the floor (within
 // p.floor_height of its 2nd-percentile height), else -1: the samples foot_slide averages.
@@ -86,7 +93,7 @@ MotionFigures library_figures(const MotionLibrary& lib, size_t repeat_budget_fra
 // global frames, each counted as often as it is given: what the source material of a dance
 // slides by itself, on the frames the dance plays (frames < 0, transitions, are skipped). A
 // dance that plays a library's liveliest passages plays its sweeping steps too.
-double played_frames_foot_slide(const MotionLibrary& lib, const std::vector<int64_t>& frames);
+double played_frames_foot_slide(const MotionLibrary& lib, StridedView<int64_t> frames);
 
 // Beat alignment (Bailando form): the mean over music beats of exp(-d^2 / 2 sigma^2), d the
 // distance to the nearest kinematic beat.

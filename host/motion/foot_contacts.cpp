@@ -3,24 +3,30 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/util/series.h"
 #include "host/util/signal.h"
 
 namespace dg {
 
 double floor_height(PoseView poses, int joint) {
-  std::vector<double> y(poses.size());
-  for (size_t f = 0; f < poses.size(); ++f) y[f] = poses[f][joint].y;
-  return percentile(std::move(y), 0.02);
+  return percentile_of(
+      [&](const std::function<void(double)>& emit) {
+        for (size_t f = 0; f < poses.size(); ++f) emit(poses[f][joint].y);
+      },
+      0.02);
+}
+
+double horizontal_speed_at(PoseView poses, int joint, double fps, size_t f) {
+  const size_t n = poses.size();
+  if (n < 2) return 0;
+  const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
+  const glm::dvec3 d = poses[b][joint] - poses[a][joint];
+  return std::hypot(d.x, d.z) * fps / double(b - a);
 }
 
 std::vector<double> horizontal_speed(PoseView poses, int joint, double fps) {
-  const size_t n = poses.size();
-  std::vector<double> v(n, 0.0);
-  for (size_t f = 0; f < n && n > 1; ++f) {
-    const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
-    const glm::dvec3 d = poses[b][joint] - poses[a][joint];
-    v[f] = std::hypot(d.x, d.z) * fps / double(b - a);
-  }
+  std::vector<double> v(poses.size());
+  for (size_t f = 0; f < poses.size(); ++f) v[f] = horizontal_speed_at(poses, joint, fps, f);
   return v;
 }
 

@@ -31,6 +31,7 @@ FootContactParams foot_contact_params(const MotionParams& p);
 double floor_height(PoseView poses, int joint);
 // A joint's horizontal speed at each frame (central differences), metres per second.
 std::vector<double> horizontal_speed(PoseView poses, int joint, double fps);
+double horizontal_speed_at(PoseView poses, int joint, double fps, size_t f);  // frame f's, of the same
 
 // `h` > 0 measures in that body height; 0 in the motion's own (body_height()).
 FootContacts detect_foot_contacts(PoseView poses, double fps, double h = 0,

@@ -12,6 +12,7 @@
 #include "host/motion/foot_contacts.h"
 #include "host/util/interrupt.h"
 #include "host/util/error.h"
+#include "host/util/series.h"
 #include "host/util/signal.h"
 
 namespace dg {
@@ -101,18 +102,21 @@ double median_height(std::vector<double> h) {
 }
 
 double body_height(PoseView poses) {
-  std::vector<double> h;
-  h.reserve(poses.size());
-  for (size_t f = 0; f < poses.size(); ++f) h.push_back(standing_height(poses[f]));
-  return median_height(std::move(h));
+  // median_height's rank (n / 2), by rank: a dance's poses are not held (series.h).
+  return order_statistic(
+      [&](const std::function<void(double)>& emit) {
+        for (size_t f = 0; f < poses.size(); ++f) emit(standing_height(poses[f]));
+      },
+      [](size_t n) { return n / 2; });
 }
 
 namespace {
 
-// A hand's speed in the body-centre frame (Sec. II-A), m/s, smoothed.
-std::vector<double> hand_speed(PoseView poses, StridedView<BodyFrame> frames, double fps, int wrist, double smooth_frames) {
+// A hand's speed in the body-centre frame (Sec. II-A), m/s, smoothed: in `speed`, a vector or a
+// BlockStore (a dance's), sized n.
+template <class Series>
+void hand_speed(PoseView poses, StridedView<BodyFrame> frames, double fps, int wrist, double smooth_frames, Series& speed) {
   const size_t n = poses.size();
-  std::vector<double> speed(n, 0.0);
   for (size_t f = 0; f < n; ++f) {
     const size_t a = f == 0 ? 0 : f - 1, b = std::min(n - 1, f + 1);
     if (a == b) continue;
@@ -121,14 +125,13 @@ std::vector<double> hand_speed(PoseView poses, StridedView<BodyFrame> frames, do
     speed[f] = glm::length(pb - pa) * fps / double(b - a);
   }
   gaussian_smooth(speed, smooth_frames);
-  return speed;
 }
 
 // Keyframes: the slowest frame within +-radius, not on a plateau, where a moving hand stops:
 // the speed rises by the prominence within the window on both sides, and was at least the
 // floor before. `strength` gets the speed each one stopped (h/s).
-std::vector<int> stops_of(const std::vector<double>& speed, const MotionParams& p, double fps, double h,
-                          std::vector<double>& strength) {
+template <class Series>
+std::vector<int> stops_of(const Series& speed, const MotionParams& p, double fps, double h, std::vector<double>& strength) {
   const int n = static_cast<int>(speed.size());
   const int radius = std::max(1, static_cast<int>(std::lround(p.keyframe_radius * fps)));
   const int window = std::max(1, static_cast<int>(std::lround(p.stop_window * fps)));
@@ -158,10 +161,24 @@ std::vector<int> stops_of(const std::vector<double>& speed, const MotionParams& 
 HandStops hand_stops(PoseView poses, StridedView<BodyFrame> frames, double fps, double h, const MotionParams& p) {
   HandStops s;
   for (int hand = 0; hand < 2; ++hand) {
-    s.speed[hand] = hand_speed(poses, frames, fps, hand == 0 ? kLWrist : kRWrist, p.hand_smooth * fps);
+    s.speed[hand].assign(poses.size(), 0.0);
+    hand_speed(poses, frames, fps, hand == 0 ? kLWrist : kRWrist, p.hand_smooth * fps, s.speed[hand]);
     s.keyframes[hand] = stops_of(s.speed[hand], p, fps, h, s.strength[hand]);
   }
   return s;
+}
+
+std::array<std::vector<int>, 2> hand_keyframes(PoseView poses, StridedView<BodyFrame> frames, double fps, double h,
+                                               const MotionParams& p, const BlockLimits& limits) {
+  std::array<std::vector<int>, 2> keyframes;
+  for (int hand = 0; hand < 2; ++hand) {
+    BlockStore<double> speed(limits, "the dance's hand speeds");
+    speed.resize(poses.size());
+    hand_speed(poses, frames, fps, hand == 0 ? kLWrist : kRWrist, p.hand_smooth * fps, speed);
+    std::vector<double> strength;
+    keyframes[hand] = stops_of(speed, p, fps, h, strength);
+  }
+  return keyframes;
 }
 
 void compute_motion_features(MotionClip& c, const MotionParams& p) {

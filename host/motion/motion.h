@@ -133,6 +133,9 @@ struct HandStops {
   std::array<std::vector<int>, 2> keyframes;
 };
 HandStops hand_stops(PoseView poses, StridedView<BodyFrame> frames, double fps, double h, const MotionParams& params);
+// The same keyframes, the speeds held in BlockStores with `limits` (a dance's, frame_store.h).
+std::array<std::vector<int>, 2> hand_keyframes(PoseView poses, StridedView<BodyFrame> frames, double fps, double h,
+                                               const MotionParams& params, const BlockLimits& limits);
 
 // Every .bvh file under the given files and folders (folders recursively, sorted by path).
 std::vector<std::string> find_bvh_files(const std::vector<std::string>& inputs);

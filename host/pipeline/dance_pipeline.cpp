@@ -206,12 +206,7 @@ DanceResult run_dance(DanceRequest& req, compute::Backend& backend) {
     export_skeleton_stage(req, res);
     timing["bvh_s"] = watch.lap();
   }
-  {
-    std::vector<int64_t> played;
-    played.reserve(res.choreo.items.size());
-    for (const PlayItem& it : res.choreo.items) played.push_back(it.frame);
-    res.played_frames_slide = played_frames_foot_slide(req.graph.library, played);
-  }
+  res.played_frames_slide = played_frames_foot_slide(req.graph.library, StridedView<int64_t>(res.choreo.items, &PlayItem::frame));
   if (!req.out.plot.empty()) plot_stage(req, res);
   throw_if_interrupted();
   if (!req.out.mp4.empty() || !req.out.frames_dir.empty()) {

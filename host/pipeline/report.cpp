@@ -87,7 +87,7 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
     // (An init-capture: clang 14 cannot capture a structured binding.)
     for (const auto& [name, curve] : features)
       place_array(r, std::string("/features/") + name, [c = curve] { return std::vector<double>(c->begin(), c->end()); }, deferred);
-    place_array(r, "/features/energy_h_per_s", [&q] { return q.figures.speed; }, deferred);
+    place_array(r, "/features/energy_h_per_s", [&q] { return q.figures.speed.to_vector(); }, deferred);
   } else
     r["features"] = {{"left_out", "--no-report-frames"}};
   r["steps"] = steps_json(ch);

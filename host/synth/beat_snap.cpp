@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "host/motion/figures.h"
+#include "host/util/series.h"
 #include "host/util/signal.h"
 
 namespace dg {
@@ -60,7 +61,7 @@ std::vector<Anchor> best_chain(std::vector<Anchor> nodes, double rate, double fa
 
 // Drops anchors until no stretch between two is sped up past the root-speed limit. A merged
 // stretch's speed lies between its parts' (a mediant), so the rate bound still holds.
-void keep_root_speed(std::vector<Anchor>& chain, const std::vector<double>& root, double limit) {
+void keep_root_speed(std::vector<Anchor>& chain, const BlockStore<double>& root, double limit) {
   for (bool changed = true; changed;) {
     changed = false;
     for (size_t k = 0; k + 1 < chain.size(); ++k) {
@@ -122,16 +123,24 @@ BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vect
   if (nodes.size() == 2 || rate <= 0) return snap;
   const double far = 2 * reach_frames * (1 + rate) / rate + 1;
   std::vector<Anchor> chain = best_chain(std::move(nodes), rate, far);
-  std::vector<double> heights;
-  std::vector<glm::dvec3> roots;
-  heights.reserve(n), roots.reserve(n);
+  // The unwarped dance's standing heights and root points, in stores with the play list's limits.
+  BlockStore<double> heights(ch.items.limits(), "the beat snap's heights");
+  BlockStore<glm::dvec3> roots(ch.items.limits(), "the beat snap's root path");
   for (PoseStream poses(g, ch); poses.made() < poses.size();) {
     const Pose& p = poses.next().pose.joints;
     heights.push_back(standing_height(p));
     roots.push_back(root_point(p));
   }
-  const double h = median_height(std::move(heights));
-  if (h > 0) keep_root_speed(chain, root_speed(roots, ch.fps, h), root_speed_limit);
+  const double h = order_statistic(  // median_height's rank
+      [&](const std::function<void(double)>& emit) {
+        for (double v : heights) emit(v);
+      },
+      [](size_t count) { return count / 2; });
+  if (h > 0) {
+    BlockStore<double> root(ch.items.limits(), "the beat snap's root speeds");
+    for (size_t f = 0; f < roots.size(); ++f) root.push_back(root_speed_at(roots, f, ch.fps, h));
+    keep_root_speed(chain, root, root_speed_limit);
+  }
   snap.snapped = static_cast<int>(chain.size()) - 2;
   for (const Anchor& a : chain) snap.anchors.push_back({a.u, a.s});
   for (size_t k = 0; k + 1 < chain.size(); ++k) {

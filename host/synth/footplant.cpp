@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/util/series.h"
 #include "host/util/signal.h"
 
 namespace dg {
@@ -215,11 +216,18 @@ std::array<double, 2> foot_ground(PoseView poses, const FootContacts& contacts, 
   std::array<double, 2> ground{};
   for (int foot = 0; foot < 2; ++foot) {
     const int ankle = ankle_of(foot);
-    std::vector<double> y;
-    for (size_t f = 0; f < poses.size() && f < contacts[foot].size(); ++f)
-      if (contacts[foot][f]) y.push_back(poses[f][ankle].y);
+    const size_t n = std::min(poses.size(), contacts[foot].size());
+    const auto& on = contacts[foot];
+    const bool planted = std::any_of(on.begin(), on.begin() + static_cast<std::ptrdiff_t>(n), [](uint8_t c) { return c != 0; });
     // Never planted: nothing to stand on.
-    ground[foot] = y.empty() ? -1e30 : percentile(std::move(y), 0.1) - 0.003 * h;
+    ground[foot] = !planted ? -1e30
+                            : percentile_of(
+                                  [&](const std::function<void(double)>& emit) {
+                                    for (size_t f = 0; f < n; ++f)
+                                      if (contacts[foot][f]) emit(poses[f][ankle].y);
+                                  },
+                                  0.1) -
+                                  0.003 * h;
   }
   return ground;
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "host/motion/motion.h"
+#include "host/util/series.h"
 #include "host/util/signal.h"
 
 namespace dg {
@@ -19,8 +20,9 @@ double nearest(const std::vector<double>& sorted, double t) {
   return d;
 }
 
-double pearson(const std::vector<double>& a, const std::vector<double>& b) {
-  const size_t n = std::min(a.size(), b.size());
+// Pearson's r of the first n values of two series (a view of a vector or of a store each).
+template <class A, class B>
+double pearson(const A& a, const B& b, size_t n) {
   if (n < 2) return 0;
   double ma = 0, mb = 0;
   for (size_t i = 0; i < n; ++i) ma += a[i], mb += b[i];
@@ -38,7 +40,7 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
 void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const std::vector<double>& beats,
                     StridedView<float> asc_intensity) {
   FigureParams p;
-  p.descriptor_limits = frames.limits();
+  p.frame_limits = frames.limits();
   q.figures = motion_figures(PoseView(frames, &OutputFrame::joints), fps, 0, p);
   const double end = (frames.size() - 1) / fps;
   std::vector<double> in_range;
@@ -57,16 +59,29 @@ void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const
     }
     q.beat_alignment_shifted = sum / shifts;
   }
-  // Energy in the song's loud and quiet thirds (by ASC_intensity on the output grid).
+  // Energy in the song's loud and quiet thirds (by ASC_intensity on the output grid): the frames
+  // a stable sort by ASC_intensity puts first and last (ties by frame), found by rank and summed
+  // in frame order, so that no per-frame order is held.
   const size_t n = std::min(q.figures.speed.size(), asc_intensity.size());
   if (n >= 3) {
-    std::vector<size_t> order(n);
-    std::vector<float> key(n);  // held: the sort reads it in no order
-    for (size_t i = 0; i < n; ++i) order[i] = i, key[i] = asc_intensity[i];
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
-    double lo = 0, hi = 0;
     const size_t third = n / 3;
-    for (size_t i = 0; i < third; ++i) lo += q.figures.speed[order[i]], hi += q.figures.speed[order[n - 1 - i]];
+    auto visit = [&](const std::function<void(double)>& emit) {
+      for (size_t i = 0; i < n; ++i) emit(asc_intensity[i]);
+    };
+    const double quiet_bar = order_statistic(visit, [third](size_t) { return third - 1; });
+    const double loud_bar = order_statistic(visit, [third, n](size_t) { return n - third; });
+    size_t below = 0, above = 0;  // strictly past each bar: all of them are in their third
+    for (size_t i = 0; i < n; ++i) below += asc_intensity[i] < quiet_bar, above += asc_intensity[i] > loud_bar;
+    size_t quiet_ties = third - below, loud_ties = third - above;  // the first and the last frames at the bars
+    size_t loud_ties_skipped = 0, at_loud_bar = 0;
+    for (size_t i = 0; i < n; ++i) at_loud_bar += asc_intensity[i] == loud_bar;
+    double lo = 0, hi = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double key = asc_intensity[i], v = q.figures.speed[i];
+      if (key < quiet_bar || (key == quiet_bar && quiet_ties > 0 && quiet_ties--)) lo += v;
+      if (key > loud_bar) hi += v;
+      else if (key == loud_bar && loud_ties_skipped++ >= at_loud_bar - loud_ties) hi += v;
+    }
     q.energy_quiet = lo / third;
     q.energy_loud = hi / third;
   }
@@ -84,20 +99,22 @@ DanceQuality evaluate_dance(const FrameStore& frames, double fps, const std::vec
     MotionParams mp;
     mp.fps = fps;
     const PoseView poses(frames, &OutputFrame::joints);
-    const HandStops stops = hand_stops(poses, StridedView<BodyFrame>(frames, &OutputFrame::body), fps, body_height(poses), mp);
+    const auto keyframes =
+        hand_keyframes(poses, StridedView<BodyFrame>(frames, &OutputFrame::body), fps, body_height(poses), mp, frames.limits());
     for (int h = 0; h < 2; ++h)
-      for (int f : stops.keyframes[h]) q.keyframes_s.push_back(f / fps);
+      for (int f : keyframes[h]) q.keyframes_s.push_back(f / fps);
   }
   std::sort(q.keyframes_s.begin(), q.keyframes_s.end());
   // Kinematic beats: local minima of the mean joint speed.
-  std::vector<double> speed(frames.size(), 0.0);
+  BlockStore<double> speed(frames.limits(), "the dance's per-frame figures");
+  speed.resize(frames.size());
   for (size_t f = 1; f + 1 < frames.size(); ++f) {
     double s = 0;
     for (int k = 0; k < kModelJoints; ++k) s += glm::length(frames[f + 1].joints[k] - frames[f - 1].joints[k]) * fps / 2;
     speed[f] = s / static_cast<double>(kModelJoints);
   }
-  speed.front() = speed[1];
-  speed.back() = speed[speed.size() - 2];
+  speed[0] = speed[1];
+  speed[speed.size() - 1] = speed[speed.size() - 2];
   gaussian_smooth(speed, 1.0);
   for (size_t f = 1; f + 1 < speed.size(); ++f)
     if (speed[f] < speed[f - 1] && speed[f] <= speed[f + 1]) q.kinematic_beats_s.push_back(f / fps);
@@ -113,12 +130,8 @@ DanceQuality evaluate_dance(const FrameStore& frames, double fps, const std::vec
   }
   q.beat_hit_fraction = n ? double(hits) / n : 0;
   q.beat_alignment = n ? bas / n : 0;
-  std::vector<double> mi, ai;
-  for (size_t f = 0; f < frames.size() && f < asc_intensity.size(); ++f) {
-    mi.push_back(frames[f].mc_intensity);
-    ai.push_back(asc_intensity[f]);
-  }
-  q.intensity_correlation = pearson(mi, ai);
+  q.intensity_correlation = pearson(StridedView<float>(frames, &OutputFrame::mc_intensity), asc_intensity,
+                                    std::min(frames.size(), asc_intensity.size()));
   viewer_figures(q, frames, fps, beats, asc_intensity);
   return q;
 }

@@ -134,7 +134,7 @@ TEST(FrameStore, ACurveInAFileReadsAndResizesAsAVector) {
   EXPECT_FALSE(copy == curve);
 }
 
-TEST(FrameStore, TheRepeatFractionWithItsDescriptorsInAFileIsTheHeldOne) {
+TEST(FrameStore, TheFiguresWithTheirPerFrameArraysInAFileAreTheHeldOnes) {
   std::vector<Pose> poses;
   for (auto& c : assets::make_demo_motion_library()) {
     const MotionClip clip = make_motion_clip(c.bvh, c.name, 0, MotionParams{});
@@ -143,13 +143,24 @@ TEST(FrameStore, TheRepeatFractionWithItsDescriptorsInAFileIsTheHeldOne) {
   }
   ASSERT_GT(poses.size(), 200u);
   FigureParams spilled;
-  spilled.descriptor_limits = BlockLimits{16, 3};
+  spilled.frame_limits = BlockLimits{16, 3};
   for (size_t n : {poses.size(), size_t{200}}) {
     const std::vector<Pose> part(poses.begin(), poses.begin() + static_cast<std::ptrdiff_t>(n));
     const MotionFigures held = motion_figures(part, 30);
     const MotionFigures file = motion_figures(part, 30, 0, spilled);
     EXPECT_GT(held.repeat_fraction, 0.0) << n;
     EXPECT_EQ(held.repeat_fraction, file.repeat_fraction) << n;
+    // The other figures from their per-frame arrays in the store's limits (speed, smoothing).
+    EXPECT_TRUE(file.speed.spilled()) << n;
+    EXPECT_EQ(held.speed, file.speed) << n;
+    EXPECT_EQ(held.kinematic_beats_s, file.kinematic_beats_s) << n;
+    EXPECT_EQ(held.energy, file.energy) << n;
+    EXPECT_EQ(held.still_fraction, file.still_fraction) << n;
+    EXPECT_EQ(held.foot_slide, file.foot_slide) << n;
+    EXPECT_EQ(held.foot_sink, file.foot_sink) << n;
+    EXPECT_EQ(held.root_speed_p999, file.root_speed_p999) << n;
+    EXPECT_EQ(held.ankle_accel_p999, file.ankle_accel_p999) << n;
+    EXPECT_EQ(held.pfc, file.pfc) << n;
   }
 }
 
