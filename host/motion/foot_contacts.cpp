@@ -40,9 +40,11 @@ FootContacts detect_foot_contacts(PoseView poses, double fps, double h, const Fo
   if (h <= 0) h = body_height(poses);
   if (h <= 0) h = 1.0;
   for (int foot = 0; foot < 2; ++foot) {
-    std::vector<uint8_t>& on = out[foot];
-    on.assign(n, 0);
-    if (n < 2) continue;
+    std::vector<uint8_t> on(n, 0);
+    if (n < 2) {
+      out[foot].assign(on);
+      continue;
+    }
     const int ankle = ankle_of(foot), toe = toe_of(foot);
     const double floor_a = floor_height(poses, ankle), floor_t = floor_height(poses, toe);
     const std::vector<double> ankle_speed = horizontal_speed(poses, ankle, fps);
@@ -66,6 +68,7 @@ FootContacts detect_foot_contacts(PoseView poses, double fps, double h, const Fo
       if (static_cast<int64_t>(e - f) < shortest) std::fill(on.begin() + f, on.begin() + e, 0);
       f = e;
     }
+    out[foot].assign(on);
   }
   return out;
 }

@@ -14,7 +14,8 @@
 namespace dg {
 
 enum Foot : int { kLeftFoot = 0, kRightFoot = 1 };
-using FootContacts = std::array<std::vector<uint8_t>, 2>;  // per foot, per frame: 1 = planted
+// Per foot, per frame: 1 = planted. In BlockStores: a dance's have its frames' limits.
+using FootContacts = std::array<BlockStore<uint8_t>, 2>;
 
 struct FootContactParams {
   double contact_height = 0.03;  // h above the floor to enter a contact (about 5 cm)

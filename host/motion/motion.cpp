@@ -189,7 +189,10 @@ void compute_motion_features(MotionClip& c, const MotionParams& p) {
   c.mc_intensity.assign(n, 0.0);
   c.energy = major_joint_speed(c.poses, c.fps, c.body_height > 0 ? c.body_height : 1.0);
   gaussian_smooth(c.energy, p.energy_smooth * c.fps);
-  c.contacts = detect_foot_contacts(c.poses, c.fps, c.body_height, foot_contact_params(p));
+  {
+    const FootContacts contacts = detect_foot_contacts(c.poses, c.fps, c.body_height, foot_contact_params(p));
+    for (int foot = 0; foot < 2; ++foot) c.contacts[foot] = contacts[foot].to_vector();
+  }
   {
     const auto slide = foot_slide_samples(c.poses, c.fps, c.body_height > 0 ? c.body_height : 1.0);
     c.foot_skate.assign(c.size(), 0.0);

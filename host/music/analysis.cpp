@@ -1115,26 +1115,43 @@ MusicFeatures analyze_music_file(const std::string& path, const MusicParams& par
   return mf;
 }
 
-std::vector<float> MusicFeatures::beat_on_grid(double fps, size_t frames) const {
-  std::vector<float> g(frames, 0.0f);
-  for (size_t i = 0; i < beats.size(); ++i) {
-    const long f = std::lround(beats[i] * fps);
-    if (f >= 0 && static_cast<size_t>(f) < frames) g[f] += static_cast<float>(asc_beat.empty() ? 1.0 : asc_beat[i]);
+void MusicFeatures::beat_grid(double fps, size_t frames, const std::function<void(float)>& emit) const {
+  // Each frame sums the beats nearest it, in beat order (beats ascend, so their frames do too).
+  size_t i = 0;
+  for (size_t f = 0; f < frames; ++f) {
+    float g = 0.0f;
+    for (; i < beats.size() && std::lround(beats[i] * fps) <= static_cast<long>(f); ++i)
+      if (std::lround(beats[i] * fps) == static_cast<long>(f)) g += static_cast<float>(asc_beat.empty() ? 1.0 : asc_beat[i]);
+    emit(g);
   }
-  return g;
 }
 
-std::vector<float> MusicFeatures::intensity_on_grid(double fps, size_t frames) const {
-  std::vector<float> g(frames, 0.0f);
-  if (intensity.empty()) return g;
+void MusicFeatures::intensity_grid(double fps, size_t frames, const std::function<void(float)>& emit) const {
   for (size_t i = 0; i < frames; ++i) {
+    if (intensity.empty()) {
+      emit(0.0f);
+      continue;
+    }
     const double t = (i / fps - frame_time0) * frame_rate;
     const double c = std::clamp(t, 0.0, double(intensity.size() - 1));
     const size_t a = static_cast<size_t>(c);
     const size_t b = std::min(a + 1, intensity.size() - 1);
     const double w = c - a;
-    g[i] = static_cast<float>(intensity[a] * (1 - w) + intensity[b] * w);
+    emit(static_cast<float>(intensity[a] * (1 - w) + intensity[b] * w));
   }
+}
+
+std::vector<float> MusicFeatures::beat_on_grid(double fps, size_t frames) const {
+  std::vector<float> g;
+  g.reserve(frames);
+  beat_grid(fps, frames, [&g](float v) { g.push_back(v); });
+  return g;
+}
+
+std::vector<float> MusicFeatures::intensity_on_grid(double fps, size_t frames) const {
+  std::vector<float> g;
+  g.reserve(frames);
+  intensity_grid(fps, frames, [&g](float v) { g.push_back(v); });
   return g;
 }
 

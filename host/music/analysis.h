@@ -2,6 +2,7 @@
 // backend, then beats (autocorrelation tempo, pulse-train phase, local refinement), chord
 // change at beats and the bar structure (ASC_beat), and melody intensity (ASC_intensity).
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -90,6 +91,9 @@ struct MusicFeatures {
   // beat (0 elsewhere), and ASC_intensity interpolated.
   std::vector<float> beat_on_grid(double fps, size_t frames) const;
   std::vector<float> intensity_on_grid(double fps, size_t frames) const;
+  // The same values, each given to `emit` in frame order (nothing held).
+  void beat_grid(double fps, size_t frames, const std::function<void(float)>& emit) const;
+  void intensity_grid(double fps, size_t frames, const std::function<void(float)>& emit) const;
 };
 
 // `mono` at params.sample_rate. Its loudness is `measured` where given (the source's own channels

@@ -4,18 +4,6 @@
 
 namespace dg {
 
-namespace {
-
-std::vector<float> momentary_on_grid(const MusicFeatures& mf, double grid_fps, size_t frames) {
-  std::vector<float> momentary(frames);
-  for (size_t i = 0; i < frames; ++i) momentary[i] = static_cast<float>(mf.loudness.momentary_at(i / grid_fps));
-  return momentary;
-}
-
-std::vector<double> widened(const std::vector<float>& v) { return std::vector<double>(v.begin(), v.end()); }
-
-}  // namespace
-
 nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_frame, DeferredArrays* deferred,
                              const std::string& at) {
   nlohmann::json j;
@@ -35,10 +23,16 @@ nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_
   j["grid"] = {{"fps", grid_fps}, {"frames", frames}, {"time_of_frame_i", "i / fps seconds"}};
   j["loudness"] = {{"integrated_lufs", mf.loudness.integrated_lufs}, {"range_lu", mf.loudness.range_lu}};
   if (per_frame) {
-    place_array(j, "/asc_beat", [&mf, grid_fps, frames] { return widened(mf.beat_on_grid(grid_fps, frames)); }, deferred, at);
-    place_array(j, "/asc_intensity", [&mf, grid_fps, frames] { return widened(mf.intensity_on_grid(grid_fps, frames)); },
+    // Each made as it is written: the grid's values one at a time, widened from float.
+    using Emit = std::function<void(double)>;
+    place_array(j, "/asc_beat", [&mf, grid_fps, frames](const Emit& emit) { mf.beat_grid(grid_fps, frames, emit); },
                 deferred, at);
-    place_array(j, "/loudness/momentary_lufs", [&mf, grid_fps, frames] { return widened(momentary_on_grid(mf, grid_fps, frames)); },
+    place_array(j, "/asc_intensity", [&mf, grid_fps, frames](const Emit& emit) { mf.intensity_grid(grid_fps, frames, emit); },
+                deferred, at);
+    place_array(j, "/loudness/momentary_lufs",
+                [&mf, grid_fps, frames](const Emit& emit) {
+                  for (size_t i = 0; i < frames; ++i) emit(static_cast<float>(mf.loudness.momentary_at(i / grid_fps)));
+                },
                 deferred, at);
   } else {
     j["grid"]["arrays"] = "left out (--no-report-frames)";

@@ -84,10 +84,8 @@ nlohmann::json dance_report(const DanceRequest& req, const DanceResult& res, con
       {"mc_intensity", &ch.mc_intensity}, {"asc_intensity", &ch.asc_intensity},
       {"mc_intensity_scaled", &ch.mc_intensity_scaled}, {"energy_target", &ch.energy_target}};
   if (req.report_frames) {
-    // (An init-capture: clang 14 cannot capture a structured binding.)
-    for (const auto& [name, curve] : features)
-      place_array(r, std::string("/features/") + name, [c = curve] { return std::vector<double>(c->begin(), c->end()); }, deferred);
-    place_array(r, "/features/energy_h_per_s", [&q] { return q.figures.speed.to_vector(); }, deferred);
+    for (const auto& [name, curve] : features) place_array(r, std::string("/features/") + name, numbers_of(*curve), deferred);
+    place_array(r, "/features/energy_h_per_s", numbers_of(q.figures.speed), deferred);
   } else
     r["features"] = {{"left_out", "--no-report-frames"}};
   r["steps"] = steps_json(ch);

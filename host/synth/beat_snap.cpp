@@ -244,6 +244,7 @@ FootContacts warp_contacts(const FootContacts& contacts, const BeatSnap& snap) {
   for (int foot = 0; foot < 2; ++foot) {
     const auto& c = contacts[foot];
     if (c.empty()) continue;
+    out[foot] = BlockStore<uint8_t>(c.limits(), "the dance's foot contacts");
     out[foot].resize(snap.source.size());
     for (size_t i = 0; i < out[foot].size(); ++i)
       out[foot][i] = c[std::min(static_cast<size_t>(std::lround(std::max(0.0, snap.source[i]))), c.size() - 1)];

@@ -29,6 +29,7 @@ FootContacts contacts_along(const MotionGraph& g, const Choreography& ch) {
   const size_t n = ch.items.size();
   auto label = [&](int clip, int64_t f, int foot) { return in_contact(g.library.clips[clip], f, foot); };
   for (int foot = 0; foot < 2; ++foot) {
+    out[foot] = BlockStore<uint8_t>(ch.items.limits(), "the dance's foot contacts");
     out[foot].assign(n, 0);
     for (size_t i = 0; i < n; ++i) {
       const PlayItem& it = ch.items[i];
@@ -338,7 +339,10 @@ FootplantReport clean_footplants(FrameStore& frames, const FootContacts& contact
   targets.append(static_cast<size_t>(n), {});
   BlockStore<uint8_t> below(frames.limits(), "foot targets");
   below.append(static_cast<size_t>(n), 0);
-  for (int foot = 0; foot < 2; ++foot) rep.planted[foot].assign(n, 0);
+  for (int foot = 0; foot < 2; ++foot) {
+    rep.planted[foot] = BlockStore<uint8_t>(frames.limits(), "the dance's planted flags");
+    rep.planted[foot].assign(n, 0);
+  }
   for (int64_t f = 0; f < n; ++f)
     for (int foot = 0; foot < 2; ++foot) {
       glm::dvec3& t = targets[f][foot];

@@ -9,6 +9,7 @@
 
 #include "host/synth/pose_sequence.h"
 #include "host/util/error.h"
+#include "host/util/series.h"
 #include "host/util/signal.h"
 #include "host/util/stopwatch.h"
 
@@ -288,16 +289,18 @@ void energy_target(const MusicFeatures& music, const SynthParams& p, double fps,
   // song's audible part (at least passage-min-db, so that a flat song's ripples stay small). The
   // deviation is the smoothed curve's own: the raw curve's, most of it the beat's ripple, made
   // every passage a fraction of the gain asked.
-  std::vector<double> m(total, 0.0);
-  if (!music.loudness.momentary_lufs.empty())
-    for (int64_t i = 0; i < total; ++i) m[i] = music.loudness.momentary_at(double(i) / fps);
-  std::vector<char> heard(total);
-  for (int64_t i = 0; i < total; ++i) heard[i] = m[i] > Loudness::kFloorLufs;
+  // (On the output grid, in a store with the curves' limits; heard is the unsmoothed level's.)
+  auto level_at = [&](int64_t i) {
+    return music.loudness.momentary_lufs.empty() ? 0.0 : music.loudness.momentary_at(double(i) / fps);
+  };
+  auto heard = [&](int64_t i) { return level_at(i) > Loudness::kFloorLufs; };
+  BlockStore<double> m(ch.energy_target.limits(), "the dance's loudness curve");
+  for (int64_t i = 0; i < total; ++i) m.push_back(level_at(i));
   gaussian_smooth(m, p.passage_smooth * fps);
   double mean = 0, sq = 0;
   int64_t audible = 0;
   for (int64_t i = 0; i < total; ++i)
-    if (heard[i]) mean += m[i], sq += m[i] * m[i], ++audible;
+    if (heard(i)) mean += m[i], sq += m[i] * m[i], ++audible;
   mean = audible ? mean / audible : 0;
   const double sd = std::max(p.passage_min_db, audible ? std::sqrt(std::max(0.0, sq / audible - mean * mean)) : 0.0);
   ch.energy_target.resize(total);
@@ -326,8 +329,8 @@ void initialize_context(SynthContext& c) {
   ch.items = BlockStore<PlayItem>(limits, "the dance's play list");
   for (FrameCurve* curve : {&ch.asc_beat, &ch.asc_intensity, &ch.mc_stop, &ch.mc_intensity, &ch.energy_target, &ch.mc_intensity_scaled})
     *curve = FrameCurve(limits, "the dance's feature curves");
-  ch.asc_beat.assign(c.music.beat_on_grid(fps, c.total));
-  ch.asc_intensity.assign(c.music.intensity_on_grid(fps, c.total));
+  c.music.beat_grid(fps, static_cast<size_t>(c.total), [&ch](float v) { ch.asc_beat.push_back(v); });
+  c.music.intensity_grid(fps, static_cast<size_t>(c.total), [&ch](float v) { ch.asc_intensity.push_back(v); });
   if (c.music.beats.empty()) ch.warnings.push_back("the music has no beats: the dance follows intensity alone");
   energy_target(c.music, p, fps, c.total, ch);
 

@@ -117,10 +117,14 @@ class BlockStore final : public RecordSource {
     if (n <= n_) n_ = n;
     else append(n - n_, T{});
   }
-  // The records of `v` in place of this store's, under this store's limits.
+  // The records of `v` (or `count` of `r`) in place of this store's, under this store's limits.
   void assign(const std::vector<T>& v) {
     *this = BlockStore(limits_, file_.what());
     for (const T& r : v) push_back(r);
+  }
+  void assign(size_t count, const T& r) {
+    *this = BlockStore(limits_, file_.what());
+    append(count, r);
   }
   const T& front() const { return (*this)[0]; }
   const T& back() const { return (*this)[n_ - 1]; }

@@ -32,7 +32,7 @@ class Writer {
   // `pointer` is the value's JSON pointer where a deferred array may lie at or below it, else null.
   void value(const nlohmann::json& v, int depth, const std::string* pointer) {
     if (pointer) {
-      if (auto it = arrays_.find(*pointer); it != arrays_.end()) return numbers(it->second(), depth);
+      if (auto it = arrays_.find(*pointer); it != arrays_.end()) return numbers(it->second, depth);
       if (!prefixes_.count(*pointer)) pointer = nullptr;
     }
     if (v.is_object()) {
@@ -70,13 +70,15 @@ class Writer {
     const std::string pointer = *container + "/" + token();
     value(v, depth, &pointer);
   }
-  void numbers(const std::vector<double>& x, int depth) {
-    if (x.empty()) return void(out_ << "[]");
-    out_ << "[\n";
-    for (size_t i = 0; i < x.size(); ++i) {
+  void numbers(const NumberSource& source, int depth) {
+    size_t count = 0;
+    source([&](double x) {
+      out_ << (count++ == 0 ? "[\n" : ",\n");
       pad(depth + 1);
-      out_ << nlohmann::json(x[i]).dump() << (i + 1 < x.size() ? ",\n" : "\n");
-    }
+      out_ << nlohmann::json(x).dump();
+    });
+    if (count == 0) return void(out_ << "[]");
+    out_ << '\n';
     pad(depth);
     out_ << ']';
   }
@@ -91,15 +93,17 @@ class Writer {
 
 }  // namespace
 
-void place_array(nlohmann::json& doc, const std::string& pointer, std::function<std::vector<double>()> make,
-                 DeferredArrays* deferred, const std::string& doc_at) {
+void place_array(nlohmann::json& doc, const std::string& pointer, NumberSource source, DeferredArrays* deferred,
+                 const std::string& doc_at) {
   const nlohmann::json::json_pointer at(pointer);
   if (!deferred) {
-    doc[at] = make();
+    std::vector<double> values;
+    source([&values](double x) { values.push_back(x); });
+    doc[at] = values;
     return;
   }
   doc[at] = nullptr;
-  (*deferred)[doc_at + pointer] = std::move(make);
+  (*deferred)[doc_at + pointer] = std::move(source);
 }
 
 void write_json(std::ostream& out, const nlohmann::json& doc, int indent, const DeferredArrays& arrays) {

@@ -11,14 +11,25 @@
 
 namespace dg {
 
+// An array's numbers, in order: source(emit) calls emit(x) once for each, the same numbers at each
+// call. The writer writes each as it comes, so not even the array is held.
+using NumberSource = std::function<void(const std::function<void(double)>&)>;
+// The values of a container (a vector, a BlockStore), widened to double; it must outlive the source.
+template <class Container>
+NumberSource numbers_of(const Container& c) {
+  return [&c](const std::function<void(double)>& emit) {
+    for (const auto& v : c) emit(static_cast<double>(v));
+  };
+}
+
 // JSON pointer (RFC 6901, "/music/grid") -> the array's numbers, made when it is written. The
 // document holds any value at that place (null, say); a pointer to no place in it is never written.
-using DeferredArrays = std::map<std::string, std::function<std::vector<double>()>>;
+using DeferredArrays = std::map<std::string, NumberSource>;
 
-// The numbers `make` gives, at `pointer` in `doc`: made now, or, with `deferred`, null there and
-// `make` kept under `doc_at` + `pointer` (`doc_at`: where `doc` will sit in the written document).
-void place_array(nlohmann::json& doc, const std::string& pointer, std::function<std::vector<double>()> make,
-                 DeferredArrays* deferred, const std::string& doc_at = "");
+// The numbers `source` gives, at `pointer` in `doc`: made now, or, with `deferred`, null there and
+// `source` kept under `doc_at` + `pointer` (`doc_at`: where `doc` will sit in the written document).
+void place_array(nlohmann::json& doc, const std::string& pointer, NumberSource source, DeferredArrays* deferred,
+                 const std::string& doc_at = "");
 
 // `doc` as doc.dump(indent) gives it, with each deferred array's numbers at its place.
 void write_json(std::ostream& out, const nlohmann::json& doc, int indent, const DeferredArrays& arrays = {});

@@ -49,7 +49,7 @@ TEST(Report, TheStreamedFileIsTheDumpsText) {
   // The per-frame array made as the writer reaches it (null in the document): the same file.
   nlohmann::json deferred_doc = j;
   deferred_doc["features"]["mc_stop"] = nullptr;
-  write_report(path, deferred_doc, {{"/features/mc_stop", [&] { return frames; }}});
+  write_report(path, deferred_doc, {{"/features/mc_stop", numbers_of(frames)}});
   EXPECT_EQ(read_all(path), j.dump(1) + "\n");
 }
 

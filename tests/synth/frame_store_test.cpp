@@ -232,13 +232,18 @@ TEST(FrameStore, ADanceWhoseFramesGoToTheFileGivesTheSameOutputs) {
     EXPECT_GT(res.frames.size(), 1300u);
     res_frames = res.frames.size();
     spilled = res.frames.spilled();
-    // The per-frame curves from synthesis to the report keep the frames' limits.
+    // The per-frame curves from synthesis to the report (and the song's) keep the frames' limits.
     const Choreography& ch = res.choreo;
     for (const FrameCurve* curve : {&ch.asc_beat, &ch.asc_intensity, &ch.mc_stop, &ch.mc_intensity, &ch.energy_target,
                                     &ch.mc_intensity_scaled})
       EXPECT_EQ(curve->spilled(), spilled) << name;
     EXPECT_EQ(ch.items.spilled(), spilled) << name;
     EXPECT_EQ(res.snap.source.spilled(), spilled) << name;
+    for (int foot = 0; foot < 2; ++foot) {
+      EXPECT_EQ(res.contacts[foot].spilled(), spilled) << name;
+      EXPECT_EQ(res.footplant.planted[foot].spilled(), spilled) << name;
+    }
+    EXPECT_EQ(res.quality.figures.speed.spilled(), spilled) << name;
   };
   bool held_spilled = true, file_spilled = false;
   run(1200, "held", held_spilled);

@@ -36,7 +36,9 @@ nlohmann::json sample_document(std::mt19937& rng, DeferredArrays& deferred, nloh
   auto defer = [&](const std::string& pointer, std::vector<double> values) {
     doc[nlohmann::json::json_pointer(pointer)] = nullptr;
     whole[nlohmann::json::json_pointer(pointer)] = values;
-    deferred[pointer] = [values] { return values; };
+    deferred[pointer] = [values](const std::function<void(double)>& emit) {
+      for (double x : values) emit(x);
+    };
   };
   defer("/features", numbers(1 + rng() % 50));          // at the top
   defer("/music/asc_beat", numbers(200));                // one level down
@@ -67,8 +69,8 @@ TEST(JsonStream, WritesWhatDumpWritesWithTheDeferredArraysInPlace) {
 TEST(JsonStream, AnArrayIsMadeOnlyWhenItsPlaceIsWritten) {
   int made = 0;
   DeferredArrays deferred;
-  deferred["/here"] = [&] { return ++made, std::vector<double>{1, 2}; };
-  deferred["/nowhere/deep"] = [&] { return ++made, std::vector<double>{3}; };  // no such place
+  deferred["/here"] = [&](const std::function<void(double)>& emit) { ++made, emit(1), emit(2); };
+  deferred["/nowhere/deep"] = [&](const std::function<void(double)>& emit) { ++made, emit(3); };  // no such place
   std::ostringstream out;
   write_json(out, {{"here", nullptr}, {"other", 1}}, 1, deferred);
   EXPECT_EQ(made, 1);
