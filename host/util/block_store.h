@@ -73,7 +73,8 @@ class BlockStore final : public RecordSource {
 
  public:
   using Limits = BlockLimits;
-  explicit BlockStore(Limits limits = {}, std::string what = "records") : limits_(limits), file_(std::move(what)) {
+  BlockStore() : BlockStore(Limits{}) {}  // every record in memory (not explicit: a member of an aggregate)
+  explicit BlockStore(Limits limits, std::string what = "records") : limits_(limits), file_(std::move(what)) {
     if (limits_.block_records == 0) limits_.block_records = 1;
     if (limits_.resident_blocks != 0 && limits_.resident_blocks < 3) limits_.resident_blocks = 3;
   }
