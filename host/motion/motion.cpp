@@ -102,12 +102,10 @@ double median_height(std::vector<double> h) {
 }
 
 double body_height(PoseView poses) {
-  // median_height's rank (n / 2), by rank: a dance's poses are not held (series.h).
-  return order_statistic(
-      [&](const std::function<void(double)>& emit) {
-        for (size_t f = 0; f < poses.size(); ++f) emit(standing_height(poses[f]));
-      },
-      [](size_t n) { return n / 2; });
+  // By rank: a dance's poses are not held (series.h).
+  return median_of([&](const std::function<void(double)>& emit) {
+    for (size_t f = 0; f < poses.size(); ++f) emit(standing_height(poses[f]));
+  });
 }
 
 namespace {

@@ -1120,8 +1120,8 @@ void MusicFeatures::beat_grid(double fps, size_t frames, const std::function<voi
   size_t i = 0;
   for (size_t f = 0; f < frames; ++f) {
     float g = 0.0f;
-    for (; i < beats.size() && std::lround(beats[i] * fps) <= static_cast<long>(f); ++i)
-      if (std::lround(beats[i] * fps) == static_cast<long>(f)) g += static_cast<float>(asc_beat.empty() ? 1.0 : asc_beat[i]);
+    for (long at; i < beats.size() && (at = std::lround(beats[i] * fps)) <= static_cast<long>(f); ++i)
+      if (at == static_cast<long>(f)) g += static_cast<float>(asc_beat.empty() ? 1.0 : asc_beat[i]);
     emit(g);
   }
 }

@@ -131,11 +131,9 @@ BeatSnap beat_snap(const MotionGraph& g, const Choreography& ch, const std::vect
     heights.push_back(standing_height(p));
     roots.push_back(root_point(p));
   }
-  const double h = order_statistic(  // median_height's rank
-      [&](const std::function<void(double)>& emit) {
-        for (double v : heights) emit(v);
-      },
-      [](size_t count) { return count / 2; });
+  const double h = median_of([&](const std::function<void(double)>& emit) {
+    for (double v : heights) emit(v);
+  });
   if (h > 0) {
     BlockStore<double> root(ch.items.limits(), "the beat snap's root speeds");
     for (size_t f = 0; f < roots.size(); ++f) root.push_back(root_speed_at(roots, f, ch.fps, h));

@@ -70,17 +70,20 @@ void viewer_figures(DanceQuality& q, const FrameStore& frames, double fps, const
     };
     const double quiet_bar = order_statistic(visit, [third](size_t) { return third - 1; });
     const double loud_bar = order_statistic(visit, [third, n](size_t) { return n - third; });
-    size_t below = 0, above = 0;  // strictly past each bar: all of them are in their third
-    for (size_t i = 0; i < n; ++i) below += asc_intensity[i] < quiet_bar, above += asc_intensity[i] > loud_bar;
-    size_t quiet_ties = third - below, loud_ties = third - above;  // the first and the last frames at the bars
-    size_t loud_ties_skipped = 0, at_loud_bar = 0;
-    for (size_t i = 0; i < n; ++i) at_loud_bar += asc_intensity[i] == loud_bar;
+    // Every frame strictly past a bar is in its third; the ties at the bars fill the rest, the
+    // quiet third's first ones and the loud third's last ones in frame order.
+    size_t below = 0, above = 0, at_loud_bar = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const float key = asc_intensity[i];
+      below += key < quiet_bar, above += key > loud_bar, at_loud_bar += key == loud_bar;
+    }
+    size_t quiet_ties_left = third - below, loud_ties_seen = 0;
+    const size_t loud_ties_skipped = at_loud_bar - (third - above);
     double lo = 0, hi = 0;
     for (size_t i = 0; i < n; ++i) {
       const double key = asc_intensity[i], v = q.figures.speed[i];
-      if (key < quiet_bar || (key == quiet_bar && quiet_ties > 0 && quiet_ties--)) lo += v;
-      if (key > loud_bar) hi += v;
-      else if (key == loud_bar && loud_ties_skipped++ >= at_loud_bar - loud_ties) hi += v;
+      if (key < quiet_bar || (key == quiet_bar && quiet_ties_left > 0 && quiet_ties_left--)) lo += v;
+      if (key > loud_bar || (key == loud_bar && loud_ties_seen++ >= loud_ties_skipped)) hi += v;
     }
     q.energy_quiet = lo / third;
     q.energy_loud = hi / third;

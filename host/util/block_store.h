@@ -118,13 +118,15 @@ class BlockStore final : public RecordSource {
     if (n <= n_) n_ = n;
     else append(n - n_, T{});
   }
+  // No records (and no file), under the same limits.
+  void clear() { *this = BlockStore(limits_, file_.what()); }
   // The records of `v` (or `count` of `r`) in place of this store's, under this store's limits.
   void assign(const std::vector<T>& v) {
-    *this = BlockStore(limits_, file_.what());
+    clear();
     for (const T& r : v) push_back(r);
   }
   void assign(size_t count, const T& r) {
-    *this = BlockStore(limits_, file_.what());
+    clear();
     append(count, r);
   }
   const T& front() const { return (*this)[0]; }

@@ -18,10 +18,11 @@ namespace dg {
 
 // The value of rank rank_of(n) (0-based, in ascending order) among the n values `visit` gives,
 // visit(emit) calling emit(x) once per value, the same values in the same order at each call.
-// Radix selection on the values' order-preserving 64-bit keys: a pass counts the next 16 bits of
-// the keys that match the bits chosen so far (65,536 counters), until the values left are few
-// enough to gather and select among (nth_element); two or three passes over the values, none
-// held. 0 when there are none. The values are finite; -0 ranks with +0.
+// Up to 65,536 values are gathered in one pass and selected among (nth_element), as a held array
+// would be. Past that, radix selection on the values' order-preserving 64-bit keys: a pass counts
+// the next 16 bits of the keys that match the bits chosen so far (65,536 counters), until the
+// values left are few enough to gather; two to four passes over the values, none held. 0 when
+// there are none. The values are finite; -0 ranks with +0.
 inline double order_statistic(const std::function<void(const std::function<void(double)>&)>& visit,
                               const std::function<size_t(size_t)>& rank_of) {
   constexpr size_t kGather = size_t(1) << 16;
@@ -31,37 +32,29 @@ inline double order_statistic(const std::function<void(const std::function<void(
     std::memcpy(&b, &x, sizeof b);
     return (b >> 63) ? ~b : b | (uint64_t(1) << 63);
   };
-  std::vector<uint64_t> counts(size_t(1) << 16);
   uint64_t prefix = 0;  // the chosen top `fixed` bits of the wanted key
   int fixed = 0;
-  size_t n = 0, rank = 0, left = 0;  // `left`: the values whose key starts with the prefix
-  for (bool first = true;; first = false) {
-    auto matches = [&](uint64_t k) { return fixed == 0 || (k >> (64 - fixed)) == (prefix >> (64 - fixed)); };
-    if (!first && left <= kGather) {
-      std::vector<double> few;
-      few.reserve(left);
-      visit([&](double x) {
-        if (matches(key(x))) few.push_back(x);
-      });
-      std::nth_element(few.begin(), few.begin() + static_cast<std::ptrdiff_t>(rank), few.end());
-      return few[rank];
-    }
-    std::fill(counts.begin(), counts.end(), 0);
-    const int shift = 64 - fixed - 16;
-    size_t seen = 0;
-    visit([&](double x) {
-      const uint64_t k = key(x);
-      if (matches(k)) ++counts[(k >> shift) & 0xFFFF], ++seen;
-    });
-    if (first) {
-      n = seen;
-      if (n == 0) return 0;
-      rank = std::min(rank_of(n), n - 1);
-    }
+  auto matches = [&](uint64_t k) { return fixed == 0 || (k >> (64 - fixed)) == (prefix >> (64 - fixed)); };
+  std::vector<double> few;       // the candidates, while they are few enough
+  std::vector<uint64_t> counts;  // else the candidates' next 16 bits, counted
+  auto count = [&](uint64_t k) { ++counts[(k >> (48 - fixed)) & 0xFFFF]; };
+  size_t n = 0;
+  visit([&](double x) {
+    ++n;
+    if (!counts.empty()) return count(key(x));
+    few.push_back(x);
+    if (few.size() <= kGather) return;
+    counts.assign(size_t(1) << 16, 0);
+    for (double v : few) count(key(v));
+    std::vector<double>().swap(few);
+  });
+  if (n == 0) return 0;
+  size_t rank = std::min(rank_of(n), n - 1);
+  while (!counts.empty()) {
     size_t bucket = 0;
     while (rank >= counts[bucket]) rank -= counts[bucket++];
-    left = counts[bucket];
-    prefix |= uint64_t(bucket) << shift;
+    const size_t left = counts[bucket];
+    prefix |= uint64_t(bucket) << (48 - fixed);
     fixed += 16;
     if (fixed == 64) {  // every bit chosen: the key itself
       const uint64_t b = (prefix >> 63) ? prefix & ~(uint64_t(1) << 63) : ~prefix;
@@ -69,7 +62,27 @@ inline double order_statistic(const std::function<void(const std::function<void(
       std::memcpy(&x, &b, sizeof x);
       return x;
     }
+    if (left <= kGather) {
+      counts.clear();
+      few.reserve(left);
+      visit([&](double x) {
+        if (matches(key(x))) few.push_back(x);
+      });
+      break;
+    }
+    std::fill(counts.begin(), counts.end(), 0);
+    visit([&](double x) {
+      const uint64_t k = key(x);
+      if (matches(k)) count(k);
+    });
   }
+  std::nth_element(few.begin(), few.begin() + static_cast<std::ptrdiff_t>(rank), few.end());
+  return few[rank];
+}
+
+// median_height's rank (n / 2) of the values `visit` gives.
+inline double median_of(const std::function<void(const std::function<void(double)>&)>& visit) {
+  return order_statistic(visit, [](size_t n) { return n / 2; });
 }
 
 // rank_percentile's q-quantile (the value of rank floor(q (n - 1))) of the values `visit` gives.
