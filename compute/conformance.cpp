@@ -25,39 +25,56 @@ constexpr double kPathScoreTol = 1e-5;
 // where float rounding may fall either way; the error is the number of other differences.
 constexpr double kTileMaximaTol = 0;
 
+// The comparisons below call the backends on blocks of rows or frames, and poll the interrupt
+// between calls: one call on lavapipe cannot be stopped, and whole inputs in one call kept Ctrl-C
+// waiting for 0.8 s (1.9 s in the sanitizer build on a loaded machine).
+constexpr int64_t kCompareRows = 256;
+
+// Rows of x against all of y, kCompareRows rows per call, against a float64 reference.
 double similarity_error(Backend& b, const std::vector<float>& x, int64_t nx, const std::vector<float>& y, int64_t ny,
                         int dim) {
-  std::vector<float> s(nx * ny);
-  SimilarityInput in{x, nx, y, ny, dim};
-  SimilarityOutput out{s};
-  b.similarity(in, out);
-  std::vector<double> nxr(nx), nyr(ny);
-  for (int64_t i = 0; i < nx; ++i) {
-    double a = 0;
-    for (int k = 0; k < dim; ++k) a += double(x[i * dim + k]) * x[i * dim + k];
-    nxr[i] = std::sqrt(a);
-  }
+  std::vector<double> nyr(ny);
   for (int64_t j = 0; j < ny; ++j) {
     double a = 0;
     for (int k = 0; k < dim; ++k) a += double(y[j * dim + k]) * y[j * dim + k];
     nyr[j] = std::sqrt(a);
   }
   double worst = 0;
-  for (int64_t i = 0; i < nx; ++i)
-    for (int64_t j = 0; j < ny; ++j) {
-      double ref = 0;
-      for (int k = 0; k < dim; ++k) ref += double(x[i * dim + k]) * y[j * dim + k];
-      const double scale = std::max(1e-30, nxr[i] * nyr[j]);
-      worst = std::max(worst, std::abs(s[i * ny + j] - ref) / scale);
+  std::vector<float> s;
+  for (int64_t i0 = 0; i0 < nx; i0 += kCompareRows) {
+    throw_if_interrupted();
+    const int64_t rows = std::min(kCompareRows, nx - i0);
+    s.assign(rows * ny, 0.0f);
+    SimilarityInput in{std::span<const float>(x.data() + i0 * dim, rows * dim), rows, y, ny, dim};
+    SimilarityOutput out{s};
+    b.similarity(in, out);
+    throw_if_interrupted();
+    for (int64_t i = 0; i < rows; ++i) {
+      const float* xi = x.data() + (i0 + i) * dim;
+      double a = 0;
+      for (int k = 0; k < dim; ++k) a += double(xi[k]) * xi[k];
+      const double nxi = std::sqrt(a);
+      for (int64_t j = 0; j < ny; ++j) {
+        double ref = 0;
+        for (int k = 0; k < dim; ++k) ref += double(xi[k]) * y[j * dim + k];
+        const double scale = std::max(1e-30, nxi * nyr[j]);
+        worst = std::max(worst, std::abs(s[i * ny + j] - ref) / scale);
+      }
     }
+  }
   return worst;
 }
 
-double spectrogram_error(Backend& a, Backend& b, const std::vector<float>& signal, int nfft, int hop) {
-  const int64_t frames = spectrogram_frames(signal.size(), nfft, hop);
+constexpr int64_t kCompareFrames = 1024;
+
+// The spectrogram of frames [t0, t0 + frames) of `signal` on both backends.
+double spectrogram_block_error(Backend& a, Backend& b, const std::vector<float>& signal, int nfft, int hop, int64_t t0,
+                               int64_t frames, std::vector<float>& pa) {
   const int bins = nfft / 2 + 1;
-  std::vector<float> pa(frames * bins), pb(frames * bins);
-  SpectrogramInput in{signal, nfft, hop, frames};
+  pa.assign(frames * bins, 0.0f);
+  std::vector<float> pb(frames * bins);
+  const std::span<const float> samples(signal.data() + t0 * hop, (frames - 1) * hop + nfft);
+  SpectrogramInput in{samples, nfft, hop, frames};
   SpectrogramOutput oa{pa}, ob{pb};
   a.spectrogram(in, oa);
   b.spectrogram(in, ob);
@@ -93,6 +110,27 @@ double onset_error(Backend& a, Backend& b, const std::vector<float>& power, int6
       worst = std::max(worst, std::abs(double(da[t * bins + f]) - db[t * bins + f]) / scale);
   }
   return worst;
+}
+
+struct SpectralErrors {
+  double spectrogram = 0, onset = 0;
+};
+
+// The spectrogram of `signal` block by block, and the onset of each block's reference power. The
+// onset reads frames t-1..t+1 and sets a block's first and last to zero, so blocks overlap by two
+// frames and every frame of the song but its ends is an inner frame of some block.
+SpectralErrors spectral_error(Backend& a, Backend& b, const std::vector<float>& signal, int nfft, int hop) {
+  const int64_t frames = spectrogram_frames(signal.size(), nfft, hop);
+  SpectralErrors e;
+  std::vector<float> power;
+  for (int64_t t0 = 0; t0 < frames; t0 += kCompareFrames - 2) {
+    throw_if_interrupted();
+    const int64_t n = std::min(kCompareFrames, frames - t0);
+    e.spectrogram = std::max(e.spectrogram, spectrogram_block_error(a, b, signal, nfft, hop, t0, n, power));
+    throw_if_interrupted();
+    e.onset = std::max(e.onset, onset_error(a, b, power, n, nfft / 2 + 1));
+  }
+  return e;
 }
 
 }  // namespace
@@ -165,7 +203,9 @@ double tile_maxima_error(Backend& a, Backend& b, const TileCase& t, int64_t& com
     best = out.best_similarity;
     return m;
   };
-  const auto ma = run(a, best_a), mb = run(b, best_b);
+  const auto ma = run(a, best_a);
+  throw_if_interrupted();
+  const auto mb = run(b, best_b);
   compared += static_cast<int64_t>(ma.size());
   auto dot = [&](int64_t i, int64_t j) {
     double s = 0;
@@ -285,7 +325,7 @@ void random_spectral(Backend& reference, Backend& candidate, RandomCases& rc, bo
   for (int nfft : {256, 1024, 2048}) {
     throw_if_interrupted();
     auto sig = rc.vec(quick ? 20000 : 60000);
-    sp.max_error = std::max(sp.max_error, spectrogram_error(reference, candidate, sig, nfft, nfft / 8 + 3));
+    sp.max_error = std::max(sp.max_error, spectral_error(reference, candidate, sig, nfft, nfft / 8 + 3).spectrogram);
     ++sp.cases;
     const int bins = nfft / 2 + 1;
     const int64_t frames = 97;
@@ -339,20 +379,12 @@ ConformanceRow random_path_score(Backend& reference, Backend& candidate, RandomC
 void real_rows(Backend& reference, Backend& candidate, const RealInput& real, bool quick, std::vector<ConformanceRow>& rows) {
   throw_if_interrupted();
   if (!real.signal.empty()) {
-    ConformanceRow sp{"spectrogram", real.name, 1, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
-    sp.max_error = spectrogram_error(reference, candidate, real.signal, real.nfft, real.hop);
-    rows.push_back(sp);
-    ConformanceRow on{"onset", real.name, 1, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
-    const int bins = real.nfft / 2 + 1;
-    const int64_t frames = spectrogram_frames(real.signal.size(), real.nfft, real.hop);
-    std::vector<float> power(frames * bins);
-    SpectrogramInput in{real.signal, real.nfft, real.hop, frames};
-    SpectrogramOutput out{power};
-    reference.spectrogram(in, out);
-    on.max_error = onset_error(reference, candidate, power, frames, bins);
-    rows.push_back(on);
+    const SpectralErrors e = spectral_error(reference, candidate, real.signal, real.nfft, real.hop);
+    rows.push_back({"spectrogram", real.name, 1, e.spectrogram, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"});
+    rows.push_back({"onset", real.name, 1, e.onset, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"});
   }
   if (!real.descriptors.empty()) {
+    throw_if_interrupted();
     ConformanceRow r{"similarity", real.name, 1, 0, kSimilarityTol, "|s-ref| / (|x_i||y_j|) vs float64"};
     const int64_t n = std::min<int64_t>(real.descriptor_rows, quick ? 300 : 1500);
     std::vector<float> x(real.descriptors.begin(), real.descriptors.begin() + n * real.descriptor_dim);
@@ -371,17 +403,21 @@ void real_rows(Backend& reference, Backend& candidate, const RealInput& real, bo
     t.gap = 30;
     const int64_t n = real.descriptor_rows, side = quick ? 300 : 1024;
     int64_t compared = 0;
-    for (int64_t r0 = 0; r0 < n && r.cases < (quick ? 2 : 6); r0 += side) {
-      t.r0 = r0, t.r1 = std::min(n, r0 + side), t.c0 = r0, t.c1 = std::min(n, r0 + 2 * side);
-      t.row_need.assign(static_cast<size_t>(t.r1 - t.r0), t.threshold);
-      t.col_need.assign(static_cast<size_t>(t.c1 - t.c0), t.threshold);
-      r.max_error = std::max(r.max_error, tile_maxima_error(reference, candidate, t, compared));
-      ++r.cases;
-    }
+    // The first row tiles, each with its diagonal tile and the one right of it, as the build visits them.
+    for (int64_t r0 = 0; r0 < n && r0 < (quick ? 2 : 6) * side; r0 += side)
+      for (int64_t c0 = r0; c0 < n && c0 <= r0 + side; c0 += side) {
+        throw_if_interrupted();
+        t.r0 = r0, t.r1 = std::min(n, r0 + side), t.c0 = c0, t.c1 = std::min(n, c0 + side);
+        t.row_need.assign(static_cast<size_t>(t.r1 - t.r0), t.threshold);
+        t.col_need.assign(static_cast<size_t>(t.c1 - t.c0), t.threshold);
+        r.max_error = std::max(r.max_error, tile_maxima_error(reference, candidate, t, compared));
+        ++r.cases;
+      }
     r.inputs += " (" + std::to_string(compared) + " candidates)";
     rows.push_back(r);
   }
   if (real.paths.paths > 0) {
+    throw_if_interrupted();
     ConformanceRow r{"path_score", real.name, 1, 0, kPathScoreTol, "|score-ref| / sum|terms|"};
     r.max_error = path_score_error(reference, candidate, real.paths_input());
     rows.push_back(r);
