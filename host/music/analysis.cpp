@@ -48,6 +48,8 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
        "weight of bar-length repetition (beats 4 and 8 apart alike, against 3 and 6) in the bar decoder, per standardised unit of harmonic change"},
       {"half-bar-weight", "", 0.0, 10.0, &MusicParams::half_bar_weight,
        "weight of the half-bar change (chroma of the two beats before a beat against the two it opens: beat 1 from beat 3) in the bar decoder, per standardised unit of harmonic change"},
+      {"timbre-bar-weight", "", 0.0, 10.0, &MusicParams::timbre_bar_weight,
+       "weight of the timbre change (spectral envelope of the two beats before a beat against the two it opens) in the bar decoder, per standardised unit of harmonic change"},
       {"backbeat-weight", "", 0.0, 10.0, &MusicParams::backbeat_weight,
        "weight of the backbeat (snare and hats on the weak beats) in the bar decoder, per standardised unit of harmonic change"},
       {"meter-change-cost", "", 0.0, 1000.0, &MusicParams::meter_change_cost,
@@ -60,7 +62,9 @@ const std::vector<ParamDecl<MusicParams>>& MusicParams::params() {
       {"block-frames", "frames", 16, 1 << 20, &MusicParams::block_frames,
        "the spectral stages run over blocks of this many frames: their memory, never their results"},
       {"hold-chroma-s", "s", 0.0, 1e6, &MusicParams::hold_chroma_s,
-       "songs up to this long keep each frame's chroma and chord peaks (about 150 B a frame), and hold their onset and intensity curves after the analysis; longer ones decode again for the beat-synchronous features, and keep this long of those curves in memory and the rest in a temporary file: their memory and time, never their results"},
+       "songs up to this long keep each frame's chroma, spectral envelope and chord peaks (about 250 B a frame), and hold their onset and intensity curves after the analysis; longer ones decode again for the beat-synchronous features, and keep this long of those curves in memory and the rest in a temporary file: their memory and time, never their results"},
+      {"timbre-floor-db", "dB", -160.0, 0.0, &MusicParams::timbre_floor_db,
+       "the spectral envelope (the bar decoder's timbre change) is the log of band power plus that of a sine this far below the song's peak"},
       {"chroma-reference-db", "dB", -120.0, 0.0, &MusicParams::chroma_reference_db,
        "the chroma's log compression is relative to the bin power of a sine this far below the song's peak"},
   };
@@ -211,7 +215,7 @@ MusicContext initialize_context(const SongLevel& level, const MusicParams& p, co
 // the song's samples, in order, to the block stage), then the band novelty: equal parts of the
 // paper's D(t) and the per-octave novelty, each scaled to unit mean.
 void spectral_stage(MusicContext& c, std::function<void(SpectralBlocks&)> feed) {
-  // A song up to hold-chroma-s keeps each frame's chroma and chord peaks (about 150 B a frame);
+  // A song up to hold-chroma-s keeps each frame's chroma, envelope and chord peaks (about 250 B a frame);
   // a longer one passes over the song again once its beats are known (strip_sums).
   const bool hold = double(c.samples) <= c.p.hold_chroma_s * c.p.sample_rate;
   SpectralBlocks blocks(c.p, c.backend, c.samples, c.peak, hold);
@@ -548,7 +552,7 @@ void strip_sums(const MusicContext& c, std::vector<StripSums*> sets) {
   if (!fc.chroma.empty()) {
     for (int64_t t = 0; t < c.T; ++t) {
       const uint32_t i = fc.chord_peak_start[t];
-      add(SyncFrame{t, &fc.chroma[t], fc.chord_peak_bin.data() + i, fc.chord_peak_power.data() + i, fc.chord_peak_start[t + 1] - i});
+      add(SyncFrame{t, &fc.chroma[t], &fc.timbre[t], fc.chord_peak_bin.data() + i, fc.chord_peak_power.data() + i, fc.chord_peak_start[t + 1] - i});
     }
     return;
   }
@@ -593,6 +597,37 @@ std::vector<double> windowed_chroma_changes(const std::vector<std::array<double,
     change[i] = nb > 0 && na > 0 ? 1 - dot / std::sqrt(nb * na) : 0.0;
   }
   if (n > 1) change[0] = change[1];
+  return change;
+}
+
+// Timbre change across windows of `w` beats: the distance between the mean spectral envelope of
+// the w beats before beat i and of the w beats it opens, each band standardised over the song
+// (Foote's novelty, 2000, on beat-synchronous log band energies; the timbre feature of Durand et
+// al.'s downbeat tracking, 2017). Instruments enter and leave, and the bass changes register, at
+// bar lines; a song's texture, unlike its chords, also changes where it repeats one chord for
+// bars. 0 where a window would leave the song.
+std::vector<double> windowed_timbre_changes(const StripSums& strips, size_t w) {
+  const size_t n = strips.size();
+  std::vector<std::array<double, kTimbreBands>> z(n);
+  for (size_t i = 0; i < n; ++i)
+    for (int k = 0; k < kTimbreBands; ++k) z[i][k] = strips.timbre[i][k] / double(std::max<int64_t>(1, strips.frames(i)));
+  for (int k = 0; k < kTimbreBands; ++k) {
+    double mean = 0, ss = 0;
+    for (size_t i = 0; i < n; ++i) mean += z[i][k] / n;
+    for (size_t i = 0; i < n; ++i) ss += (z[i][k] - mean) * (z[i][k] - mean);
+    const double sd = std::sqrt(ss / std::max<size_t>(1, n));
+    for (size_t i = 0; i < n; ++i) z[i][k] = sd > 0 ? (z[i][k] - mean) / sd : 0.0;
+  }
+  std::vector<double> change(n, 0.0);
+  for (size_t i = w; i + w <= n; ++i) {
+    double d2 = 0;
+    for (int k = 0; k < kTimbreBands; ++k) {
+      double before = 0, after = 0;
+      for (size_t j = 0; j < w; ++j) before += z[i - w + j][k], after += z[i + j][k];
+      d2 += (before - after) * (before - after) / double(w * w);
+    }
+    change[i] = std::sqrt(d2);
+  }
   return change;
 }
 
@@ -878,6 +913,7 @@ std::vector<double> half_bar_template(int meter) {
 struct BarCues {
   std::vector<double> harmonic;        // chord and chroma change (accent_template)
   std::vector<double> half_bar;        // chroma change across two-beat windows (half_bar_template)
+  std::vector<double> timbre;          // spectral-envelope change across two-beat windows (half_bar_template)
   std::vector<double> backbeat;        // the snare-and-hat accent, negated (backbeat_template)
   std::vector<double> four_over_three; // bar-length repetition: for bars of four, against bars of three
 };
@@ -906,7 +942,7 @@ BarPath decode_bars(const BarCues& cues, double change_cost, bool even_only) {
   std::vector<int> back(n * S, -1);
   // Half the bar-repetition evidence for bars of four, half against bars of three.
   auto gain = [&](int m, int k, size_t i) {
-    return templates[m][k] * cues.harmonic[i] + half_bar[m][k] * cues.half_bar[i] + backbeat[m][k] * cues.backbeat[i] +
+    return templates[m][k] * cues.harmonic[i] + half_bar[m][k] * (cues.half_bar[i] + cues.timbre[i]) + backbeat[m][k] * cues.backbeat[i] +
            (m == 4 ? 0.5 : -0.5) * cues.four_over_three[i];
   };
   for (int j = 0; j < S; ++j) score[j] = even_only && states[j].first == 3 ? -1e300 : gain(states[j].first, states[j].second, 0);
@@ -955,15 +991,17 @@ bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t
 }
 
 // Bar structure (Assumption 3): the bar lines are where the harmony changes. The decoder above
-// finds the metre (3 or 4) and phase from four cues per beat: the harmonic evidence (its chord
+// finds the metre (3 or 4) and phase from five cues per beat: the harmonic evidence (its chord
 // change, Eq. 5-6, plus its chroma change, each standardised over the song), the half-bar change
-// (the chroma change across two-beat windows, which tells beat 1 from beat 3), the backbeat (snare
-// and hats on the weak beats) and bar-length repetition (bars of four against bars of three).
+// (the chroma change across two-beat windows, which tells beat 1 from beat 3), the timbre change
+// across the same windows (instruments and registers change at bar lines too), the backbeat
+// (snare and hats on the weak beats) and bar-length repetition (bars of four against three).
 // (The kick-and-bass onset strength at the beat was tried as an accent of the strong beats and
 // lowered the downbeat F of both evaluation sets: kicks fall on beats 1 and 3 alike, and on every
 // beat in dance music; the low band serves the beat phase and the bars of two instead.) A bar of
 // four whose third beat carries as much evidence as its first is two bars of two (2/4, or 6/8
-// where the beat divides in three): nothing then says the bar spans four beats.
+// where the beat divides in three), in harmony, kick and timbre alike: nothing then says the bar
+// spans four beats.
 void bars_stage(MusicContext& c) {
   MusicFeatures& mf = c.mf;
   mf.chord_change = chord_changes(c.strips);
@@ -991,6 +1029,11 @@ void bars_stage(MusicContext& c) {
   // strip (it runs a period past the last beat, into what may be the song's end).
   cues.half_bar = standardised(windowed_chroma_changes(chromas, 2), 2, spread_inside(one_beat, 0).sd);
   for (double& x : cues.half_bar) x *= c.p.half_bar_weight;
+  // The timbre change over the same windows, standardised on its own (its unit is not the chroma's),
+  // evidence at the same beats.
+  const std::vector<double> timbre_change = standardised(windowed_timbre_changes(c.strips, 2), 2);
+  cues.timbre = timbre_change;
+  for (double& x : cues.timbre) x *= c.p.timbre_bar_weight;
   cues.backbeat = standardised(high_accent);
   for (double& x : cues.backbeat) x *= -c.p.backbeat_weight;
   cues.four_over_three = bar_repetition(c, mf.beats, chromas);
@@ -998,6 +1041,11 @@ void bars_stage(MusicContext& c) {
   // A backbeat (tempo_stage) alternates by the beat's parity over the whole song, which a bar of
   // three cannot keep: its parity turns every bar. So the bars are even.
   const bool backbeat = backbeat_alternation(c.high_nov, c.beat_frames, mf.frame_rate, c.T).holds();
+  // The last beat is no evidence either way in any cue: its strip runs a period past it, into what
+  // may be the song's end, and its repetition and accent see one side only. (Read there, the
+  // song's end alone could close the last bar early.)
+  for (std::vector<double>* cue : {&cues.harmonic, &cues.half_bar, &cues.timbre, &cues.backbeat, &cues.four_over_three})
+    if (n > 1) cue->back() = 0;
   BarPath path = decode_bars(cues, c.p.meter_change_cost, backbeat);
   // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the
   // kick-and-bass accent alike, are bars of two.
@@ -1005,7 +1053,8 @@ void bars_stage(MusicContext& c) {
     size_t b = a;
     while (b < n && path.meter[b] == path.meter[a]) ++b;
     if (path.meter[a] == 4) {
-      if (third_opens_a_bar(path, evidence, a, b) && third_opens_a_bar(path, accent, a, b))
+      if (third_opens_a_bar(path, evidence, a, b) && third_opens_a_bar(path, accent, a, b) &&
+          third_opens_a_bar(path, timbre_change, a, b))
         for (size_t i = a; i < b; ++i) path.meter[i] = 2, path.position[i] %= 2;
     }
     a = b;

@@ -45,6 +45,7 @@ struct MusicParams {
   double chroma_max_hz = 2000;
   double bar_repetition_weight = 1;  // bar-length repetition against the harmonic change: one standardised unit each
   double half_bar_weight = 1;        // the half-bar change against the one-beat harmonic change: one standardised unit each
+  double timbre_bar_weight = 1;      // the timbre change across two-beat windows: one standardised unit, as the half-bar change
   double backbeat_weight = 1;        // the backbeat cue against the harmonic change: one standardised unit each
   double meter_change_cost = 8;   // the bar decoder's price of a change of metre: the evidence of four clear bars
   double novelty_mean_window = 0.25;  // s: half-width of the local mean removed from the novelty
@@ -55,11 +56,12 @@ struct MusicParams {
   // power, log power and d(t,f) (12 KB a frame together) stay in the cache between the passes at 512;
   // at 4096 (50 MB) each pass went to memory, and a 60 s song's `beats` took 0.62 s against 0.40 s.
   int block_frames = 512;
-  // A song up to this long keeps each frame's chroma and chord peaks (about 150 B a frame: 15 MB
-  // at 10 minutes) for the beat-synchronous features; a longer one decodes again for them once its
+  // A song up to this long keeps each frame's chroma, spectral envelope and chord peaks (about
+  // 250 B a frame: 25 MB at 10 minutes) for the beat-synchronous features; a longer one decodes again for them once its
   // beats are known, so that it holds only the few floats a frame of its onset curves. The
   // results are the same either way; holding saves a 60 s song's second pass (0.07 s of 0.45).
   double hold_chroma_s = 600;
+  double timbre_floor_db = -120;  // dB below the song's peak: the spectral envelope is the log of band power above a sine this loud
   double chroma_reference_db = -30;  // dB below the song's peak: the chroma's log compression is relative to a sine this loud
   static const std::vector<ParamDecl<MusicParams>>& params();
   static const std::vector<ParamRule>& param_rules();

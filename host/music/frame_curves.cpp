@@ -8,7 +8,10 @@
 namespace dg {
 
 StripSums::StripSums(std::vector<int64_t> begin, std::vector<int64_t> end, int chord_bins)
-    : chroma(begin.size(), std::array<double, 12>{}), begin_(std::move(begin)), end_(std::move(end)) {
+    : chroma(begin.size(), std::array<double, 12>{}),
+      timbre(begin.size(), std::array<double, kTimbreBands>{}),
+      begin_(std::move(begin)),
+      end_(std::move(end)) {
   if (chord_bins > 0) chord_hist.assign(begin_.size(), std::vector<double>(static_cast<size_t>(chord_bins) + 2, 0.0));
 }
 
@@ -19,6 +22,7 @@ void StripSums::add(const SyncFrame& f) {
   for (size_t b = first_; b < last_; ++b) {
     if (f.t >= end_[b]) continue;
     for (int q = 0; q < 12; ++q) chroma[b][q] += (*f.chroma)[q];
+    for (int k = 0; k < kTimbreBands; ++k) timbre[b][k] += (*f.timbre)[k];
     if (!chord_hist.empty())
       for (size_t i = 0; i < f.peaks; ++i) chord_hist[b][f.bins[i]] += f.power[i];
   }
@@ -44,12 +48,22 @@ SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, 
   pitch_class_.assign(static_cast<size_t>(chroma_hi_) + 1, 0);
   for (int k = chroma_lo_; k <= chroma_hi_; ++k)
     pitch_class_[k] = static_cast<int>(((std::lround(12 * std::log2(k * bin_hz / 440.0)) % 12) + 12) % 12);
+  // The envelope's bands, each at least one bin wide (at 22.05 kHz and 2048 points the lowest are
+  // narrower than a bin), and none above the Nyquist bin.
+  const double timbre_top = std::min(kTimbreMaxHz, p.sample_rate / 2.0);
+  for (int k = 0; k <= kTimbreBands; ++k) {
+    const double f = kTimbreMinHz * std::pow(timbre_top / kTimbreMinHz, double(k) / kTimbreBands);
+    timbre_edges_[k] = std::max(k > 0 ? timbre_edges_[k - 1] + 1 : 1, static_cast<int>(std::ceil(f / bin_hz)));
+  }
+  for (int k = kTimbreBands; k >= 0; --k)  // keep the top edge within the spectrum, the bands non-empty
+    timbre_edges_[k] = std::min(timbre_edges_[k], bins_ - (kTimbreBands - k));
   // The chroma's log compression is relative to the bin power of a sine chroma-reference-db below
   // the song's peak (the signal is peak-normalised; a periodic Hann window's peak bin holds
   // (A nfft / 4)^2): a fixed level, so that every frame is compressed alike without a pass over
   // the whole spectrogram first.
   const double amplitude = std::pow(10.0, p.chroma_reference_db / 20.0);
   chroma_reference_ = std::pow(amplitude * p.nfft / 4.0, 2.0);
+  timbre_floor_ = std::pow(std::pow(10.0, p.timbre_floor_db / 20.0) * p.nfft / 4.0, 2.0);
   FrameCurves& c = curves_;
   c.frames = frames_;
   if (sync_) return;  // the second pass holds nothing
@@ -60,6 +74,7 @@ SpectralBlocks::SpectralBlocks(const MusicParams& p, compute::Backend& backend, 
   c.melody_db.assign(frames_, 0.0f);
   if (!hold_sync_) return;
   c.chroma.assign(frames_, {});
+  c.timbre.assign(frames_, {});
   c.chord_peak_start.reserve(static_cast<size_t>(frames_) + 1);
   c.chord_peak_start.assign(1, 0);
 }
@@ -162,16 +177,23 @@ void SpectralBlocks::onset_curves(int64_t t0, int64_t t1, int64_t a) {
   }
 }
 
-// The chroma and the chord peaks of frames [t0, t1): held in the curves, or handed to the second
-// pass's callback.
+// The chroma, the spectral envelope and the chord peaks of frames [t0, t1): held in the curves,
+// or handed to the second pass's callback.
 void SpectralBlocks::sync_inputs(int64_t t0, int64_t t1, int64_t a) {
   FrameCurves& c = curves_;
   std::array<float, 12> chroma{};
+  TimbreBands timbre{};
   for (int64_t t = t0; t < t1; ++t) {
     const float* prow = power_.data() + static_cast<size_t>(t - a) * bins_;
     std::array<double, 12> v{};
     for (int k = chroma_lo_; k <= chroma_hi_; ++k) v[pitch_class_[k]] += std::log1p(prow[k] / chroma_reference_);
     for (int q = 0; q < 12; ++q) chroma[q] = static_cast<float>(v[q]);
+    // The envelope: each band's mean bin power, compressed as the chroma is.
+    for (int k = 0; k < kTimbreBands; ++k) {
+      double sum = 0;
+      for (int f = timbre_edges_[k]; f < timbre_edges_[k + 1]; ++f) sum += prow[f];
+      timbre[k] = static_cast<float>(std::log1p(sum / (timbre_edges_[k + 1] - timbre_edges_[k]) / timbre_floor_));
+    }
     // Eq. 5-6's spectral peaks below chord-max-hz.
     frame_bins_.clear();
     frame_power_.clear();
@@ -181,10 +203,11 @@ void SpectralBlocks::sync_inputs(int64_t t0, int64_t t1, int64_t a) {
         frame_power_.push_back(prow[k]);
       }
     if (sync_) {
-      sync_(SyncFrame{t, &chroma, frame_bins_.data(), frame_power_.data(), frame_bins_.size()});
+      sync_(SyncFrame{t, &chroma, &timbre, frame_bins_.data(), frame_power_.data(), frame_bins_.size()});
       continue;
     }
     c.chroma[t] = chroma;
+    c.timbre[t] = timbre;
     c.chord_peak_bin.insert(c.chord_peak_bin.end(), frame_bins_.begin(), frame_bins_.end());
     c.chord_peak_power.insert(c.chord_peak_power.end(), frame_power_.begin(), frame_power_.end());
     c.chord_peak_start.push_back(static_cast<uint32_t>(c.chord_peak_bin.size()));

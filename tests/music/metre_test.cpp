@@ -126,15 +126,27 @@ TEST(Metre, ABackbeatKeepsBarsOfThreeOut) {
 
 // A passing chord on beat 3 changes the harmony there and on beat 4 as much as the bar line does on
 // beat 1, and the backbeat scores beats 1 and 3 alike: only the chord that holds for the first half
-// of the bar (the change across two-beat windows) puts the bar lines on beat 1. (Without that cue,
-// --half-bar-weight 0, the bars start on beat 3.)
-TEST(Metre, APassingChordOnBeatThreeDoesNotMoveTheBarLine) {
-  const auto song = test::passing_chord_song(112, 16, 22050);
+// of the bar (the change across two-beat windows, in chroma and in timbre) puts the bar lines on
+// beat 1. (Either cue alone does; without both, --half-bar-weight 0 --timbre-bar-weight 0, the
+// bars start on beat 3.)
+// Every beat and every downbeat of a song in four within 20 ms (after the first bar), no extra one.
+void expect_bars_of_four_on_the_downbeats(const test::MetreSong& song) {
   const MusicFeatures mf = analyse(song.samples);
   EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
   EXPECT_EQ(mf.meter, 4);
   EXPECT_LE(worst_miss(song.downbeats, mf.downbeats, song.downbeats[1] - 0.01), 0.020);
   EXPECT_LE(worst_miss(mf.downbeats, song.downbeats), 0.020);
+}
+
+TEST(Metre, APassingChordOnBeatThreeDoesNotMoveTheBarLine) {
+  expect_bars_of_four_on_the_downbeats(test::passing_chord_song(112, 16, 22050));
+}
+
+// A vamp on one chord with a wash of noise in every other bar: no cue but the change of the
+// spectral envelope across two-beat windows marks beat 1. (Without it, --timbre-bar-weight 0, the
+// bars start on beat 2.)
+TEST(Metre, AChangeOfTextureAtTheBarLineOpensTheBar) {
+  expect_bars_of_four_on_the_downbeats(test::texture_song(112, 16, 22050));
 }
 
 TEST(Metre, AThreeAgainstTwoPolyrhythmKeepsTheStatedPulse) {
@@ -176,9 +188,9 @@ double beat_f_any_dance_level(const std::vector<double>& ref, const std::vector<
 // (scripts/eval-beats measures the same set, with mir_eval). Files outside the supported metres
 // (5/4) and the human-timed Groove performance are reported, not counted.
 // Issue 15's targets are beat F 0.90 and downbeat F 0.85. The floors below are what the analysis
-// reaches today (measured 0.894 and 0.581, metre 13 of 14, on these 22.05 kHz renders; 0.877 and
-// 0.566 a stop before; 0.510 and 13 before the backbeat and bar-repetition cues), held so that
-// they do not slip while the gap is worked on. (scripts/eval-beats renders at 44.1 kHz, where
+// reaches today (measured 0.894 and 0.623, metre 14 of 14, on these 22.05 kHz renders; 0.894,
+// 0.581 and 13 before the timbre cue; 0.510 and 13 before the backbeat and bar-repetition cues),
+// held so that they do not slip while the gap is worked on. (scripts/eval-beats renders at 44.1 kHz, where
 // coconut_run2 is tracked at 2/3 of its tempo unless the faster level's evidence is
 // heard: 0.876 -> 0.918 there.)
 TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
@@ -225,15 +237,14 @@ TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
   std::printf("MIDI renders: %d counted, beat F %.3f, downbeat F %.3f, metre right %d\n", counted, beat_sum / counted,
               down_sum / counted, metre_right);
   EXPECT_GE(beat_sum / counted, 0.88);
-  EXPECT_GE(down_sum / counted, 0.57);
-  EXPECT_GE(metre_right, counted - 1);
+  EXPECT_GE(down_sum / counted, 0.60);
+  EXPECT_GE(metre_right, counted);
 }
 
 // The shared annotated songs (GTZAN, Ballroom, the madmom sample), each file's beats and bar
 // positions from its .beats: the beat F target of the metre issue (0.90, at the dance levels as
-// above) is met. The downbeat F (0.605 measured, 0.70 the target) and the metre (19 of 23
-// measured, 21 the target) are not; their floors here keep what has been reached, and every song
-// annotated in three must come out in three.
+// above) is met, and so are the downbeat F target (0.70; 0.709 measured) and the metre target (21
+// of 23, measured 21). Every song annotated in three must come out in three.
 TEST(Metre, AnnotatedSongsKeepTheirBeatsBarsAndMetres) {
   DG_REQUIRE_DATA(data);
   namespace fs = std::filesystem;
@@ -273,8 +284,8 @@ TEST(Metre, AnnotatedSongsKeepTheirBeatsBarsAndMetres) {
   ASSERT_GE(n, 20);
   std::printf("annotated songs: %d, beat F %.3f, downbeat F %.3f, metre right %d\n", n, beat_sum / n, down_sum / n, metre_right);
   EXPECT_GE(beat_sum / n, 0.90);
-  EXPECT_GE(down_sum / n, 0.58);
-  EXPECT_GE(metre_right, n - 4);
+  EXPECT_GE(down_sum / n, 0.70);
+  EXPECT_GE(metre_right, n - 2);
 }
 
 }  // namespace

@@ -136,21 +136,27 @@ TEST(Streaming, StripSumsAddEachFrameToEveryStripThatHoldsIt) {
   const std::vector<int64_t> begin{0, 2, 2, 3, 7}, end{2, 3, 3, 7, 8};
   StripSums sums(begin, end, 4);
   std::vector<std::array<float, 12>> chroma(9);
+  std::vector<TimbreBands> timbre(9);
   for (int64_t t = 0; t < 9; ++t) {
     for (int q = 0; q < 12; ++q) chroma[t][q] = static_cast<float>(t * 12 + q);
+    for (int k = 0; k < kTimbreBands; ++k) timbre[t][k] = static_cast<float>(t * 100 + k);
     const uint16_t bins[2] = {1, static_cast<uint16_t>(1 + t % 4)};
     const float power[2] = {1.0f, static_cast<float>(t)};
-    sums.add(SyncFrame{t, &chroma[t], bins, power, 2});
+    sums.add(SyncFrame{t, &chroma[t], &timbre[t], bins, power, 2});
   }
   ASSERT_EQ(sums.size(), begin.size());
   for (size_t b = 0; b < begin.size(); ++b) {
     std::array<double, 12> want{};
+    std::array<double, kTimbreBands> want_timbre{};
     std::vector<double> hist(6, 0.0);
     for (int64_t t = begin[b]; t < end[b]; ++t) {
       for (int q = 0; q < 12; ++q) want[q] += chroma[t][q];
+      for (int k = 0; k < kTimbreBands; ++k) want_timbre[k] += timbre[t][k];
       hist[1] += 1.0, hist[1 + t % 4] += double(t);
     }
     EXPECT_EQ(sums.chroma[b], want) << b;
+    EXPECT_EQ(sums.timbre[b], want_timbre) << b;
+    EXPECT_EQ(sums.frames(b), end[b] - begin[b]) << b;
     EXPECT_EQ(sums.chord_hist[b], hist) << b;
   }
 }

@@ -240,6 +240,29 @@ MetreSong passing_chord_song(double bpm, int bars, int rate) {
   return song;
 }
 
+MetreSong texture_song(double bpm, int bars, int rate) {
+  const double beat = 60.0 / bpm;
+  MetreSong song;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int, int) {
+    mix.kick(t, 0.6);
+    for (int d = 0; d < 2; ++d) mix.hat(t + d * beat / 2, 0.15, 60);
+    for (int k = 0; k < 3; ++k) mix.tone(t, beat, kChords[0][k], 0.08, 1, 1);
+  });
+  // In odd bars a wash of noise above chroma-max-hz (40 partials from 3 to 8 kHz with scrambled
+  // phases, as the hat's), faded in and out over 100 ms: no pitch class changes, and the onset it
+  // makes is slow; the spectral envelope changes at every bar line.
+  for (size_t b = 1; b < song.downbeats.size(); b += 2) {
+    const double t0 = song.downbeats[b], len = 4 * beat;
+    m.add(t0, len, [&](double u) {
+      double v = 0;
+      for (int k = 0; k < 40; ++k) v += std::sin(2 * M_PI * (3000 + 127.0 * k) * u + 1.3 * k * k);
+      return 0.3 * std::min({1.0, u / 0.1, (len - u) / 0.1}) * v / 40;
+    });
+  }
+  song.samples = m.out();
+  return song;
+}
+
 MetreSong hemiola_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;

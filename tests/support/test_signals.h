@@ -43,6 +43,10 @@ MetreSong three_beat_chords_backbeat_song(double bpm, int bars, int rate);
 // A chord per bar with a passing chord on beat 3 (the chord a fourth up: I I IV I), the snare on 2
 // and 4, the kick on 1 and on the off-beat after 3: the harmony changes on beats 1, 3 and 4.
 MetreSong passing_chord_song(double bpm, int bars, int rate);
+// A vamp on one chord (no harmonic change) with a kick on every beat and even hats (no accent,
+// no backbeat), with a wash of noise above the chroma's band in odd bars: only the change of
+// texture at each bar line tells where a bar starts.
+MetreSong texture_song(double bpm, int bars, int rate);
 // A 3:2 polyrhythm: the stated pulse at `bpm` (kick and bass, chords changing every four beats)
 // against a brighter, equally loud pulse three times per two beats.
 MetreSong hemiola_song(double bpm, int bars, int rate);
