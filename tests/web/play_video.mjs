@@ -29,8 +29,12 @@ async function probe(url) {
   const ctx = document.getElementById('c').getContext('2d');
   out.pixel_sums = [];
   for (const t of ${JSON.stringify(times)}) {
+    const seeked = new Promise((ok) => { v.onseeked = ok; });
     v.currentTime = t;
-    await new Promise((ok) => { v.onseeked = ok; });
+    await seeked;
+    // 'seeked' may come while the frame there is not yet decoded (readyState HAVE_METADATA), and
+    // drawImage then draws nothing (seen once in CI: a sum of 0 after the first seek).
+    for (let k = 0; v.readyState < 2 && k < 1000; ++k) await new Promise((ok) => setTimeout(ok, 10));
     ctx.drawImage(v, 0, 0, 32, 18);
     out.pixel_sums.push(ctx.getImageData(0, 0, 32, 18).data.reduce((a, b) => a + b, 0));
   }
