@@ -61,7 +61,10 @@ struct MusicParams {
   // beats are known, so that it holds only the few floats a frame of its onset curves. The
   // results are the same either way; holding saves a 60 s song's second pass (0.07 s of 0.45).
   double hold_chroma_s = 600;
-  double timbre_floor_db = -120;  // dB below the song's peak: the spectral envelope is the log of band power above a sine this loud
+  // dB below the song's peak: the spectral envelope is log(1 + band power / a sine's this loud), near
+  // 16-bit quantisation noise in one bin (about -128 dB at 2048 points), so that it is a log over
+  // music's whole range (the chroma's -30 dB reference flattens most of the envelope).
+  double timbre_floor_db = -120;
   double chroma_reference_db = -30;  // dB below the song's peak: the chroma's log compression is relative to a sine this loud
   static const std::vector<ParamDecl<MusicParams>>& params();
   static const std::vector<ParamRule>& param_rules();
