@@ -28,7 +28,7 @@ constexpr double kTileMaximaTol = 0;
 // The comparisons below call the backends on blocks of rows or frames, and poll the interrupt
 // between calls: one call on lavapipe cannot be stopped, and whole inputs in one call kept Ctrl-C
 // waiting for 0.8 s (1.9 s in the sanitizer build on a loaded machine).
-constexpr int64_t kCompareRows = 256;
+constexpr int64_t kCompareRows = 256, kCompareFrames = 1024;
 
 // Rows of x against all of y, kCompareRows rows per call, against a float64 reference.
 double similarity_error(Backend& b, const std::vector<float>& x, int64_t nx, const std::vector<float>& y, int64_t ny,
@@ -64,8 +64,6 @@ double similarity_error(Backend& b, const std::vector<float>& x, int64_t nx, con
   }
   return worst;
 }
-
-constexpr int64_t kCompareFrames = 1024;
 
 // The spectrogram of frames [t0, t0 + frames) of `signal` on both backends.
 double spectrogram_block_error(Backend& a, Backend& b, const std::vector<float>& signal, int nfft, int hop, int64_t t0,
@@ -318,15 +316,18 @@ ConformanceRow random_tile_maxima(Backend& reference, Backend& candidate, Random
   return r;
 }
 
-// Spectrogram and onset: random signals and random power.
+// Spectrogram and onset: random signals, the onset of their spectrograms, and random power.
 void random_spectral(Backend& reference, Backend& candidate, RandomCases& rc, bool quick, std::vector<ConformanceRow>& rows) {
   ConformanceRow sp{"spectrogram", "random", 0, 0, kSpectrogramTol, "|P-P_ref| / power of frames t-1..t+1"};
   ConformanceRow on{"onset", "random", 0, 0, kOnsetTol, "|d-d_ref| / sum|d_ref| per frame"};
   for (int nfft : {256, 1024, 2048}) {
     throw_if_interrupted();
     auto sig = rc.vec(quick ? 20000 : 60000);
-    sp.max_error = std::max(sp.max_error, spectral_error(reference, candidate, sig, nfft, nfft / 8 + 3).spectrogram);
+    const SpectralErrors e = spectral_error(reference, candidate, sig, nfft, nfft / 8 + 3);
+    sp.max_error = std::max(sp.max_error, e.spectrogram);
     ++sp.cases;
+    on.max_error = std::max(on.max_error, e.onset);
+    ++on.cases;
     const int bins = nfft / 2 + 1;
     const int64_t frames = 97;
     auto power = rc.vec(frames * bins);

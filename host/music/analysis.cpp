@@ -1044,8 +1044,9 @@ void bars_stage(MusicContext& c) {
   // The last beat is no evidence either way in any cue: its strip runs a period past it, into what
   // may be the song's end, and its repetition and accent see one side only. (Read there, the
   // song's end alone could close the last bar early.)
-  for (std::vector<double>* cue : {&cues.harmonic, &cues.half_bar, &cues.timbre, &cues.backbeat, &cues.four_over_three})
-    if (n > 1) cue->back() = 0;
+  if (n > 1)
+    for (std::vector<double>* cue : {&cues.harmonic, &cues.half_bar, &cues.timbre, &cues.backbeat, &cues.four_over_three})
+      cue->back() = 0;
   BarPath path = decode_bars(cues, c.p.meter_change_cost, backbeat);
   // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the
   // kick-and-bass accent alike, are bars of two.
