@@ -224,8 +224,9 @@ TEST(Metre, MidiRendersKeepTheirBeatsBarsAndMetres) {
     for (double t : truth.downbeats) if (t <= crop) downbeats.push_back(t);
     const double bf = beat_f_any_dance_level(beats, mf.beats), df = test::beat_f_measure(downbeats, mf.downbeats);
     const bool metre_ok = mf.meter == truth.meter && mf.subdivision == truth.subdivision;
-    std::printf("%-40s beat F %.3f  downbeat F %.3f  metre %d/%d (%d/%d)%s\n", mid.filename().c_str(), bf, df, mf.meter,
-                mf.subdivision, truth.meter, truth.subdivision, counts ? "" : "  not counted");
+    std::printf("%-40s beat F %.3f  downbeat F %.3f  metre %d/%d (%d/%d)%s%s\n", mid.filename().c_str(), bf, df, mf.meter,
+                mf.subdivision, truth.meter, truth.subdivision, counts ? "" : "  not counted",
+                truth.grid_lead_ticks != 0 ? "  (beats moved onto the notes, off the grid)" : "");
     if (!counts) continue;
     ++counted;
     beat_sum += bf, down_sum += df, metre_right += metre_ok;

@@ -1,6 +1,8 @@
 #include "tests/support/midi_truth.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -36,6 +38,31 @@ struct Reader {
 
 struct TimeSignature { uint64_t tick; int num, den; };
 
+// Ticks by which the notes sit off the tempo map's grid, where nearly all share one offset: a
+// sequencer may write every note a constant few ticks late (the shared music004: 19-20 ticks of
+// 192, 60 ms at 104 BPM), and the music's beat is then where its notes are. The offset is read
+// modulo a sixteenth: the one that at least 90 % of the note-ons lie within a tick of (notes
+// between the sixteenths, triplets or swing, share none). Under 2 ticks is no lead.
+double grid_lead(const std::vector<uint64_t>& note_ticks, uint32_t division) {
+  const int q = static_cast<int>(division / 4);
+  if (q < 4 || note_ticks.empty()) return 0;
+  auto signed_offset = [q](uint64_t tick, int centre) { return (static_cast<int>(tick % q) - centre + q + q / 2) % q - q / 2; };
+  size_t best = 0;
+  int centre = 0;
+  for (int c = 0; c < q; ++c) {
+    size_t near = 0;
+    for (uint64_t t : note_ticks) near += std::abs(signed_offset(t, c)) <= 1;
+    if (near > best) best = near, centre = c;
+  }
+  if (best < 0.9 * note_ticks.size()) return 0;
+  double sum = 0;
+  for (uint64_t t : note_ticks)
+    if (std::abs(signed_offset(t, centre)) <= 1) sum += signed_offset(t, centre);
+  double lead = centre + sum / best;
+  if (lead > q / 2.0) lead -= q;
+  return std::abs(lead) >= 2 ? lead : 0;
+}
+
 }  // namespace
 
 MidiTruth read_midi_truth(const std::string& path) {
@@ -53,6 +80,7 @@ MidiTruth read_midi_truth(const std::string& path) {
   std::vector<std::pair<uint64_t, uint32_t>> tempos;  // (tick, microseconds per quarter)
   std::vector<TimeSignature> sigs;
   uint64_t first_note = UINT64_MAX, last_tick = 0;
+  std::vector<uint64_t> note_ticks;
   for (int t = 0; t < tracks; ++t) {
     if (r.be(4) != 0x4D54726B) throw std::runtime_error(path + ": missing track chunk");
     const uint32_t length = r.be(4);
@@ -75,7 +103,7 @@ MidiTruth read_midi_truth(const std::string& path) {
         if (b & 0x80) status = b, b = r.byte();
         const int hi = status & 0xF0;
         const uint8_t second = (hi == 0xC0 || hi == 0xD0) ? 0 : r.byte();
-        if (hi == 0x90 && second > 0) first_note = std::min(first_note, tick);
+        if (hi == 0x90 && second > 0) first_note = std::min(first_note, tick), note_ticks.push_back(tick);
         if (hi == 0x80 || hi == 0x90) last_tick = std::max(last_tick, tick);
       }
     }
@@ -87,18 +115,20 @@ MidiTruth read_midi_truth(const std::string& path) {
   if (tempos.empty() || tempos.front().first > 0) tempos.insert(tempos.begin(), {0, 500000});
   std::stable_sort(sigs.begin(), sigs.end(), [](auto& a, auto& b) { return a.tick < b.tick; });
   if (sigs.empty() || sigs.front().tick > 0) sigs.insert(sigs.begin(), {0, 4, 4});
-  auto seconds = [&](uint64_t tick) {
+  MidiTruth truth;
+  auto seconds = [&](double tick) {
     double s = 0;
     uint64_t at = 0;
     uint32_t us = tempos.front().second;
     for (auto& [tk, u] : tempos) {
-      if (tk >= tick) break;
+      if (double(tk) >= tick) break;
       s += double(tk - at) * us / division / 1e6;
       at = tk, us = u;
     }
-    return s + double(tick - at) * us / division / 1e6;
+    return s + (tick - double(at)) * us / division / 1e6;
   };
-  MidiTruth truth;
+  const double lead = grid_lead(note_ticks, division);
+  truth.grid_lead_ticks = lead;
   std::set<std::pair<int, int>> metres;
   for (size_t k = 0; k < sigs.size(); ++k) {
     const uint64_t stop = k + 1 < sigs.size() ? sigs[k + 1].tick : last_tick + 1;
@@ -108,9 +138,10 @@ MidiTruth read_midi_truth(const std::string& path) {
     metres.insert({per_bar, compound ? 3 : 2});
     int n = 0;
     for (uint64_t tick = sigs[k].tick; tick < stop; tick += beat, ++n) {
-      if (tick + beat / 4 < first_note || tick > last_tick) continue;
-      truth.beats.push_back(seconds(tick));
-      if (n % per_bar == 0) truth.downbeats.push_back(seconds(tick));
+      const double at = double(tick) + lead;
+      if (at + double(beat / 4) < double(first_note) || at > double(last_tick)) continue;
+      truth.beats.push_back(seconds(at));
+      if (n % per_bar == 0) truth.downbeats.push_back(seconds(at));
     }
   }
   truth.meter = metres.begin()->first;
