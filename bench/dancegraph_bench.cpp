@@ -4,8 +4,6 @@
 // peak memory side by side. Usage: dancegraph-bench [similarity|spectrogram|render|graph|e2e|long|mpi|all] [--n N] [--vulkan-n N] [--frames N] [--clips DIR] [--song FILE] [--tile N] [--reps N] [--long-minutes M]
 #include <cblas.h>
 #include <fftw3.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <omp.h>
 #include <unistd.h>
 
@@ -20,6 +18,7 @@
 #include <vector>
 
 #include "compute/backend.h"
+#include "host/util/child_process.h"
 #include "host/util/error.h"
 #include "host/io/audio.h"
 #include "host/pipeline/dance_pipeline.h"
@@ -513,30 +512,15 @@ void bench_mpi(const std::string& clips_dir, int64_t frames) {
   }
 }
 
-// One dancegraph run in a child process: its wall time and its own peak RSS (wait4).
-std::pair<double, double> run_child(const std::vector<std::string>& args) {
-  const auto t0 = Clock::now();
-  std::fflush(stdout);  // else the child's freopen writes the parent's buffered lines a second time
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv{const_cast<char*>(DG_BINARY)};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    if (!std::freopen("/dev/null", "w", stdout)) _exit(126);  // its summary is not the benchmark's output
-    execv(DG_BINARY, argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  rusage usage{};
-  wait4(pid, &status, 0, &usage);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("dancegraph " + args[0] + " failed");
-  return {std::chrono::duration<double>(Clock::now() - t0).count(), usage.ru_maxrss / 1024.0};
+// One dancegraph run in a child process, its standard output discarded (its summary is not the
+// benchmark's output): its wall time and its own peak RSS (run_measured).
+std::pair<double, double> run_child(std::vector<std::string> args) {
+  args.insert(args.begin(), DG_BINARY);
+  const dg::ChildRun run = dg::run_measured(args, "/dev/null");
+  if (run.exit_status != 0) throw std::runtime_error("dancegraph " + args[1] + " failed");
+  return {run.wall_s, run.peak_rss_mb};
 }
 
-// Long inputs: dancegraph beats, and dancegraph dance to a 360p video with the clips of
-// `clips_dir`, on a 10-minute song and on a long one (3 hours by default), both a real song
-// looped, 44.1 kHz stereo. Memory is flat when the long run's peak is close to the short one's;
-// the targets are at most 1 GB and 0.6 s per minute of audio for beats, 2 GB for the dance.
 void bench_long(const std::string& song, const std::string& clips_dir, double long_minutes) {
   if (!std::filesystem::exists(song)) {
     std::printf("long: skipped (%s not found)\n", song.c_str());

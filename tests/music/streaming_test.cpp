@@ -3,10 +3,6 @@
 // equals the same song analysed in memory, and a 20-minute song's peak memory stays flat.
 #include <gtest/gtest.h>
 
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,6 +13,7 @@
 #include "host/io/audio.h"
 #include "host/music/analysis.h"
 #include "host/music/frame_curves.h"
+#include "host/util/child_process.h"
 #include "tests/support/test_signals.h"
 #include "tests/support/test_support.h"
 
@@ -220,19 +217,11 @@ TEST(Streaming, ATwentyMinuteSongIsAnalysedInFlatMemory) {
       written += n;
     }
   }
-  // This child's own peak (wait4), not the largest of every child the test process has had.
+  // The child's own peak, not the test process's copy it holds until exec (run_measured).
   auto peak_of_beats = [&](const char* hold_chroma_s, const std::string& out) {
-    const pid_t pid = fork();
-    if (pid == 0) {
-      execl(DG_BINARY, DG_BINARY, "beats", wav.c_str(), "--backend", "cpu", "--quiet", "--hold-chroma-s", hold_chroma_s, "-o",
-            out.c_str(), nullptr);
-      _exit(127);
-    }
-    int status = 0;
-    rusage usage{};
-    wait4(pid, &status, 0, &usage);
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-    return usage.ru_maxrss / 1024.0;
+    const ChildRun run = run_measured({DG_BINARY, "beats", wav, "--backend", "cpu", "--quiet", "--hold-chroma-s", hold_chroma_s, "-o", out});
+    EXPECT_EQ(run.exit_status, 0);
+    return run.peak_rss_mb;
   };
   // As it runs by default (a second pass for the beat-synchronous features), and holding every
   // frame's chroma and chord peaks: the same beats, and the second pass peaks lower by most of the
