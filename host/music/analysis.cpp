@@ -631,12 +631,13 @@ std::vector<double> windowed_timbre_changes(const StripSums& strips, size_t w) {
   return change;
 }
 
-// The mean over beats of `x`'s peak near each beat + phase x its inter-beat interval, within a
-// 24th of the interval (a sub-beat position, tempo drift allowed for).
-double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& beats, double phase) {
+// The mean over beats [a, b) of `x`'s peak near each beat + phase x its inter-beat interval,
+// within a 24th of the interval (a sub-beat position, tempo drift allowed for).
+double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& beats, double phase, size_t a = 0,
+                    size_t b = SIZE_MAX) {
   double s = 0;
   int n = 0;
-  for (size_t i = 0; i + 1 < beats.size(); ++i) {
+  for (size_t i = a; i + 1 < std::min(b, beats.size()); ++i) {
     const double P = double(beats[i + 1] - beats[i]);
     s += peak_near(x, beats[i] + std::lround(phase * P), std::max<int64_t>(1, std::lround(P / 24)));
     ++n;
@@ -653,19 +654,40 @@ double beat_profile(const std::vector<float>& x, const std::vector<int64_t>& bea
 // phase that holds the larger share of the three together (each share: the phase's value over
 // the sum at both phases).
 struct PhaseEvidence {
-  double shift = 0;          // what the novelty alone decides: 0, or a third for a swung beat
-  bool straight = false;     // else the beat against its off-beat half a period away, harmony included
-  double novelty_share = 0;  // the off-beat's share of the full novelty plus its share of the low band's
+  std::vector<double> shift;  // per tracked beat, what the novelty alone decides: 0, or a third where the beat swings
+  bool straight = false;      // else the beat against its off-beat half a period away, harmony included
+  double novelty_share = 0;   // the off-beat's share of the full novelty plus its share of the low band's
 };
+
+// Whether the tracked beats [a, b) ride a swung eighth (above).
+bool rides_swung_eighth(const std::vector<int64_t>& beats, const MusicContext& c, size_t a, size_t b) {
+  const double on = beat_profile(c.nov, beats, 0, a, b), third = beat_profile(c.nov, beats, 1.0 / 3, a, b);
+  const double two_thirds = beat_profile(c.nov, beats, 2.0 / 3, a, b);
+  return on > 0 && third >= c.p.swing_share * on && third >= 2 * two_thirds;
+}
+
+// Where a song rides a swung eighth, the beats either side of a beat whose sub-beat onsets decide
+// whether that beat does: the tracker can ride the beat through an intro in straight time and slip
+// to the swung eighth where the swing starts, and only the beats it rode off the beat move. Eight
+// (two bars of four) either side: with four, two MIDI renders' beats moved back and forth in places
+// (boogi_marabi, slow_neasy: beat F 0.92-0.95 against 0.95-0.98).
+constexpr size_t kSwingWindowBeats = 8;
 
 PhaseEvidence phase_evidence(const std::vector<int64_t>& beats, const MusicContext& c) {
   PhaseEvidence e;
+  e.shift.assign(beats.size(), 0.0);
   if (beats.size() < 4) return e;
-  const double on = beat_profile(c.nov, beats, 0), third = beat_profile(c.nov, beats, 1.0 / 3);
-  const double two_thirds = beat_profile(c.nov, beats, 2.0 / 3), half = beat_profile(c.nov, beats, 0.5);
+  const double on = beat_profile(c.nov, beats, 0), half = beat_profile(c.nov, beats, 0.5);
   const double low_on = beat_profile(c.low_nov, beats, 0), low_half = beat_profile(c.low_nov, beats, 0.5);
-  if (on > 0 && third >= c.p.swing_share * on && third >= 2 * two_thirds) {
-    e.shift = 1.0 / 3;
+  if (rides_swung_eighth(beats, c, 0, beats.size())) {
+    // Only whole windows decide: the beats nearer the song's ends than a window's half take the
+    // decision of the nearest whole one (an end fades, and a reverb tail holds no sub-beats).
+    const size_t w = kSwingWindowBeats, n = beats.size();
+    for (size_t i = 0; i < n; ++i) {
+      const size_t centre = n < 2 * w + 1 ? n / 2 : std::clamp(i, w, n - 1 - w);
+      const size_t a = centre >= w ? centre - w : 0;
+      if (n < 2 * w + 1 || rides_swung_eighth(beats, c, a, std::min(n, centre + w + 1))) e.shift[i] = 1.0 / 3;
+    }
   } else if (on + half > 0 && low_on + low_half > 0) {
     e.straight = true;
     e.novelty_share = half / (on + half) + low_half / (low_on + low_half);
@@ -673,19 +695,20 @@ PhaseEvidence phase_evidence(const std::vector<int64_t>& beats, const MusicConte
   return e;
 }
 
-// The tracked beats moved later by `shift` of a period, each onto the novelty's peak nearby.
-std::vector<int64_t> shift_beats(const std::vector<int64_t>& beats, double shift, const MusicContext& c) {
-  if (shift == 0) return beats;
+// The tracked beats each moved later by its `shift` of a period, onto the novelty's peak nearby.
+std::vector<int64_t> shift_beats(const std::vector<int64_t>& beats, const std::vector<double>& shift, const MusicContext& c) {
+  if (std::all_of(shift.begin(), shift.end(), [](double s) { return s == 0; })) return beats;
   const int64_t T = c.T;
   std::vector<int64_t> moved;
-  // The beat before the first tracked one, now that the pulse moves later.
+  // The beat before the first tracked one, where the pulse moves later from the start.
   const double P0 = double(beats[1] - beats[0]);
-  if (beats[0] - std::lround((1 - shift) * P0) >= 0) moved.push_back(beats[0] - std::lround((1 - shift) * P0));
+  if (shift[0] > 0 && beats[0] - std::lround((1 - shift[0]) * P0) >= 0) moved.push_back(beats[0] - std::lround((1 - shift[0]) * P0));
   for (size_t i = 0; i < beats.size(); ++i) {
     const double P = double(i + 1 < beats.size() ? beats[i + 1] - beats[i] : beats[i] - beats[i - 1]);
-    moved.push_back(beats[i] + std::lround(shift * P));
+    moved.push_back(beats[i] + std::lround(shift[i] * P));
   }
-  // Each moved beat onto the novelty's peak within a twelfth of a beat.
+  // Each moved beat onto the novelty's peak within a twelfth of a beat; where the shift ends, a
+  // beat less than half a beat after the one before is the same beat.
   std::vector<int64_t> out;
   for (size_t i = 0; i < moved.size(); ++i) {
     const double P = double(i + 1 < moved.size() ? moved[i + 1] - moved[i] : moved[i] - moved[i - 1]);
@@ -694,7 +717,7 @@ std::vector<int64_t> shift_beats(const std::vector<int64_t>& beats, double shift
     float m = -1;
     for (int64_t u = std::max<int64_t>(0, moved[i] - w); u <= std::min(T - 1, moved[i] + w); ++u)
       if (c.nov[u] > m) m = c.nov[u], at = u;
-    if (moved[i] < T && (out.empty() || at > out.back())) out.push_back(at);
+    if (moved[i] < T && (out.empty() || double(at - out.back()) >= 0.5 * P)) out.push_back(at);
   }
   return out;
 }
@@ -742,7 +765,7 @@ void beats_stage(MusicContext& c) {
   std::vector<double> at_beat, at_half;
   std::vector<int64_t> halves;  // the frames half-way between the tracked beats
   if (e.straight) {
-    off = finish_beats(shift_beats(tracked, 0.5, c), c);
+    off = finish_beats(shift_beats(tracked, std::vector<double>(tracked.size(), 0.5), c), c);
     for (size_t i = 0; i + 1 < tracked.size(); ++i) {
       at_beat.push_back(onset_frame_time(double(tracked[i]), c.p));
       at_half.push_back(onset_frame_time(0.5 * double(tracked[i] + tracked[i + 1]), c.p));

@@ -80,6 +80,38 @@ TEST(Metre, LoudOffBeatsDoNotPullTheBeatOffTheKick) {
   EXPECT_LE(worst_miss(mf.beats, song.beats), 0.020);
 }
 
+// A straight intro, then swing whose swung eighth is each beat's loudest onset: the tracker rides
+// the beat through the intro and the swung eighth after it. Where it rides the swung eighth, the
+// beat is the onset a third of a beat later; in the intro, where nothing sounds there, the beats
+// stay where they are. (Decided over the whole song, the intro's beats moved into silence and were
+// trimmed with it: a fluidsynth render of the shared boogi_marabi lost its first 9 s of beats.)
+// The decision is taken over the 17 beats around each beat, so those within 8 beats of the change
+// may stay where the tracker put them.
+TEST(Metre, ASwungSectionMovesOnlyItsOwnBeatsOntoTheBeat) {
+  for (double bpm : {100.0, 140.0}) {
+    SCOPED_TRACE(bpm);
+    const int intro_bars = 6;
+    const auto song = test::swing_after_straight_intro_song(bpm, intro_bars, 24, 22050);
+    const MusicFeatures mf = analyse(song.samples);
+    EXPECT_NEAR(mf.tempo_bpm, bpm, bpm * 0.02);
+    // The truth and the found beats more than 8 beats from the change, each side.
+    const double change = song.beats[intro_bars * 4], beat = 60 / bpm;
+    auto side = [&](const std::vector<double>& beats, bool before) {
+      std::vector<double> out;
+      for (double t : beats)
+        if (before ? t < change - 8.5 * beat : t > change + 8.5 * beat) out.push_back(t);
+      return out;
+    };
+    const std::vector<double> intro = side(song.beats, true), swing = side(song.beats, false);
+    const std::vector<double> found_intro = side(mf.beats, true), found_swing = side(mf.beats, false);
+    ASSERT_FALSE(found_intro.empty());
+    EXPECT_LE(worst_miss(intro, mf.beats), 0.030);
+    EXPECT_LE(worst_miss(found_intro, song.beats), 0.030);
+    EXPECT_LE(worst_miss(swing, mf.beats), 0.030);
+    EXPECT_LE(worst_miss(found_swing, song.beats), 0.030);
+  }
+}
+
 // A slow backbeat under off-beats as loud as the beats: the eighth notes make a pulse at twice the
 // tempo, nearer the tempo prior (120 BPM) than the beat is, and without the backbeat test 72 and
 // 78 BPM come out at double tempo. The snare on 2 and 4 tells the beat level (Goto 2001): the

@@ -240,6 +240,30 @@ MetreSong passing_chord_song(double bpm, int bars, int rate) {
   return song;
 }
 
+MetreSong swing_after_straight_intro_song(double bpm, int intro_bars, int bars, int rate) {
+  const double beat = 60.0 / bpm;
+  MetreSong song;
+  Mixer m = four_four_bars(bpm, bars, rate, song, [&](Mixer& mix, double t, int c, int) {
+    const int bar = static_cast<int>(song.beats.size() - 1) / 4;  // four_four_bars has noted this beat
+    mix.tone(t, beat, kRoots[c], 0.15, 3, 3);
+    if (bar < intro_bars) {
+      // Straight: the kick and a chord on every beat, soft hats on the eighths.
+      mix.kick(t, 0.7);
+      for (int k = 0; k < 3; ++k) mix.tone(t, 0.2, kChords[c][k] + 12, 0.15, 4, 20);
+      for (int d = 0; d < 2; ++d) mix.hat(t + d * beat / 2, 0.12, 60);
+    } else {
+      // Swung: a soft kick on the beat, the ride, a loud hat and a chord stab on the swung eighth.
+      mix.kick(t, 0.35);
+      mix.hat(t, 0.25, 30);
+      const double swung = t + 2 * beat / 3;
+      mix.hat(swung, 0.9, 15);
+      for (int k = 0; k < 3; ++k) mix.tone(swung, 0.12, kChords[c][k] + 12, 0.3, 4, 25);
+    }
+  });
+  song.samples = m.out();
+  return song;
+}
+
 MetreSong texture_song(double bpm, int bars, int rate) {
   const double beat = 60.0 / bpm;
   MetreSong song;

@@ -43,6 +43,10 @@ MetreSong three_beat_chords_backbeat_song(double bpm, int bars, int rate);
 // A chord per bar with a passing chord on beat 3 (the chord a fourth up: I I IV I), the snare on 2
 // and 4, the kick on 1 and on the off-beat after 3: the harmony changes on beats 1, 3 and 4.
 MetreSong passing_chord_song(double bpm, int bars, int rate);
+// Straight time for `intro_bars` (the kick and a chord on every beat, soft hats on the eighths),
+// then swung: a soft kick on the beat and, two thirds of a beat after it, a loud hat and a chord
+// stab, the loudest onset of each beat.
+MetreSong swing_after_straight_intro_song(double bpm, int intro_bars, int bars, int rate);
 // A vamp on one chord (no harmonic change) with a kick on every beat and even hats (no accent,
 // no backbeat), with a wash of noise above the chroma's band in odd bars: only the change of
 // texture at each bar line tells where a bar starts.
