@@ -71,7 +71,8 @@ ChildRun run_measured(const std::vector<std::string>& argv, const std::string& s
     const long kb = high_water_kb(pid);
     if (kb > peak_kb) peak_kb = kb;
     const pid_t done = waitpid(pid, &status, WNOHANG);
-    if (done == pid || done < 0) break;
+    if (done == pid) break;
+    if (done < 0 && errno != EINTR) return run;  // not ours to wait for: no status to report
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   run.wall_s = watch.seconds();
