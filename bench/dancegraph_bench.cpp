@@ -11,7 +11,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <functional>
 #include <random>
 #include <string>
@@ -197,16 +196,6 @@ void bench_render() {
               n / t_render, n / t_encode, t_encode / t_render);
 }
 
-long peak_rss_kb() {
-  FILE* f = std::fopen("/proc/self/status", "r");
-  char line[256];
-  long kb = 0;
-  while (f && std::fgets(line, sizeof line, f))
-    if (std::strncmp(line, "VmHWM:", 6) == 0) kb = std::atol(line + 6);
-  if (f) std::fclose(f);
-  return kb;
-}
-
 // The motion graph at database scale: a library of `frames` frames made by repeating the real
 // clips of `clips_dir` with small perturbations (5 mm of noise per joint), built on the CPU
 // backend. Prints build time, peak memory, and the similarity pass against a bare OpenBLAS
@@ -249,7 +238,7 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
   using namespace dg;
   MotionParams mp;
   MotionLibrary lib = synthetic_library(clips_dir, frames);
-  const long rss_before = peak_rss_kb();
+  const long rss_before = dg::high_water_kb();
   compute::BackendOptions o;
   o.choice = compute::parse_backend_choice(backend);
   const std::unique_ptr<compute::Backend> owned = compute::make_backend(o);
@@ -268,7 +257,7 @@ void bench_graph(const std::string& clips_dir, int64_t frames, int tile, int rep
   auto t0 = Clock::now();
   MotionGraph g = build_motion_graph(std::move(lib), gp, mp, build_backend, {});
   const double t_build = std::chrono::duration<double>(Clock::now() - t0).count();
-  const long rss = peak_rss_kb();
+  const long rss = dg::high_water_kb();
   // The peer: bare OpenBLAS sgemm over the same tile shapes, timed on a sample of tiles and
   // scaled up, run two ways (OpenBLAS threading one tile at a time; one single-threaded tile
   // per thread, as the pass runs them); the faster is the peer. This machine's speed drifts by
@@ -521,6 +510,10 @@ std::pair<double, double> run_child(std::vector<std::string> args) {
   return {run.wall_s, run.peak_rss_mb};
 }
 
+// Long inputs: dancegraph beats, and dancegraph dance to a 360p video with the clips of
+// `clips_dir`, on a 10-minute song and on a long one (3 hours by default), both a real song
+// looped, 44.1 kHz stereo. Memory is flat when the long run's peak is close to the short one's;
+// the targets are at most 1 GB and 0.6 s per minute of audio for beats, 2 GB for the dance.
 void bench_long(const std::string& song, const std::string& clips_dir, double long_minutes) {
   if (!std::filesystem::exists(song)) {
     std::printf("long: skipped (%s not found)\n", song.c_str());

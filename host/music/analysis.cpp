@@ -682,12 +682,14 @@ PhaseEvidence phase_evidence(const std::vector<int64_t>& beats, const MusicConte
   if (rides_swung_eighth(beats, c, 0, beats.size())) {
     // Only whole windows decide: the beats nearer the song's ends than a window's half take the
     // decision of the nearest whole one (an end fades, and a reverb tail holds no sub-beats).
+    // A song shorter than one window keeps the whole song's decision.
     const size_t w = kSwingWindowBeats, n = beats.size();
-    for (size_t i = 0; i < n; ++i) {
-      const size_t centre = n < 2 * w + 1 ? n / 2 : std::clamp(i, w, n - 1 - w);
-      const size_t a = centre >= w ? centre - w : 0;
-      if (n < 2 * w + 1 || rides_swung_eighth(beats, c, a, std::min(n, centre + w + 1))) e.shift[i] = 1.0 / 3;
-    }
+    if (n < 2 * w + 1) e.shift.assign(n, 1.0 / 3);
+    else
+      for (size_t i = 0; i < n; ++i) {
+        const size_t centre = std::clamp(i, w, n - 1 - w);
+        if (rides_swung_eighth(beats, c, centre - w, centre + w + 1)) e.shift[i] = 1.0 / 3;
+      }
   } else if (on + half > 0 && low_on + low_half > 0) {
     e.straight = true;
     e.novelty_share = half / (on + half) + low_half / (low_on + low_half);

@@ -13,12 +13,10 @@
 #include "host/util/stopwatch.h"
 
 namespace dg {
-namespace {
-
-// The VmHWM line of a process's status, in kB; 0 once it has exited (a zombie has no memory).
-long high_water_kb(pid_t pid) {
+long high_water_kb(int pid) {
   char path[64];
-  std::snprintf(path, sizeof path, "/proc/%d/status", static_cast<int>(pid));
+  if (pid == 0) std::snprintf(path, sizeof path, "/proc/self/status");
+  else std::snprintf(path, sizeof path, "/proc/%d/status", pid);
   FILE* f = std::fopen(path, "r");
   if (!f) return 0;
   char line[256];
@@ -28,8 +26,6 @@ long high_water_kb(pid_t pid) {
   std::fclose(f);
   return kb;
 }
-
-}  // namespace
 
 ChildRun run_measured(const std::vector<std::string>& argv, const std::string& stdout_path) {
   ChildRun run;
@@ -68,7 +64,7 @@ ChildRun run_measured(const std::vector<std::string>& argv, const std::string& s
   long peak_kb = 0;
   int status = 0;
   while (true) {
-    const long kb = high_water_kb(pid);
+    const long kb = high_water_kb(static_cast<int>(pid));
     if (kb > peak_kb) peak_kb = kb;
     const pid_t done = waitpid(pid, &status, WNOHANG);
     if (done == pid) break;

@@ -18,4 +18,8 @@ struct ChildRun {
 // the child holds between fork and exec, so a test process grown by earlier tests inflated it.
 ChildRun run_measured(const std::vector<std::string>& argv, const std::string& stdout_path = "");
 
+// The high-water mark of a process's resident memory (VmHWM of /proc/<pid>/status), in kB: this
+// process's where pid is 0; 0 where there is none (a process that has exited).
+long high_water_kb(int pid = 0);
+
 }  // namespace dg

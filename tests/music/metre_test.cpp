@@ -220,7 +220,8 @@ double beat_f_any_dance_level(const std::vector<double>& ref, const std::vector<
 // (scripts/eval-beats measures the same set, with mir_eval). Files outside the supported metres
 // (5/4) and the human-timed Groove performance are reported, not counted.
 // Issue 15's targets are beat F 0.90 and downbeat F 0.85. The floors below are what the analysis
-// reaches today (measured 0.894 and 0.623, metre 14 of 14, on these 22.05 kHz renders; 0.894,
+// reaches today (measured 0.908 and 0.656, metre 14 of 14, on these 22.05 kHz renders; 0.894,
+// 0.623 before the truth followed music004's notes and the swing was judged around each beat;
 // 0.581 and 13 before the timbre cue; 0.510 and 13 before the backbeat and bar-repetition cues),
 // held so that they do not slip while the gap is worked on. (scripts/eval-beats renders at 44.1 kHz, where
 // coconut_run2 is tracked at 2/3 of its tempo unless the faster level's evidence is
