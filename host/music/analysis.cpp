@@ -943,9 +943,27 @@ struct BarCues {
   std::vector<double> four_over_three; // bar-length repetition: for bars of four, against bars of three
 };
 
+// Each beat's evidence for a state (metre 3 or 4, position in the bar): every cue against its
+// template at that position, and half the bar-repetition evidence for bars of four, half against
+// bars of three.
+class BarEvidence {
+ public:
+  explicit BarEvidence(const BarCues& cues) : cues_(cues) {
+    for (int m : {3, 4}) accent_[m] = accent_template(m), backbeat_[m] = backbeat_template(m), half_bar_[m] = half_bar_template(m);
+  }
+  size_t size() const { return cues_.harmonic.size(); }
+  double gain(int m, int k, size_t i) const {
+    return accent_[m][k] * cues_.harmonic[i] + half_bar_[m][k] * (cues_.half_bar[i] + cues_.timbre[i]) + backbeat_[m][k] * cues_.backbeat[i] +
+           (m == 4 ? 0.5 : -0.5) * cues_.four_over_three[i];
+  }
+
+ private:
+  const BarCues& cues_;
+  std::vector<double> accent_[5], backbeat_[5], half_bar_[5];
+};
+
 struct BarPath {
   std::vector<int> meter, position;  // per beat; position 0 is the downbeat
-  double end_score[7] = {};          // the best path's score ending in each state: metre 3 at 0-2, metre 4 at 3-6
 };
 
 // Bar phase and metre over the song by dynamic programming (a Viterbi decoding over the states
@@ -953,23 +971,17 @@ struct BarPath {
 // template, positions advance one per beat, and a bar may be followed by one of another metre at
 // meter-change-cost, so a change inside a song is followed rather than averaged. `even_only` leaves
 // out the bars of three.
-BarPath decode_bars(const BarCues& cues, double change_cost, bool even_only) {
+BarPath decode_bars(const BarEvidence& evidence, double change_cost, bool even_only) {
   const int meters[] = {3, 4};
   std::vector<std::pair<int, int>> states;  // (meter, position)
   for (int m : meters)
     for (int k = 0; k < m; ++k) states.push_back({m, k});
   const int S = static_cast<int>(states.size());
-  std::vector<std::vector<double>> templates(5), backbeat(5), half_bar(5);
-  for (int m : meters) templates[m] = accent_template(m), backbeat[m] = backbeat_template(m), half_bar[m] = half_bar_template(m);
   auto index = [&](int m, int k) { return (m == 3 ? 0 : 3) + k; };
-  const size_t n = cues.harmonic.size();
+  const size_t n = evidence.size();
   std::vector<double> score(S), next(S);
   std::vector<int> back(n * S, -1);
-  // Half the bar-repetition evidence for bars of four, half against bars of three.
-  auto gain = [&](int m, int k, size_t i) {
-    return templates[m][k] * cues.harmonic[i] + half_bar[m][k] * (cues.half_bar[i] + cues.timbre[i]) + backbeat[m][k] * cues.backbeat[i] +
-           (m == 4 ? 0.5 : -0.5) * cues.four_over_three[i];
-  };
+  auto gain = [&](int m, int k, size_t i) { return evidence.gain(m, k, i); };
   for (int j = 0; j < S; ++j) score[j] = even_only && states[j].first == 3 ? -1e300 : gain(states[j].first, states[j].second, 0);
   for (size_t i = 1; i < n; ++i) {
     for (int j = 0; j < S; ++j) {
@@ -992,7 +1004,6 @@ BarPath decode_bars(const BarCues& cues, double change_cost, bool even_only) {
   }
   int j = static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());
   BarPath path;
-  std::copy(score.begin(), score.end(), path.end_score);
   path.meter.resize(n);
   path.position.resize(n);
   for (size_t i = n; i-- > 0;) {
@@ -1013,6 +1024,42 @@ bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t
   if (count[0] < 2 || count[2] < 2 || count[1] + count[3] < 2) return false;
   const double first = sum[0] / count[0], third = sum[2] / count[2], even = (sum[1] + sum[3]) / (count[1] + count[3]);
   return first > even && third - even >= 0.75 * (first - even);
+}
+
+// Confidence in the bar phase: how far the chosen path's evidence leads the runner-up phase's, in
+// units of its standard error. The runner-up is the best of the decoded path shifted by one, two
+// or three beats, each bar's metre kept (in bars of two, a shift of two moves no downbeat and is
+// no alternative there). Per beat, d is the evidence for the chosen state less that for the
+// shifted one; z = mean(d) / (sd(d) / sqrt(n)) is the paired t statistic of the lead, and the
+// confidence erf(z / sqrt 2) is one less the two-sided p-value of a lead that large by chance (a
+// normal approximation): 0 where no cue tells the phases apart, near 1 several standard errors up.
+// (The margin of the decoder's end states, used before, read only the song's last bars, since a
+// path may shift its phase through a change of metre, and it was 0 wherever bars of three were
+// ruled out: on the evaluation songs it ranked wrong bars above right ones.)
+double phase_confidence(const BarEvidence& evidence, const BarPath& decoded, const std::vector<int>& final_meter) {
+  const size_t n = decoded.meter.size();
+  if (n < 2) return 0;
+  std::vector<double> lead(n), runner_up;
+  double runner_up_total = 0;
+  for (int shift = 1; shift <= 3; ++shift) {
+    double total = 0;
+    bool moves = false;
+    for (size_t i = 0; i < n; ++i) {
+      const int m = decoded.meter[i], k = decoded.position[i], shifted = (k + shift) % m;
+      const bool same_downbeats = final_meter[i] == 2 ? shifted % 2 == k % 2 : shifted == k;
+      lead[i] = same_downbeats ? 0.0 : evidence.gain(m, k, i) - evidence.gain(m, shifted, i);
+      moves = moves || !same_downbeats;
+      total += lead[i];
+    }
+    if (moves && (runner_up.empty() || total < runner_up_total)) runner_up = lead, runner_up_total = total;
+  }
+  if (runner_up.empty() || runner_up_total <= 0) return 0;
+  const double mean = runner_up_total / n;
+  double ss = 0;
+  for (double d : runner_up) ss += (d - mean) * (d - mean);
+  const double sd = std::sqrt(ss / (n - 1));
+  if (sd <= 0) return 1;
+  return std::erf(mean / (sd / std::sqrt(double(n))) / std::sqrt(2.0));
 }
 
 // Bar structure (Assumption 3): the bar lines are where the harmony changes. The decoder above
@@ -1072,7 +1119,9 @@ void bars_stage(MusicContext& c) {
   if (n > 1)
     for (std::vector<double>* cue : {&cues.harmonic, &cues.half_bar, &cues.timbre, &cues.backbeat, &cues.four_over_three})
       cue->back() = 0;
-  BarPath path = decode_bars(cues, c.p.meter_change_cost, backbeat);
+  const BarEvidence bar_evidence(cues);
+  BarPath path = decode_bars(bar_evidence, c.p.meter_change_cost, backbeat);
+  const BarPath decoded = path;
   // Runs of metre 4 whose third beats open a bar as the first do, in harmonic change and in the
   // kick-and-bass accent alike, are bars of two.
   for (size_t a = 0; a < n;) {
@@ -1088,21 +1137,7 @@ void bars_stage(MusicContext& c) {
   std::vector<int> count(5, 0);
   for (int m : path.meter) ++count[m];
   mf.meter = static_cast<int>(std::max_element(count.begin(), count.end()) - count.begin());
-  // Confidence: the normalised margin of the chosen phase (the last beat's state) over the best
-  // other phase of the same metre, against the spread of all end states.
-  {
-    const int m = path.meter[n - 1], k = path.position[n - 1];
-    const double* end = path.end_score;
-    const double worst = *std::min_element(end, end + 7);
-    double chosen = -1e300, second = -1e300;
-    for (int q = 0; q < (m == 3 ? 3 : 4); ++q) {
-      const double v = end[(m == 3 ? 0 : 3) + q];
-      const bool same_phase = m == 2 ? q % 2 == k : q == k;
-      if (same_phase) chosen = std::max(chosen, v);
-      else second = std::max(second, v);
-    }
-    mf.downbeat_confidence = chosen > worst ? std::clamp((chosen - second) / (chosen - worst), 0.0, 1.0) : 0.0;
-  }
+  mf.downbeat_confidence = phase_confidence(bar_evidence, decoded, path.meter);
   mf.beat_in_bar.resize(n);
   for (size_t i = 0; i < n; ++i) {
     mf.beat_in_bar[i] = path.position[i] + 1;

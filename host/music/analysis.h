@@ -75,7 +75,8 @@ struct MusicFeatures {
   double tempo_bpm = 0;
   int meter = 4;                     // beats per bar (the most common one where the metre changes)
   int subdivision = 2;               // 2: simple metre; 3: compound (6/8 is meter 2, subdivision 3)
-  // The bar decoder's normalised margin of the chosen bar phase over the second-best one, in [0, 1].
+  // In [0, 1]: erf(z / sqrt 2) of z, the paired t statistic of the chosen bar phase's per-beat
+  // evidence over the runner-up phase's (one less the two-sided p-value of that lead by chance).
   double downbeat_confidence = 0;
   std::vector<double> beats;         // s
   std::vector<int> beat_in_bar;      // 1 = downbeat

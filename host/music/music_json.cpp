@@ -13,7 +13,7 @@ nlohmann::json music_to_json(const MusicFeatures& mf, double grid_fps, bool per_
   j["meter"] = mf.meter;
   j["subdivision"] = mf.subdivision;
   j["downbeat_confidence"] = mf.downbeat_confidence;
-  j["downbeat_confidence_is"] = "normalised margin of the chosen bar phase over the second best: (best - second) / (best - worst) of the bar decoder's scores";
+  j["downbeat_confidence_is"] = "normalised margin of the chosen bar phase over the second best: erf(z / sqrt(2)), z the paired t statistic of the chosen phase's per-beat bar evidence over the runner-up phase's (the decoded bars shifted by a beat or more)";
   j["beats_s"] = mf.beats;
   j["beat_in_bar"] = mf.beat_in_bar;
   j["downbeats_s"] = mf.downbeats;

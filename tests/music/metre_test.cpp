@@ -41,7 +41,7 @@ TEST_P(AccentedMetre, MetreAndEveryDownbeatWithinTwentyMilliseconds) {
   EXPECT_LE(worst_miss(song.beats, mf.beats, 1.0), 0.020);
   EXPECT_LE(worst_miss(song.downbeats, mf.downbeats, song.downbeats[1] - 0.01), 0.020);
   EXPECT_LE(worst_miss(mf.downbeats, song.downbeats), 0.020);
-  EXPECT_GT(mf.downbeat_confidence, 0.2);
+  EXPECT_GE(mf.downbeat_confidence, 0.9);
   EXPECT_LE(mf.downbeat_confidence, 1.0);
 }
 INSTANTIATE_TEST_SUITE_P(Metres, AccentedMetre,
@@ -181,6 +181,25 @@ TEST(Metre, AChangeOfTextureAtTheBarLineOpensTheBar) {
   expect_bars_of_four_on_the_downbeats(test::texture_song(112, 16, 22050));
 }
 
+// The downbeat confidence is erf(z / sqrt 2), z the paired t statistic of the chosen bar phase's
+// lead over the runner-up. Where the cues place every bar line, the lead is well over 1.645 standard
+// errors (0.9): bars of three and four opened by a chord change, and bars whose passing chords and
+// backbeat leave only the half-bar change to tell beat 1 from beat 3 (there the decoder rules bars of
+// three out, and the end-state margin used before read 0). Where nothing marks beat 1 (identical
+// clicks; a kick and snare alone, beat 1 and beat 3 alike), the lead is within 0.674 standard
+// errors (0.5).
+TEST(Metre, TheDownbeatConfidenceSaysHowClearlyTheCuesPlaceTheBars) {
+  for (int beats_per_bar : {3, 4}) {
+    SCOPED_TRACE(beats_per_bar);
+    EXPECT_GE(analyse(test::metre_song(110, {{beats_per_bar, 2, 12}}, 22050).samples).downbeat_confidence, 0.9);
+  }
+  EXPECT_GE(analyse(test::passing_chord_song(112, 16, 22050).samples).downbeat_confidence, 0.9);
+  std::vector<double> clicks;
+  for (double t = 0.3; t < 20; t += 0.5) clicks.push_back(t);
+  EXPECT_LT(analyse(test::click_track(clicks, 20.5, 22050)).downbeat_confidence, 0.5);
+  EXPECT_LT(analyse(test::backbeat_song(112, 16, 22050).samples).downbeat_confidence, 0.5);
+}
+
 TEST(Metre, AThreeAgainstTwoPolyrhythmKeepsTheStatedPulse) {
   const auto song = test::hemiola_song(100, 12, 22050);
   const MusicFeatures mf = analyse(song.samples);
@@ -289,6 +308,7 @@ TEST(Metre, AnnotatedSongsKeepTheirBeatsBarsAndMetres) {
   auto cpu = compute::make_cpu_backend();
   double beat_sum = 0, down_sum = 0;
   int metre_right = 0;
+  std::vector<double> right_bars, wrong_bars;  // the downbeat confidence of the songs whose downbeat F is >= 0.8, and of the others
   for (const fs::path& ann : files) {
     const std::string wav = fs::path(ann).replace_extension(".wav").string();
     const Audio a = decode_audio(wav, 22050, 1);
@@ -310,6 +330,7 @@ TEST(Metre, AnnotatedSongsKeepTheirBeatsBarsAndMetres) {
     const double bf = beat_f_any_dance_level(beats, mf.beats), df = test::beat_f_measure(downbeats, mf.downbeats);
     std::printf("%-20s beat F %.3f  downbeat F %.3f  metre %d (%d)\n", ann.stem().c_str(), bf, df, mf.meter, meter);
     beat_sum += bf, down_sum += df, metre_right += mf.meter == meter;
+    (df >= 0.8 ? right_bars : wrong_bars).push_back(mf.downbeat_confidence);
     if (meter == 3) {
       EXPECT_EQ(mf.meter, 3) << ann << ": a song in three missed";
     }
@@ -320,6 +341,17 @@ TEST(Metre, AnnotatedSongsKeepTheirBeatsBarsAndMetres) {
   EXPECT_GE(beat_sum / n, 0.90);
   EXPECT_GE(down_sum / n, 0.70);
   EXPECT_GE(metre_right, n - 2);
+  // The confidence ranks the songs whose bars are right above the others: the share of (right,
+  // other) pairs it orders so (the area under the ROC curve; chance is 0.5). 0.71 here; the
+  // end-state margin used before gave 0.42, worse than chance.
+  ASSERT_FALSE(right_bars.empty() || wrong_bars.empty());
+  double ordered = 0;
+  for (double r : right_bars)
+    for (double w : wrong_bars) ordered += r > w ? 1.0 : r == w ? 0.5 : 0.0;
+  const double auc = ordered / double(right_bars.size() * wrong_bars.size());
+  std::printf("downbeat confidence: right bars %zu, others %zu, ranked right above the others %.3f of pairs\n", right_bars.size(),
+              wrong_bars.size(), auc);
+  EXPECT_GE(auc, 0.6);
 }
 
 }  // namespace
