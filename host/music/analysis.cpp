@@ -981,8 +981,7 @@ BarPath decode_bars(const BarEvidence& evidence, double change_cost, bool even_o
   const size_t n = evidence.size();
   std::vector<double> score(S), next(S);
   std::vector<int> back(n * S, -1);
-  auto gain = [&](int m, int k, size_t i) { return evidence.gain(m, k, i); };
-  for (int j = 0; j < S; ++j) score[j] = even_only && states[j].first == 3 ? -1e300 : gain(states[j].first, states[j].second, 0);
+  for (int j = 0; j < S; ++j) score[j] = even_only && states[j].first == 3 ? -1e300 : evidence.gain(states[j].first, states[j].second, 0);
   for (size_t i = 1; i < n; ++i) {
     for (int j = 0; j < S; ++j) {
       const auto [m, k] = states[j];
@@ -997,7 +996,7 @@ BarPath decode_bars(const BarEvidence& evidence, double change_cost, bool even_o
           if (v > best) best = v, from = index(mm, mm - 1);
         }
       }
-      next[j] = even_only && m == 3 ? -1e300 : best + gain(m, k, i);
+      next[j] = even_only && m == 3 ? -1e300 : best + evidence.gain(m, k, i);
       back[i * S + j] = from;
     }
     std::swap(score, next);
