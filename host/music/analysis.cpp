@@ -6,6 +6,7 @@
 #include <memory>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "host/util/error.h"
 #include "host/music/frame_curves.h"
@@ -1038,24 +1039,28 @@ bool third_opens_a_bar(const BarPath& path, const std::vector<double>& v, size_t
 double phase_confidence(const BarEvidence& evidence, const BarPath& decoded, const std::vector<int>& final_meter) {
   const size_t n = decoded.meter.size();
   if (n < 2) return 0;
-  std::vector<double> lead(n), runner_up;
-  double runner_up_total = 0;
+  // Beat i's lead over the path shifted by `shift` beats; nullopt where the shift moves no downbeat.
+  auto lead = [&](int shift, size_t i) -> std::optional<double> {
+    const int m = decoded.meter[i], k = decoded.position[i], shifted = (k + shift) % m;
+    if (final_meter[i] == 2 ? shifted % 2 == k % 2 : shifted == k) return std::nullopt;
+    return evidence.gain(m, k, i) - evidence.gain(m, shifted, i);
+  };
+  int runner_up = 0;
+  double total = 0;
   for (int shift = 1; shift <= 3; ++shift) {
-    double total = 0;
+    double sum = 0;
     bool moves = false;
-    for (size_t i = 0; i < n; ++i) {
-      const int m = decoded.meter[i], k = decoded.position[i], shifted = (k + shift) % m;
-      const bool same_downbeats = final_meter[i] == 2 ? shifted % 2 == k % 2 : shifted == k;
-      lead[i] = same_downbeats ? 0.0 : evidence.gain(m, k, i) - evidence.gain(m, shifted, i);
-      moves = moves || !same_downbeats;
-      total += lead[i];
-    }
-    if (moves && (runner_up.empty() || total < runner_up_total)) runner_up = lead, runner_up_total = total;
+    for (size_t i = 0; i < n; ++i)
+      if (const std::optional<double> d = lead(shift, i)) sum += *d, moves = true;
+    if (moves && (runner_up == 0 || sum < total)) runner_up = shift, total = sum;
   }
-  if (runner_up.empty() || runner_up_total <= 0) return 0;
-  const double mean = runner_up_total / n;
+  if (runner_up == 0 || total <= 0) return 0;
+  const double mean = total / n;
   double ss = 0;
-  for (double d : runner_up) ss += (d - mean) * (d - mean);
+  for (size_t i = 0; i < n; ++i) {
+    const double d = lead(runner_up, i).value_or(0.0);
+    ss += (d - mean) * (d - mean);
+  }
   const double sd = std::sqrt(ss / (n - 1));
   if (sd <= 0) return 1;
   return std::erf(mean / (sd / std::sqrt(double(n))) / std::sqrt(2.0));
